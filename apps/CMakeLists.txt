@@ -8,7 +8,7 @@ if(TARGET twip_model)
   target_link_libraries(twip PRIVATE twip_model)
 endif()
 if(TARGET twip_controller_design)
-  target_link_libraries(twip PRIVATE twip_controller_design)
+  target_link_libraries(twip PRIVATE twip_controller_design twip_control_experiment)
 endif()
 # The contract is build/twip (DESIGN.md).
 set_target_properties(twip PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})

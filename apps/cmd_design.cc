@@ -8,9 +8,11 @@
 #include <nlohmann/json.hpp>
 
 #include "apps/commands.h"
+#include "apps/trajectory_check_json.h"
 #include "controller/codegen.h"
 #include "controller/design.h"
 #include "controller/doa.h"
+#include "controller/reference_trajectory.h"
 #include "model/linearize.h"
 
 namespace twip::apps {
@@ -84,8 +86,32 @@ void AddDesignCommand(CLI::App& app) {
   cmd->add_flag("--json", *json, "Print JSON (the only format so far)");
   cmd->add_option("--header", *header,
                   "Also write the runtime parameter header (what the build generates) to FILE");
+  auto check = std::make_shared<std::string>();
+  cmd->add_option("--check-trajectory", *check,
+                  "Only check a trajectory CSV (docs/controller.md) against the allocations of "
+                  "Section 5.8: static limits (5.48)-(5.50) and the decay rate (5.71) dynamic "
+                  "allocation needs; 'figure-eight' checks the analytic reference. Exit 1 if "
+                  "either does not fit.");
   cmd->callback([=] {
     const controller::ControllerDesign d = controller::DesignController();
+    if (!check->empty()) {
+      controller::ReferenceTrajectory r;
+      try {
+        r = *check == "figure-eight" ? controller::GenerateFigureEight(d)
+                                     : controller::ReadReferenceCsv(*check);
+      } catch (const std::runtime_error& e) {
+        throw CLI::ValidationError("--check-trajectory", e.what());
+      }
+      const controller::TrajectoryCheck c = controller::CheckTrajectory(
+          r, controller::TrajectoryStaticDoaLimits(), controller::TrajectoryDynamicDoaLimits());
+      nlohmann::json out = {{"trajectory", r.name.empty() ? *check : r.name},
+                            {"rows", r.rows()},
+                            {"dt", r.dt},
+                            {"check", TrajectoryCheckJson(c)}};
+      std::cout << out.dump(2) << "\n";
+      if (!c.sal_ok || !c.dal_ok) throw ExitStatus{1};
+      return;
+    }
     nlohmann::json j = DesignJson(d);
     j["doa"] = nlohmann::json::array();
     std::vector<controller::DoaResult> doa;

@@ -20,6 +20,7 @@ int main(int argc, char** argv) {
   twip::apps::AddDelaysCommand(app);
   twip::apps::AddRunCommand(app);
   twip::apps::AddDesignCommand(app);
+  twip::apps::AddExperimentCommand(app);
   twip::apps::AddRenderCommand(app);
   twip::apps::AddValidateCommand(app);
   twip::apps::AddLinearizeCommand(app);

@@ -21,6 +21,7 @@ add_library(twip_controller_design STATIC
   dare.cc
   design.cc
   doa.cc
+  reference_trajectory.cc
   sdp.cc
 )
 target_include_directories(twip_controller_design PUBLIC ${PROJECT_SOURCE_DIR})

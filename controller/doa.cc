@@ -99,15 +99,27 @@ std::vector<double> AllocationShare(const DoaLimits& l, const std::vector<double
   return nu;
 }
 
-double RequiredDecayRate(const std::vector<double>& nu) {
+double RequiredDecayRate(const std::vector<double>& nu) { return RequiredDecayRate(nu, nullptr); }
+
+double RequiredDecayRate(const std::vector<double>& nu, int* step) {
   double beta = 0.0;
+  int at = -1;
   for (size_t k = 0; k + 1 < nu.size(); ++k) {
     const double dnu = nu[k + 1] - nu[k];
     if (dnu <= 0.0) continue;  // a growing level set needs no decay
     const double free = 1.0 - nu[k];
-    if (free <= 0.0) return std::numeric_limits<double>::infinity();
-    beta = std::max(beta, (2.0 * free * dnu - dnu * dnu) / (free * free));  // (5.71)
+    if (free <= 0.0) {
+      beta = std::numeric_limits<double>::infinity();
+      at = static_cast<int>(k);
+      break;
+    }
+    const double b = (2.0 * free * dnu - dnu * dnu) / (free * free);  // (5.71)
+    if (b > beta) {
+      beta = b;
+      at = static_cast<int>(k);
+    }
   }
+  if (step) *step = at;
   return beta;
 }
 

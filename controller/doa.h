@@ -80,6 +80,9 @@ std::vector<double> AllocationShare(const DoaLimits& l, const std::vector<double
 // dnu = nu[k+1] - nu[k] (0 if nu never grows). Returns 1 or more when a
 // step leaves nothing for the controller (nu[k+1] = 1): no beta < 1 works.
 double RequiredDecayRate(const std::vector<double>& nu);
+// The same, and the step k whose growth nu[k] -> nu[k+1] sets it (-1 if nu
+// never grows) in *step.
+double RequiredDecayRate(const std::vector<double>& nu, int* step);
 
 // (5.42): L = N (N^T P N)^-1 N^T P for the columns `dofs` of the identity.
 Eigen::MatrixXd ReferenceProjection(const Eigen::MatrixXd& P, const std::vector<int>& dofs);

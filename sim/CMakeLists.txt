@@ -13,3 +13,8 @@ target_sources(twip_sim PRIVATE ideal_loop.cc)
 # Issue 7: the firmware's host HAL and the closed-loop run (`twip run`).
 target_sources(twip_sim PRIVATE firmware_hal.cc run.cc)
 target_link_libraries(twip_sim PUBLIC twip_firmware)
+# The controller experiments of Sections 5.7.2 and 5.8.5 with ideal state
+# feedback (`twip experiment`, tests/controller/twin_loop_test.cc).
+add_library(twip_control_experiment STATIC control_experiment.cc)
+target_link_libraries(twip_control_experiment PUBLIC twip_sim twip_controller_design
+                      twip_controller_runtime PRIVATE twip_warnings)

@@ -26,6 +26,21 @@ GuidanceResult Guidance(const GuidanceParams& p, const PlanarPose& desired,
     }
     return r;
   }
+  if (p.final_approach_radius > 0.0f) {
+    // Final approach (GuidanceParams): the projection of the error on the
+    // robot's own axis, so driving and turning never fight.
+    const float psi = WrapAngle(r.delta_theta - estimated.theta);
+    r.e_d = std::cos(psi) * r.delta_d;
+    if (r.delta_d >= p.final_approach_radius) {
+      r.regime = GuidanceRegime::kApproach;
+      // Point the axis (either end) at the target: fold psi into [-pi/2, pi/2).
+      r.e_theta = psi >= kHalfPi ? psi - kPi : (psi < -kHalfPi ? psi + kPi : psi);
+    } else {
+      r.regime = GuidanceRegime::kAlign;
+      r.e_theta = WrapAngle(desired.theta - estimated.theta);
+    }
+    return r;
+  }
   r.regime = GuidanceRegime::kNear;
   const float phi = WrapAngle(r.delta_theta - desired.theta);
   r.e_d = std::cos(phi) * r.delta_d;  // (5.13)

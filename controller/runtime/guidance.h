@@ -29,6 +29,17 @@ namespace twip::controller::rt {
 struct GuidanceParams {
   float R = 0.1f;      // [m] radius of the near regime (Section 5.3: 100 mm), > 0
   float v_lim = 0.1f;  // [m/s] below it e_theta's approach term is scaled down (5.15), > 0
+  // Final approach for setpoints (not in the thesis; docs/decisions.md,
+  // "setpoint lateral offset"). 0 (default): the thesis's near regime
+  // (5.13)-(5.15). r_F in (0, R): inside R the robot drives straight at the
+  // desired point, forwards or backwards, whichever is closer to its heading:
+  //   e_theta = wrap(Delta_theta - theta) folded into [-pi/2, pi/2)
+  //   e_d = cos(Delta_theta - theta) Delta_d      (signed: < 0 behind)
+  // and inside r_F it turns in place to the desired heading:
+  //   e_theta = wrap(theta_desired - theta), e_d = cos(Delta_theta - theta) Delta_d.
+  // Only for a desired pose at rest: for a moving reference (trajectories)
+  // the thesis's rule is the right one.
+  float final_approach_radius = 0.0f;  // [m] r_F, 0 or in (0, R)
 };
 
 struct PlanarPose {
@@ -37,7 +48,13 @@ struct PlanarPose {
   float theta = 0.0f;  // [rad] heading (unwrapped)
 };
 
-enum class GuidanceRegime : unsigned char { kFar, kFarBehind, kNear };
+enum class GuidanceRegime : unsigned char {
+  kFar,        // (5.11), (5.12) inside the view range
+  kFarBehind,  // (5.12) outside it: turn first
+  kNear,       // (5.13)-(5.15)
+  kApproach,   // final approach, r_F <= Delta_d < R: straight at the point
+  kAlign,      // final approach, Delta_d < r_F: turn to the desired heading
+};
 
 struct GuidanceResult {
   float e_d = 0.0f;      // [m]

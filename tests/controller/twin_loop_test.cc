@@ -1,18 +1,23 @@
 // The controller in closed loop around the MuJoCo twin with ideal state
-// feedback (sim/ideal_loop.h): the 0.3 m step of Fig. 3.12 with the LQR of
-// (5.24) and friction compensation (5.6), and the setpoint experiment of
-// Section 5.7.2 with guidance and command governor.
+// feedback (sim/ideal_loop.h, sim/control_experiment.h): the 0.3 m step of
+// Fig. 3.12 with the LQR of (5.24) and friction compensation (5.6), the
+// setpoint experiment of Section 5.7.2 and the trajectory experiment of
+// Section 5.8.5 with guidance and command governors.
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <cmath>
-#include <cstdlib>
+#include <cstdio>
 
+#include <Eigen/Dense>
+
+#include "controller/design.h"
 #include "controller/generated/runtime_params.h"
+#include "controller/reference_trajectory.h"
 #include "controller/runtime/command_governor.h"
 #include "controller/runtime/control_law.h"
 #include "controller/runtime/friction_compensation.h"
-#include "controller/runtime/guidance.h"
+#include "sim/control_experiment.h"
 #include "sim/ideal_loop.h"
 
 namespace twip {
@@ -22,25 +27,6 @@ namespace rt = controller::rt;
 namespace gen = controller::gen;
 
 std::string Scene() { return std::string(TWIP_MJCF_DIR) + "/scene.xml"; }
-
-// u = sat(K e_C + u_F) with e = x_desired - x in the c-d order.
-sim::Voltages Lqr(const float e_C[rt::kStates], const sim::TrueState& s) {
-  const rt::WheelVoltages u_C = rt::ControlLaw(gen::kK, e_C);
-  const rt::WheelVoltages u_F = rt::FrictionCompensation(
-      gen::kFriction, static_cast<float>(s.omega_delta_R), static_cast<float>(s.omega_delta_L));
-  const rt::PlantInput p = rt::PlantInputSaturated(u_C, u_F, {0.0f, 0.0f}, gen::kUBattery);
-  return {p.u.u_R, p.u.u_L};
-}
-
-void StateError(const sim::TrueState& s, float e[rt::kStates]) {
-  // Desired: at rest upright, so every velocity, tilt and current error is -x.
-  e[rt::kAlpha] = static_cast<float>(-s.alpha);
-  e[rt::kVAlpha] = static_cast<float>(-s.v_alpha);
-  e[rt::kVD] = static_cast<float>(-s.v_d);
-  e[rt::kVTheta] = static_cast<float>(-s.v_theta);
-  e[rt::kIR] = static_cast<float>(-s.i_R);
-  e[rt::kIL] = static_cast<float>(-s.i_L);
-}
 
 // Figure 3.12: the step goes first the wrong way (non-minimum phase), then
 // arrives. Bounds: the thesis's plot shows a reverse motion of about a
@@ -58,11 +44,17 @@ TEST(TwinLoopTest, StepOf30cmShowsNonMinimumPhaseReverseMotion) {
   const auto log = sim::RunIdealLoop(
       twin,
       [](const sim::TrueState& s) {
-        float e[rt::kStates];
-        StateError(s, e);
-        e[rt::kD] = static_cast<float>(kStep - s.d);
-        e[rt::kTheta] = static_cast<float>(-s.theta);
-        return Lqr(e, s);
+        const float e[rt::kStates] = {
+            static_cast<float>(kStep - s.d), static_cast<float>(-s.theta),
+            static_cast<float>(-s.alpha),    static_cast<float>(-s.v_alpha),
+            static_cast<float>(-s.v_d),      static_cast<float>(-s.v_theta),
+            static_cast<float>(-s.i_R),      static_cast<float>(-s.i_L)};
+        const rt::WheelVoltages u_F =
+            rt::FrictionCompensation(gen::kFriction, static_cast<float>(s.omega_delta_R),
+                                     static_cast<float>(s.omega_delta_L));
+        const rt::PlantInput p =
+            rt::PlantInputSaturated(rt::ControlLaw(gen::kK, e), u_F, {0.0f, 0.0f}, gen::kUBattery);
+        return sim::Voltages{p.u.u_R, p.u.u_L};
       },
       o);
   double d_min = 0, d_max = 0, alpha_max = 0, t_min = 0;
@@ -74,9 +66,6 @@ TEST(TwinLoopTest, StepOf30cmShowsNonMinimumPhaseReverseMotion) {
     d_max = std::max(d_max, smp.state.d);
     alpha_max = std::max(alpha_max, std::abs(smp.state.alpha));
   }
-  RecordProperty("d_min_mm", std::to_string(d_min * 1e3));
-  RecordProperty("d_max_mm", std::to_string(d_max * 1e3));
-  RecordProperty("alpha_max_deg", std::to_string(alpha_max * 180 / M_PI));
   std::printf("step 0.3 m: reverse %.1f mm at t = %.3f s, peak d %.1f mm, max tilt %.1f deg\n",
               d_min * 1e3, t_min, d_max * 1e3, alpha_max * 180 / M_PI);
   EXPECT_LT(d_min, 0.0);           // the inverted initial reaction
@@ -91,113 +80,159 @@ TEST(TwinLoopTest, StepOf30cmShowsNonMinimumPhaseReverseMotion) {
 }
 
 // Section 5.7.2: from rest, the setpoint moves by 1.5 m in x and y at
-// t = 3.5 s (e_d = 2.12 m, far outside the EDoA).
-constexpr double kCommandTime = 3.5;   // [s]
-constexpr double kSetpointShift = 1.5; // [m] in x and in y
-// Settling: the distance error along the desired heading within 1 cm and the
-// heading within 1 deg (issue 5), inside the guidance's near radius R. The
-// lateral error is not driven to zero at rest: (5.15) scales the approach
-// term by |v_d| / v_lim, so the robot stops with whatever lateral offset it
-// has when it comes to rest (the nonholonomic limit the thesis names in
-// 5.9); it is measured and printed, and bounded here by R.
-constexpr double kArriveWithin = 6.0;        // [s]
-constexpr double kAlongTolerance = 0.01;     // [m]
+// t = 3.5 s (e_d = 2.12 m, far outside the EDoA). Issue 5's acceptance:
+// within 6 s of the command, position within 1 cm and heading within 1 deg.
+constexpr double kArriveWithin = 6.0;  // [s]
+constexpr double kPositionTolerance = 0.01;  // [m]
 constexpr double kHeadingTolerance = M_PI / 180.0;
-constexpr double kNearRadius = 0.1;          // [m] R of Section 5.3
 constexpr double kCurrentLimit = 3.0;  // [A] driver limit (Section 2.3.2)
+// The thesis's near regime (5.13)-(5.15) comes to rest with a lateral
+// offset (docs/decisions.md): bounded by the near radius R.
+constexpr double kNearRadius = 0.1;  // [m]
+// The final approach of GuidanceParams (docs/decisions.md).
+constexpr float kFinalApproachRadius = 0.005f;  // [m]
 
-struct SetpointRun {
-  std::vector<sim::IdealLoopSample> log;
-  std::vector<rt::GovernorResult> governor;
-};
-
-SetpointRun RunSetpoint(bool with_governor, double duration) {
-  sim::Twin twin(Scene());
-  twin.ResetUpright();
-  SetpointRun run;
-  sim::IdealLoopOptions o;
-  o.duration = duration;
-  run.log = sim::RunIdealLoop(
-      twin,
-      [&](const sim::TrueState& s) {
-        const float shift = s.t >= kCommandTime ? static_cast<float>(kSetpointShift) : 0.0f;
-        const rt::PlanarPose desired{shift, shift, 0.0f};
-        const rt::PlanarPose est{static_cast<float>(s.x), static_cast<float>(s.y),
-                                 static_cast<float>(s.theta)};
-        const rt::GuidanceResult g =
-            rt::Guidance(rt::GuidanceParams{}, desired, est, static_cast<float>(s.v_d));
-        float e[rt::kStates];
-        StateError(s, e);
-        e[rt::kD] = g.e_d;
-        e[rt::kTheta] = g.e_theta;
-        if (!with_governor) return Lqr(e, s);
-        const rt::GovernorResult r = rt::GovernSetpoint(gen::kDoaSetpoint, e);
-        run.governor.push_back(r);
-        return Lqr(r.e_C, s);
-      },
-      o);
-  return run;
+sim::SetpointExperimentOptions Setpoint(bool governor, float final_approach) {
+  sim::SetpointExperimentOptions o;
+  o.scene = Scene();
+  o.governor = governor;
+  o.duration = o.command_time + kArriveWithin + 1.0;
+  o.guidance.final_approach_radius = final_approach;
+  return o;
 }
 
-TEST(TwinLoopTest, SetpointExperimentWithCommandGovernorSettlesWithinLimits) {
-  const SetpointRun run = RunSetpoint(/*with_governor=*/true, kCommandTime + kArriveWithin + 1.0);
-  double alpha_max = 0, i_max = 0, u_max = 0, v_max = 0, V_T_max_active = 0;
-  double settled_at = -1;
-  int active = 0;
-  for (size_t k = 0; k < run.log.size(); ++k) {
-    const sim::TrueState& s = run.log[k].state;
-    alpha_max = std::max(alpha_max, std::abs(s.alpha));
-    i_max = std::max({i_max, std::abs(s.i_R), std::abs(s.i_L)});
-    u_max = std::max({u_max, std::abs(run.log[k].u.u_R), std::abs(run.log[k].u.u_L)});
-    v_max = std::max(v_max, std::abs(s.v_d));
-    const rt::GovernorResult& g = run.governor[k];
-    if (g.active()) {
-      ++active;
-      V_T_max_active = std::max(V_T_max_active, static_cast<double>(g.V_T));
-    }
-    // Desired heading 0: along = x error, lateral = y error.
-    const bool in = std::abs(s.x - kSetpointShift) < kAlongTolerance &&
-                    std::hypot(s.x - kSetpointShift, s.y - kSetpointShift) < kNearRadius &&
-                    std::abs(s.theta) < kHeadingTolerance;
-    if (s.t >= kCommandTime && in && settled_at < 0) settled_at = s.t;
-    if (!in) settled_at = -1;  // must stay in
-  }
-  const sim::TrueState& end = run.log.back().state;
-  std::printf("setpoint 1.5 m x/y: settled %.2f s after the command, final error x %.1f mm "
-              "y %.1f mm theta %.3f deg, max tilt %.1f deg, max |v_d| %.2f m/s, max |i| %.2f A, "
-              "max |u| %.2f V, governor active %.2f s, max V_T while active %.3f\n",
-              settled_at - kCommandTime, (end.x - kSetpointShift) * 1e3,
-              (end.y - kSetpointShift) * 1e3, end.theta * 180 / M_PI, alpha_max * 180 / M_PI,
-              v_max, i_max, u_max, active * 0.005, V_T_max_active);
-  if (std::getenv("TWIP_DUMP")) {
-    for (size_t k = 0; k < run.log.size(); k += 20) {
-      const sim::TrueState& s = run.log[k].state;
-      std::printf("%.2f x %.4f y %.4f th %.4f a %.4f vd %.3f st %d V_D %.3f eC_d %.4f eC_th %.4f\n", s.t, s.x, s.y,
-                  s.theta, s.alpha, s.v_d, static_cast<int>(run.governor[k].status),
-                  run.governor[k].V_D, run.governor[k].e_C[0], run.governor[k].e_C[1]);
-    }
-  }
-  ASSERT_GE(settled_at, kCommandTime) << "did not settle and stay";
-  EXPECT_LE(settled_at - kCommandTime, kArriveWithin);
-  EXPECT_LT(alpha_max, M_PI / 6);  // the tilt limit of Table 5.3
-  EXPECT_LE(i_max, kCurrentLimit);
-  EXPECT_LE(u_max, gen::kUBattery);
-  EXPECT_GT(active, 0);
+void ExpectWithinLimits(const sim::ExperimentMetrics& m) {
+  EXPECT_LT(m.max_alpha, M_PI / 6);  // the tilt limit of Table 5.3
+  EXPECT_LE(m.max_i, kCurrentLimit);
+  EXPECT_LE(m.max_u, gen::kUBattery);
+  EXPECT_EQ(m.saturated_steps, 0);
+  EXPECT_GT(m.governor_active_time, 0.0);
   // With ideal states the governor keeps V(e_C) on the safe level.
-  EXPECT_LE(V_T_max_active, gen::kDoaSetpoint.eta0);
+  EXPECT_LE(m.max_V_T_active, gen::kDoaSetpoint.eta0);
+}
+
+void Print(const char* what, const sim::ExperimentMetrics& m) {
+  std::printf("%s: settled %.2f s (along only %.2f s) after the command, final along %.1f mm "
+              "lateral %.1f mm heading %.3f deg, max tilt %.1f deg, max |v_d| %.2f m/s, "
+              "max |i| %.2f A, max |u| %.2f V, governor active %.2f s, max V_T active %.3f\n",
+              what, m.settled_at - m.event_time, m.settled_along_at - m.event_time,
+              m.final_along * 1e3, m.final_lateral * 1e3, m.final_heading * 180 / M_PI,
+              m.max_alpha * 180 / M_PI, m.max_v_d, m.max_i, m.max_u, m.governor_active_time,
+              m.max_V_T_active);
+}
+
+TEST(TwinLoopTest, SetpointExperimentThesisGuidanceSettlesAlongTheHeading) {
+  const sim::SetpointExperimentOptions o = Setpoint(true, 0.0f);
+  const auto m = sim::Summarize(sim::RunSetpointExperiment(o), o.command_time,
+                                kPositionTolerance, kHeadingTolerance);
+  Print("setpoint, thesis guidance", m);
+  ExpectWithinLimits(m);
+  ASSERT_GE(m.settled_along_at, o.command_time) << "did not settle and stay";
+  EXPECT_LE(m.settled_along_at - o.command_time, kArriveWithin);
+  // At rest (5.15) no longer steers: the lateral offset stays, inside R.
+  EXPECT_LT(std::abs(m.final_lateral), kNearRadius);
+}
+
+TEST(TwinLoopTest, SetpointExperimentWithFinalApproachMeetsTheAcceptance) {
+  const sim::SetpointExperimentOptions o = Setpoint(true, kFinalApproachRadius);
+  const auto m = sim::Summarize(sim::RunSetpointExperiment(o), o.command_time,
+                                kPositionTolerance, kHeadingTolerance);
+  Print("setpoint, final approach", m);
+  ExpectWithinLimits(m);
+  ASSERT_GE(m.settled_at, o.command_time) << "did not settle and stay";
+  EXPECT_LE(m.settled_at - o.command_time, kArriveWithin);
+  EXPECT_LT(std::hypot(m.final_along, m.final_lateral), kFinalApproachRadius);
 }
 
 TEST(TwinLoopTest, SetpointExperimentWithoutGovernorFailsOrViolatesLimits) {
-  const SetpointRun run = RunSetpoint(/*with_governor=*/false, kCommandTime + kArriveWithin + 1.0);
-  double alpha_max = 0;
-  bool saturated = false;
-  for (const auto& smp : run.log) {
-    alpha_max = std::max(alpha_max, std::abs(smp.state.alpha));
-    saturated = saturated || std::max(std::abs(smp.u.u_R), std::abs(smp.u.u_L)) >= gen::kUBattery;
+  const sim::SetpointExperimentOptions o = Setpoint(false, 0.0f);
+  const auto m = sim::Summarize(sim::RunSetpointExperiment(o), o.command_time,
+                                kPositionTolerance, kHeadingTolerance);
+  std::printf("setpoint without governor: max tilt %.1f deg, saturated steps %d\n",
+              m.max_alpha * 180 / M_PI, m.saturated_steps);
+  EXPECT_TRUE(m.max_alpha >= M_PI / 6 || m.saturated_steps > 0);
+}
+
+// Section 5.8.5: the trajectory (here the analytic figure eight of
+// controller/reference_trajectory.h) shifted by 1.5 m in x and y at t = 1 s.
+// Caught up as the thesis reads it: the governor is deactivated for good
+// ("after reaching the new desired trajectory ... the command governor is
+// deactivated"); by the end of the run the robot tracks within Table 5.1's
+// errors (position 2 cm, heading 6 deg).
+constexpr double kCatchUpWithin = 6.0;                // [s]
+constexpr double kTrackPosition = 0.02;               // [m] Table 5.1: 1.7 cm, 1.6 cm
+constexpr double kTrackHeading = 6.0 * M_PI / 180.0;  // Table 5.1: 5.4 deg
+
+// (P^-1)_dd of a generated DoA set: on V(e_C) = V_T, |e_C,d| <= sqrt(V_T (P^-1)_dd)
+// (Cauchy-Schwarz in the P inner product).
+double InverseDd(const rt::DoaSet& s) {
+  Eigen::Matrix<double, 8, 8> P;
+  for (int i = 0; i < 8; ++i)
+    for (int j = 0; j < 8; ++j) P(i, j) = s.P[i][j];
+  return P.inverse()(rt::kD, rt::kD);
+}
+
+// The combination rule of Section 5.8.3, re-derived from the two results.
+bool ExpectedDynamic(const rt::TrajectoryGovernorResult& t) {
+  const rt::GovernorResult &s = t.static_alloc, &d = t.dynamic_alloc;
+  if (s.has_temporary() && d.has_temporary()) {
+    const float ts = std::fabs(s.e_T[rt::kTheta]), td = std::fabs(d.e_T[rt::kTheta]);
+    return ts != td ? td < ts : std::fabs(d.e_T[rt::kD]) < std::fabs(s.e_T[rt::kD]);
   }
-  std::printf("setpoint without governor: max tilt %.1f deg, saturated %d\n",
-              alpha_max * 180 / M_PI, saturated);
-  EXPECT_TRUE(alpha_max >= M_PI / 6 || saturated);
+  if (s.has_temporary() != d.has_temporary()) return d.has_temporary();
+  const bool s_in = s.status == rt::GovernorStatus::kReferenceOnly;
+  const bool d_in = d.status == rt::GovernorStatus::kReferenceOnly;
+  if (s_in != d_in) return d_in;
+  return (d.eta_L > 0 ? d.V_T / d.eta_L : INFINITY) < (s.eta_L > 0 ? s.V_T / s.eta_L : INFINITY);
+}
+
+TEST(TwinLoopTest, TrajectoryExperimentCatchesUpInsideTheDoa) {
+  const controller::ControllerDesign d = controller::DesignController();
+  controller::FigureEightOptions fo;
+  fo.duration = 8.0;
+  const controller::ReferenceTrajectory r = controller::GenerateFigureEight(d, fo);
+  sim::TrajectoryExperimentOptions o;
+  o.scene = Scene();
+  o.duration = 8.0;
+  const auto log = sim::RunTrajectoryExperiment(r, o);
+  const auto m = sim::Summarize(log, o.shift_time, kTrackPosition, kTrackHeading);
+  const double q_sal = InverseDd(gen::kDoaTrajectoryStatic), q_dal = InverseDd(gen::kDoaTrajectoryDynamic);
+  int dynamic = 0, static_sel = 0;
+  double released = -1;  // the governor's last deactivation
+  for (const auto& smp : log) {
+    if (smp.state.t < o.shift_time) continue;
+    const rt::GovernorResult& g = smp.governor;
+    if (g.active()) {
+      released = -1;
+      (smp.traj.method == rt::Allocation::kDynamic ? dynamic : static_sel) += 1;
+    } else if (released < 0) {
+      released = smp.state.t;
+    }
+    ASSERT_EQ(smp.traj.method == rt::Allocation::kDynamic, ExpectedDynamic(smp.traj))
+        << "t = " << smp.state.t;
+    const double q = smp.traj.method == rt::Allocation::kDynamic ? q_dal : q_sal;
+    EXPECT_LE(std::abs(g.e_C[rt::kD]), std::sqrt(g.V_T * q) * (1 + 1e-3) + 1e-6) << smp.state.t;
+  }
+  std::printf("trajectory shift 1.5 m x/y: governor released %.2f s and within 2 cm / 6 deg "
+              "%.2f s after the shift, max |e_d| %.2f m, max |e_C,d| %.3f m, max V_T / eta_L "
+              "%.3f, max tilt %.1f deg, max |v_d| %.2f m/s, max |i| %.2f A, max |u| %.2f V, "
+              "governor active %.2f s (DAL %.2f s, SAL %.2f s), saturated steps %d, final error "
+              "along %.1f mm lateral %.1f mm\n",
+              released - o.shift_time, m.settled_at - m.event_time, m.max_e_d, m.max_e_C_d,
+              m.max_V_T_over_eta_L, m.max_alpha * 180 / M_PI, m.max_v_d, m.max_i, m.max_u,
+              m.governor_active_time, dynamic * 0.005, static_sel * 0.005, m.saturated_steps,
+              m.final_along * 1e3, m.final_lateral * 1e3);
+  EXPECT_GT(m.max_e_d, 2.0);  // the shift: e_d = 1.5 sqrt(2) m
+  ASSERT_GE(released, o.shift_time) << "the governor never let go";
+  EXPECT_LE(released - o.shift_time, kCatchUpWithin);
+  ASSERT_GE(m.settled_at, o.shift_time) << "not within Table 5.1's errors at the end";
+  // The control error stays a small fraction of the 2.12 m distance error.
+  EXPECT_LT(m.max_e_C_d, 0.1 * m.max_e_d);
+  EXPECT_LE(m.max_V_T_over_eta_L, 1.0);  // V never above the limiting level set
+  EXPECT_LE(m.max_i, kCurrentLimit);
+  EXPECT_EQ(m.saturated_steps, 0);
+  EXPECT_LT(m.max_alpha, gen::kDoaTrajectoryDynamic.e_alpha);
+  EXPECT_GT(dynamic, 0);
 }
 
 }  // namespace

@@ -1,0 +1,123 @@
+// twip experiment: the controller experiments of thesis Sections 5.7.2
+// (setpoint) and 5.8.5 (trajectory) on the twin with ideal state feedback,
+// their figures of merit as JSON and, with --csv, every 5 ms sample for
+// scripts/plot_controller.py (Figures 5.5, 5.6, 5.8, 5.9).
+#include <cmath>
+#include <iostream>
+
+#include <nlohmann/json.hpp>
+
+#include "apps/commands.h"
+#include "apps/trajectory_check_json.h"
+#include "controller/design.h"
+#include "controller/doa.h"
+#include "controller/reference_trajectory.h"
+#include "sim/control_experiment.h"
+
+namespace twip::apps {
+namespace {
+
+nlohmann::json MetricsJson(const sim::ExperimentMetrics& m) {
+  auto after = [&](double t) { return t < 0 ? nlohmann::json(nullptr) : nlohmann::json(t - m.event_time); };
+  return {{"event_time_s", m.event_time},
+          {"settled_after_s", after(m.settled_at)},
+          {"settled_along_after_s", after(m.settled_along_at)},
+          {"final_along_m", m.final_along},
+          {"final_lateral_m", m.final_lateral},
+          {"final_heading_deg", m.final_heading * 180 / M_PI},
+          {"max_tilt_deg", m.max_alpha * 180 / M_PI},
+          {"max_v_d_m_s", m.max_v_d},
+          {"max_current_A", m.max_i},
+          {"max_voltage_V", m.max_u},
+          {"saturated_steps", m.saturated_steps},
+          {"governor_active_s", m.governor_active_time},
+          {"max_V_T_active", m.max_V_T_active},
+          {"max_V_T_over_eta_L", m.max_V_T_over_eta_L},
+          {"max_e_C_d_m", m.max_e_C_d},
+          {"max_e_d_m", m.max_e_d}};
+}
+
+}  // namespace
+
+void AddExperimentCommand(CLI::App& app) {
+  auto* cmd = app.add_subcommand(
+      "experiment", "Controller experiments on the twin with ideal state feedback (Sections 5.7.2, 5.8.5)");
+  cmd->require_subcommand(1);
+  auto scene = std::make_shared<std::string>(DefaultScene());
+  auto csv = std::make_shared<std::string>();
+  auto no_governor = std::make_shared<bool>(false);
+  auto final_approach = std::make_shared<double>(0.0);
+  auto trajectory = std::make_shared<std::string>();
+  auto write_trajectory = std::make_shared<std::string>();
+  auto duration = std::make_shared<double>(0.0);
+
+  auto* sp = cmd->add_subcommand("setpoint", "1.5 m in x and y at t = 3.5 s (Section 5.7.2)");
+  auto* tr = cmd->add_subcommand("trajectory",
+                                 "trajectory shifted by 1.5 m in x and y at t = 1 s (Section 5.8.5)");
+  for (CLI::App* c : {sp, tr}) {
+    c->add_option("--scene", *scene, "MJCF scene")->check(CLI::ExistingFile);
+    c->add_option("--csv", *csv, "Write every 5 ms sample to this CSV");
+    c->add_flag("--no-governor", *no_governor, "Run without the command governor");
+    c->add_option("--duration", *duration, "Simulated time [s] (default 10.5 / 8)")
+        ->check(CLI::Range(0.1, 1000.0));
+  }
+  sp->add_option("--final-approach", *final_approach,
+                 "Final-approach radius r_F [m] of the guidance (0: the thesis's (5.13)-(5.15); "
+                 "docs/decisions.md)")
+      ->check(CLI::Range(0.0, 0.1));
+  tr->add_option("--trajectory", *trajectory,
+                 "Trajectory CSV (docs/controller.md); default: the analytic figure eight")
+      ->check(CLI::ExistingFile);
+  auto shift_time = std::make_shared<double>(1.0);
+  tr->add_option("--shift-time", *shift_time, "When the trajectory is shifted [s] (Section 5.8.5: 1 s)")
+      ->check(CLI::Range(0.0, 1000.0));
+  tr->add_option("--write-trajectory", *write_trajectory,
+                 "Also write the trajectory used to this CSV");
+
+  sp->callback([=] {
+    sim::SetpointExperimentOptions o;
+    o.scene = *scene;
+    o.governor = !*no_governor;
+    o.guidance.final_approach_radius = static_cast<float>(*final_approach);
+    if (*duration > 0) o.duration = *duration;
+    const auto log = sim::RunSetpointExperiment(o);
+    if (!csv->empty()) sim::WriteControlCsv(log, *csv);
+    const auto m = sim::Summarize(log, o.command_time, 0.01, M_PI / 180.0);
+    nlohmann::json j = {{"experiment", "setpoint"},
+                        {"governor", o.governor},
+                        {"final_approach_radius_m", *final_approach},
+                        {"tolerances", {{"position_m", 0.01}, {"heading_deg", 1.0}}},
+                        {"metrics", MetricsJson(m)}};
+    std::cout << j.dump(2) << "\n";
+  });
+  tr->callback([=] {
+    const controller::ControllerDesign d = controller::DesignController();
+    controller::ReferenceTrajectory r;
+    try {
+      r = trajectory->empty() ? controller::GenerateFigureEight(d)
+                              : controller::ReadReferenceCsv(*trajectory);
+    } catch (const std::runtime_error& e) {
+      throw CLI::ValidationError("--trajectory", e.what());
+    }
+    if (!write_trajectory->empty()) controller::WriteReferenceCsv(r, *write_trajectory);
+    sim::TrajectoryExperimentOptions o;
+    o.scene = *scene;
+    o.governor = !*no_governor;
+    o.shift_time = *shift_time;
+    if (*duration > 0) o.duration = *duration;
+    const auto log = sim::RunTrajectoryExperiment(r, o);
+    if (!csv->empty()) sim::WriteControlCsv(log, *csv);
+    const auto m = sim::Summarize(log, o.shift_time, 0.02, 6.0 * M_PI / 180.0);
+    const auto check = controller::CheckTrajectory(r, controller::TrajectoryStaticDoaLimits(),
+                                                   controller::TrajectoryDynamicDoaLimits());
+    nlohmann::json j = {{"experiment", "trajectory"},
+                        {"trajectory", r.name},
+                        {"governor", o.governor},
+                        {"tolerances", {{"position_m", 0.02}, {"heading_deg", 6.0}}},
+                        {"metrics", MetricsJson(m)},
+                        {"trajectory_check", TrajectoryCheckJson(check)}};
+    std::cout << j.dump(2) << "\n";
+  });
+}
+
+}  // namespace twip::apps

@@ -1,0 +1,209 @@
+#include "controller/reference_trajectory.h"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <fstream>
+#include <iomanip>
+#include <sstream>
+#include <stdexcept>
+
+#include "model/integrators.h"
+
+namespace twip::controller {
+namespace {
+
+using C = model::CModel;
+constexpr const char* kMagic = "# twip trajectory 1";
+constexpr const char* kColumns = "k,t,x_B,y_B,theta,alpha,v_alpha,v_d,v_theta,i_R,i_L,u_R,u_L";
+
+double Wrap(double a) { return std::remainder(a, 2.0 * M_PI); }  // [-pi, pi]
+
+void Validate(const FigureEightOptions& o) {
+  auto in = [](double v, double lo, double hi) { return v > lo && v <= hi; };
+  if (!in(o.half_width, 0, 10) || !in(o.half_height, 0, 10))
+    throw std::invalid_argument("figure eight: half_width and half_height must be in (0, 10] m");
+  if (!(o.period > 0) || !(o.ramp >= 0) || !(o.duration > 0))
+    throw std::invalid_argument("figure eight: period and duration must be > 0, ramp >= 0");
+  if (!in(o.dt, 0, 0.1) || o.substeps < 1 || !(o.approach_radius > 0))
+    throw std::invalid_argument("figure eight: dt in (0, 0.1] s, substeps >= 1, approach_radius > 0");
+}
+
+}  // namespace
+
+KinematicPose FigureEightPose(const FigureEightOptions& o, double t) {
+  // Phase s(t) with rate s' = w sigma(t / ramp), sigma the quintic smoothstep
+  // 10 tau^3 - 15 tau^4 + 6 tau^5 (rate and its first two derivatives start
+  // at zero: the robot starts from rest without a jerk step).
+  const double w = 2.0 * M_PI / o.period;
+  double s, s_dot;
+  if (o.ramp > 0 && t < o.ramp) {
+    const double tau = std::max(0.0, t / o.ramp);
+    const double t3 = tau * tau * tau;
+    s_dot = w * t3 * (10.0 - 15.0 * tau + 6.0 * tau * tau);
+    s = w * o.ramp * t3 * tau * (2.5 - 3.0 * tau + tau * tau);
+  } else {
+    s_dot = w;
+    s = w * (0.5 * o.ramp + (t - o.ramp));
+  }
+  const double A = o.half_width, B = o.half_height;
+  const double xs = A * std::cos(s), ys = 2.0 * B * std::cos(2.0 * s);        // d/ds
+  const double xss = -A * std::sin(s), yss = -4.0 * B * std::sin(2.0 * s);  // d2/ds2
+  KinematicPose p;
+  p.x = A * std::sin(s);
+  p.y = B * std::sin(2.0 * s);
+  // The tangent never vanishes (xs = 0 only where ys = -2B); heading
+  // continuous in s: atan2 with the branch cut moved off the path's turns.
+  p.theta = std::atan2(ys, xs);
+  if (xs < 0.0 && ys >= 0.0) p.theta -= 2.0 * M_PI;
+  const double speed_s = std::hypot(xs, ys);
+  p.v = speed_s * s_dot;
+  p.omega = (xs * yss - ys * xss) / (speed_s * speed_s) * s_dot;
+  return p;
+}
+
+ReferenceTrajectory GenerateFigureEight(const ControllerDesign& d, const FigureEightOptions& o) {
+  Validate(o);
+  const model::Params& p = d.params;
+  const model::CModel model(p, model::ModelOptions{/*coulomb_friction=*/true});
+  const double u_coulomb = p.R_M * p.d_C / (p.n_WM * p.k_M);  // (5.6)
+  ReferenceTrajectory r;
+  r.name = "figure_eight";
+  r.dt = o.dt;
+  const long rows = std::lround(o.duration / o.dt) + 1;
+  C::State x = C::State::Zero();
+  const KinematicPose p0 = FigureEightPose(o, 0.0);
+  x(C::kXB) = p0.x;
+  x(C::kYB) = p0.y;
+  x(C::kTheta) = p0.theta;
+  r.x.reserve(static_cast<size_t>(rows));
+  r.u.reserve(static_cast<size_t>(rows));
+  for (long k = 0; k < rows; ++k) {
+    const KinematicPose ref = FigureEightPose(o, static_cast<double>(k) * o.dt);
+    // Tracking law: the LQR (5.24) on the along-track error and on the
+    // heading error plus the lateral error over R, which is (5.13)-(5.15)
+    // for small errors at speed (Delta_Z Delta_d / R -> e_lat / R), with
+    // the friction compensation (5.6). c-d error order (d, theta, alpha,
+    // v_alpha, v_d, v_theta, i_R, i_L).
+    const double ex = ref.x - x(C::kXB), ey = ref.y - x(C::kYB), th = x(C::kTheta);
+    const double e_along = std::cos(th) * ex + std::sin(th) * ey;
+    const double e_lat = -std::sin(th) * ex + std::cos(th) * ey;
+    Eigen::Matrix<double, 8, 1> e;
+    e << e_along, Wrap(ref.theta - th) + e_lat / o.approach_radius, -x(C::kAlpha),
+        -x(C::kVAlpha), ref.v - x(C::kVD), ref.omega - x(C::kVTheta), -x(C::kIR), -x(C::kIL);
+    Eigen::Vector2d u = d.K * e;
+    u(0) += u_coulomb * std::tanh(p.d_0 * model::OmegaDeltaR(p, x(C::kVAlpha), x(C::kVD), x(C::kVTheta)));
+    u(1) += u_coulomb * std::tanh(p.d_0 * model::OmegaDeltaL(p, x(C::kVAlpha), x(C::kVD), x(C::kVTheta)));
+    u = u.cwiseMax(-p.u_battery).cwiseMin(p.u_battery);
+    r.x.push_back(x);
+    r.u.push_back(u);
+    x = model::RkStepModel(model::RkScheme::kRk4, model, x, u, o.dt, o.substeps);
+  }
+  return r;
+}
+
+void WriteReferenceCsv(const ReferenceTrajectory& r, const std::string& path) {
+  std::ofstream out(path);
+  if (!out) throw std::runtime_error(path + ": cannot write the trajectory file");
+  out << kMagic << "\n# name: " << r.name << "\n" << std::setprecision(17) << "# dt_s: " << r.dt
+      << "\n" << kColumns << "\n";
+  for (int k = 0; k < r.rows(); ++k) {
+    out << k << "," << k * r.dt;
+    for (int i = 0; i < C::kStates; ++i) out << "," << r.x[k](i);
+    out << "," << r.u[k](0) << "," << r.u[k](1) << "\n";
+  }
+  if (!out) throw std::runtime_error(path + ": writing the trajectory file failed");
+}
+
+ReferenceTrajectory ReadReferenceCsv(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw std::runtime_error(path + ": cannot open the trajectory file");
+  int n = 0;
+  auto fail = [&](const std::string& what) {
+    throw std::runtime_error(path + ":" + std::to_string(n) + ": " + what);
+  };
+  ReferenceTrajectory r;
+  bool have_dt = false, have_header = false;
+  std::string line;
+  while (std::getline(in, line)) {
+    ++n;
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    if (n == 1) {
+      if (line != kMagic) fail(std::string("not a trajectory file: the first line must be '") + kMagic + "'");
+      continue;
+    }
+    if (line.empty()) continue;
+    if (line[0] == '#') {
+      std::istringstream s(line.substr(1));
+      std::string key;
+      s >> key;
+      if (key == "name:") {
+        std::getline(s >> std::ws, r.name);
+      } else if (key == "dt_s:") {
+        if (!(s >> r.dt) || !(r.dt > 0.0 && r.dt <= 0.1)) fail("dt_s must be a number in (0, 0.1] s");
+        have_dt = true;
+      }
+      continue;  // other comments (repeat_k, ...) are not needed here
+    }
+    if (!have_header) {
+      if (line != kColumns) fail(std::string("expected the column header '") + kColumns + "'");
+      if (!have_dt) fail("the '# dt_s:' line must come before the column header");
+      have_header = true;
+      continue;
+    }
+    std::array<double, 13> v{};
+    std::istringstream s(line);
+    std::string cell;
+    int c = 0;
+    while (std::getline(s, cell, ',')) {
+      if (c >= 13) fail("more than the 13 columns of the header");
+      char* end = nullptr;
+      v[c] = std::strtod(cell.c_str(), &end);
+      if (cell.empty() || *end != '\0' || !std::isfinite(v[c]))
+        fail("column " + std::to_string(c + 1) + " ('" + cell + "') is not a finite number");
+      ++c;
+    }
+    if (c != 13) fail("expected 13 columns (" + std::string(kColumns) + "), found " + std::to_string(c));
+    if (v[0] != r.rows()) fail("k must count 0, 1, 2, ... (found " + cell + " at row " + std::to_string(r.rows()) + ")");
+    if (std::abs(v[1] - v[0] * r.dt) > 1e-6 * std::max(1.0, v[1]))
+      fail("t must be k * dt_s");
+    C::State x;
+    for (int i = 0; i < C::kStates; ++i) x(i) = v[2 + i];
+    r.x.push_back(x);
+    r.u.emplace_back(v[11], v[12]);
+  }
+  if (!have_header) fail("no column header '" + std::string(kColumns) + "' found");
+  if (r.rows() < 2) fail("a trajectory needs at least two rows");
+  return r;
+}
+
+TrajectoryCheck CheckTrajectory(const ReferenceTrajectory& r, const DoaLimits& sal,
+                                const DoaLimits& dal, const AllocationLimits& a) {
+  TrajectoryCheck c;
+  std::vector<double> u_R, u_L, alpha, i_R, i_L;
+  for (int k = 0; k < r.rows(); ++k) {
+    const C::State& x = r.x[k];
+    u_R.push_back(r.u[k](0));
+    u_L.push_back(r.u[k](1));
+    alpha.push_back(x(C::kAlpha));
+    i_R.push_back(x(C::kIR));
+    i_L.push_back(x(C::kIL));
+    c.max_u = std::max({c.max_u, std::abs(r.u[k](0)), std::abs(r.u[k](1))});
+    c.max_i = std::max({c.max_i, std::abs(x(C::kIR)), std::abs(x(C::kIL))});
+    c.max_alpha = std::max(c.max_alpha, std::abs(x(C::kAlpha)));
+    c.max_v_d = std::max(c.max_v_d, std::abs(x(C::kVD)));
+    c.max_v_theta = std::max(c.max_v_theta, std::abs(x(C::kVTheta)));
+  }
+  c.sal_u_C = a.u_battery - a.u_F_max - c.max_u;  // (5.48)
+  c.sal_e_i = a.i_lim - a.i_F_max - c.max_i;      // (5.49)
+  c.sal_e_alpha = a.alpha_lim - c.max_alpha;      // (5.50)
+  c.sal_ok = sal.u_C <= c.sal_u_C && sal.e_i <= c.sal_e_i && sal.e_alpha <= c.sal_e_alpha;
+  const std::vector<double> nu = AllocationShare(dal, u_R, u_L, alpha, i_R, i_L);
+  c.max_nu = *std::max_element(nu.begin(), nu.end());
+  c.required_beta = RequiredDecayRate(nu, &c.required_beta_step);
+  c.beta = dal.beta;
+  c.dal_ok = c.required_beta <= c.beta && c.required_beta < 1.0;
+  return c;
+}
+
+}  // namespace twip::controller

@@ -1,0 +1,237 @@
+#include "sim/control_experiment.h"
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <iomanip>
+#include <stdexcept>
+
+#include "controller/generated/runtime_params.h"
+#include "controller/runtime/control_law.h"
+#include "controller/runtime/friction_compensation.h"
+
+namespace twip::sim {
+namespace {
+
+namespace rt = controller::rt;
+namespace gen = controller::gen;
+using C = model::CModel;
+
+rt::PlanarPose Pose(const TrueState& s) {
+  return {static_cast<float>(s.x), static_cast<float>(s.y), static_cast<float>(s.theta)};
+}
+
+// u = sat(K e_C + u_F + u_ff) (Figure 5.1).
+void Apply(const float e_C[rt::kStates], const rt::WheelVoltages& u_F,
+           const rt::WheelVoltages& u_ff, ControlSample& smp) {
+  const rt::WheelVoltages u_C = rt::ControlLaw(gen::kK, e_C);
+  const rt::PlantInput p = rt::PlantInputSaturated(u_C, u_F, u_ff, gen::kUBattery);
+  smp.u = {p.u.u_R, p.u.u_L};
+  smp.saturated = p.saturated;
+}
+
+}  // namespace
+
+std::vector<ControlSample> RunSetpointExperiment(const SetpointExperimentOptions& o) {
+  Twin twin(o.scene);
+  twin.ResetUpright();
+  std::vector<ControlSample> log;
+  IdealLoopOptions lo;
+  lo.duration = o.duration;
+  lo.dt_control = gen::kDesignDt;
+  RunIdealLoop(
+      twin,
+      [&](const TrueState& s) {
+        ControlSample smp;
+        smp.state = s;
+        const bool moved = s.t >= o.command_time - 1e-9;
+        smp.x_des = moved ? o.shift_x : 0.0;
+        smp.y_des = moved ? o.shift_y : 0.0;
+        smp.theta_des = o.theta_desired;
+        const rt::PlanarPose desired{static_cast<float>(smp.x_des), static_cast<float>(smp.y_des),
+                                     static_cast<float>(smp.theta_des)};
+        smp.guidance = rt::Guidance(o.guidance, desired, Pose(s), static_cast<float>(s.v_d));
+        // Desired: at rest upright, so every other error is -x.
+        const float e[rt::kStates] = {smp.guidance.e_d, smp.guidance.e_theta,
+                                      static_cast<float>(-s.alpha), static_cast<float>(-s.v_alpha),
+                                      static_cast<float>(-s.v_d), static_cast<float>(-s.v_theta),
+                                      static_cast<float>(-s.i_R), static_cast<float>(-s.i_L)};
+        for (int i = 0; i < rt::kStates; ++i) smp.e[i] = e[i];
+        const float* e_C = e;
+        if (o.governor) {
+          smp.governed = true;
+          smp.governor = rt::GovernSetpoint(gen::kDoaSetpoint, e);
+          e_C = smp.governor.e_C;
+        } else {
+          for (int i = 0; i < rt::kStates; ++i) smp.governor.e_C[i] = e[i];
+        }
+        const rt::WheelVoltages u_F = rt::FrictionCompensation(
+            gen::kFriction, static_cast<float>(s.omega_delta_R), static_cast<float>(s.omega_delta_L));
+        Apply(e_C, u_F, {0.0f, 0.0f}, smp);
+        log.push_back(smp);
+        return smp.u;
+      },
+      lo);
+  return log;
+}
+
+std::vector<ControlSample> RunTrajectoryExperiment(const controller::ReferenceTrajectory& r,
+                                                   const TrajectoryExperimentOptions& o) {
+  if (std::abs(r.dt - gen::kDesignDt) > 1e-9)
+    throw std::invalid_argument("trajectory '" + r.name + "': dt " + std::to_string(r.dt) +
+                                " s, the controller runs at " + std::to_string(gen::kDesignDt) + " s");
+  const long steps = std::lround(o.duration / gen::kDesignDt);
+  if (steps > r.rows())
+    throw std::invalid_argument("trajectory '" + r.name + "' has " + std::to_string(r.rows()) +
+                                " rows, the run needs " + std::to_string(steps) +
+                                " (shorten the duration)");
+  Twin twin(o.scene);
+  twin.ResetUpright();
+  {
+    mjData* d = twin.data();
+    const TwipLayout& l = twin.layout();
+    d->qpos[l.x] = r.x[0](C::kXB);
+    d->qpos[l.y] = r.x[0](C::kYB);
+    d->qpos[l.theta] = r.x[0](C::kTheta);
+    mj_forward(twin.model(), d);
+  }
+  std::vector<ControlSample> log;
+  IdealLoopOptions lo;
+  lo.duration = o.duration;
+  lo.dt_control = gen::kDesignDt;
+  long k = 0;
+  RunIdealLoop(
+      twin,
+      [&](const TrueState& s) {
+        const C::State& xd = r.x[static_cast<size_t>(k)];
+        const Eigen::Vector2d& ud = r.u[static_cast<size_t>(k)];
+        ++k;
+        ControlSample smp;
+        smp.state = s;
+        smp.trajectory = true;
+        const bool shifted = s.t >= o.shift_time - 1e-9;
+        smp.x_des = xd(C::kXB) + (shifted ? o.shift_x : 0.0);
+        smp.y_des = xd(C::kYB) + (shifted ? o.shift_y : 0.0);
+        smp.theta_des = xd(C::kTheta);
+        const rt::PlanarPose desired{static_cast<float>(smp.x_des), static_cast<float>(smp.y_des),
+                                     static_cast<float>(smp.theta_des)};
+        smp.guidance = rt::Guidance(o.guidance, desired, Pose(s), static_cast<float>(s.v_d));
+        const float e[rt::kStates] = {
+            smp.guidance.e_d,
+            smp.guidance.e_theta,
+            static_cast<float>(xd(C::kAlpha) - s.alpha),
+            static_cast<float>(xd(C::kVAlpha) - s.v_alpha),
+            static_cast<float>(xd(C::kVD) - s.v_d),
+            static_cast<float>(xd(C::kVTheta) - s.v_theta),
+            static_cast<float>(xd(C::kIR) - s.i_R),
+            static_cast<float>(xd(C::kIL) - s.i_L)};
+        for (int i = 0; i < rt::kStates; ++i) smp.e[i] = e[i];
+        const rt::WheelVoltages u_ff{static_cast<float>(ud(0)), static_cast<float>(ud(1))};
+        const float* e_C = e;
+        if (o.governor) {
+          smp.governed = true;
+          smp.traj = rt::GovernTrajectory(gen::kDoaTrajectoryStatic, gen::kDoaTrajectoryDynamic, e,
+                                          u_ff, static_cast<float>(xd(C::kAlpha)),
+                                          static_cast<float>(xd(C::kIR)),
+                                          static_cast<float>(xd(C::kIL)));
+          smp.governor = smp.traj.selected;
+          e_C = smp.governor.e_C;
+        } else {
+          for (int i = 0; i < rt::kStates; ++i) smp.governor.e_C[i] = e[i];
+        }
+        // (5.72): the trajectory's input already holds the friction of the
+        // desired motion; compensate only the difference.
+        const float w_R_des = rt::OmegaDeltaR(gen::kRW, gen::kDW, static_cast<float>(xd(C::kVAlpha)),
+                                              static_cast<float>(xd(C::kVD)),
+                                              static_cast<float>(xd(C::kVTheta)));
+        const float w_L_des = rt::OmegaDeltaL(gen::kRW, gen::kDW, static_cast<float>(xd(C::kVAlpha)),
+                                              static_cast<float>(xd(C::kVD)),
+                                              static_cast<float>(xd(C::kVTheta)));
+        const rt::WheelVoltages u_F = rt::FrictionCompensationTrajectory(
+            gen::kFriction, static_cast<float>(s.omega_delta_R),
+            static_cast<float>(s.omega_delta_L), w_R_des, w_L_des);
+        Apply(e_C, u_F, u_ff, smp);
+        log.push_back(smp);
+        return smp.u;
+      },
+      lo);
+  return log;
+}
+
+ExperimentMetrics Summarize(const std::vector<ControlSample>& log, double event_time,
+                            double position_tol, double heading_tol) {
+  ExperimentMetrics m;
+  m.event_time = event_time;
+  const double dt = log.size() > 1 ? log[1].state.t - log[0].state.t : 0.0;
+  for (const ControlSample& smp : log) {
+    const TrueState& s = smp.state;
+    const rt::GovernorResult& g = smp.governor;
+    m.max_alpha = std::max(m.max_alpha, std::abs(s.alpha));
+    m.max_v_d = std::max(m.max_v_d, std::abs(s.v_d));
+    m.max_i = std::max({m.max_i, std::abs(s.i_R), std::abs(s.i_L)});
+    m.max_u = std::max({m.max_u, std::abs(smp.u.u_R), std::abs(smp.u.u_L)});
+    m.saturated_steps += smp.saturated ? 1 : 0;
+    if (smp.governed && g.active()) {
+      m.governor_active_time += dt;
+      m.max_V_T_active = std::max(m.max_V_T_active, static_cast<double>(g.V_T));
+    }
+    // Errors in the desired frame: along and across the desired heading.
+    const double ex = smp.x_des - s.x, ey = smp.y_des - s.y;
+    const double c = std::cos(smp.theta_des), sn = std::sin(smp.theta_des);
+    m.final_along = c * ex + sn * ey;
+    m.final_lateral = -sn * ex + c * ey;
+    m.final_heading = std::remainder(smp.theta_des - s.theta, 2.0 * M_PI);
+    if (s.t < event_time - 1e-9) continue;
+    if (smp.governed) {
+      const double ratio = g.eta_L > 0 ? g.V_T / g.eta_L : (g.V_T > 0 ? INFINITY : 0.0);
+      m.max_V_T_over_eta_L = std::max(m.max_V_T_over_eta_L, ratio);
+    }
+    m.max_e_C_d = std::max(m.max_e_C_d, std::abs(static_cast<double>(g.e_C[rt::kD])));
+    m.max_e_d = std::max(m.max_e_d, std::abs(static_cast<double>(smp.e[rt::kD])));
+    const bool quiet = !(smp.governed && g.active());
+    const bool heading_in = std::abs(m.final_heading) < heading_tol;
+    const bool in = quiet && heading_in && std::hypot(ex, ey) < position_tol;
+    const bool along_in = quiet && heading_in && std::abs(m.final_along) < position_tol;
+    if (in && m.settled_at < 0) m.settled_at = s.t;
+    if (!in) m.settled_at = -1;
+    if (along_in && m.settled_along_at < 0) m.settled_along_at = s.t;
+    if (!along_in) m.settled_along_at = -1;
+  }
+  return m;
+}
+
+void WriteControlCsv(const std::vector<ControlSample>& log, const std::string& path) {
+  std::ofstream out(path);
+  if (!out) throw std::runtime_error(path + ": cannot write");
+  out << "t,x,y,theta,d,alpha,v_alpha,v_d,v_theta,i_R,i_L,u_R,u_L,saturated,"
+         "x_des,y_des,theta_des,e_d,e_theta,regime,e_C_d,e_C_theta,d_T,theta_T,"
+         "governed,status,active,two_dof,V_D,V_T,eta_L,eta_S,"
+         "method,case,V_T_sal,eta_L_sal,eta_S_sal,status_sal,V_T_dal,eta_L_dal,eta_S_dal,status_dal\n";
+  out << std::setprecision(9);
+  for (const ControlSample& m : log) {
+    const TrueState& s = m.state;
+    const rt::GovernorResult& g = m.governor;
+    out << s.t << "," << s.x << "," << s.y << "," << s.theta << "," << s.d << "," << s.alpha << ","
+        << s.v_alpha << "," << s.v_d << "," << s.v_theta << "," << s.i_R << "," << s.i_L << ","
+        << m.u.u_R << "," << m.u.u_L << "," << m.saturated << "," << m.x_des << "," << m.y_des
+        << "," << m.theta_des << "," << m.e[rt::kD] << "," << m.e[rt::kTheta] << ","
+        << static_cast<int>(m.guidance.regime) << "," << g.e_C[rt::kD] << ","
+        << g.e_C[rt::kTheta] << "," << s.d + g.e_C[rt::kD] << ","  // (5.46)
+        << s.theta + g.e_C[rt::kTheta] << ","                       // (5.47)
+        << m.governed << "," << static_cast<int>(g.status) << "," << g.active() << ","
+        << g.two_dof << "," << g.V_D << "," << g.V_T << "," << g.eta_L << "," << g.eta_S << ",";
+    if (m.trajectory && m.governed) {
+      const rt::GovernorResult& a = m.traj.static_alloc;
+      const rt::GovernorResult& b = m.traj.dynamic_alloc;
+      out << static_cast<int>(m.traj.method) << "," << static_cast<int>(m.traj.which) << ","
+          << a.V_T << "," << a.eta_L << "," << a.eta_S << "," << static_cast<int>(a.status) << ","
+          << b.V_T << "," << b.eta_L << "," << b.eta_S << "," << static_cast<int>(b.status);
+    } else {
+      out << "-1,-1,,,,,,,,";
+    }
+    out << "\n";
+  }
+  if (!out) throw std::runtime_error(path + ": write failed");
+}
+
+}  // namespace twip::sim
