@@ -1,8 +1,12 @@
 // twip experiment: the controller experiments of thesis Sections 5.7.2
 // (setpoint) and 5.8.5 (trajectory) on the twin with ideal state feedback,
-// their figures of merit as JSON and, with --csv, every 5 ms sample for
+// their figures of merit as JSON and, with --out DIR, every 5 ms sample in
+// DIR/<name>.csv, the JSON in DIR/<name>.json and the plots of
 // scripts/plot_controller.py (Figures 5.5, 5.6, 5.8, 5.9).
 #include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
 #include <iostream>
 
 #include <nlohmann/json.hpp>
@@ -37,6 +41,31 @@ nlohmann::json MetricsJson(const sim::ExperimentMetrics& m) {
           {"max_e_d_m", m.max_e_d}};
 }
 
+// DIR/<name>.csv, DIR/<name>.json and the plots (matplotlib of the project's .venv).
+void WriteOutputs(const std::string& dir, const std::string& name,
+                  const std::vector<sim::ControlSample>& log, const nlohmann::json& j, bool plots) {
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  if (ec) throw CLI::ValidationError("--out", "cannot create '" + dir + "': " + ec.message());
+  const std::string csv = dir + "/" + name + ".csv";
+  sim::WriteControlCsv(log, csv);
+  std::ofstream(dir + "/" + name + ".json") << j.dump(2) << "\n";
+  std::cerr << "wrote " << csv << " and " << dir << "/" << name << ".json\n";
+  if (!plots) return;
+  const std::string python = std::string(TWIP_SOURCE_DIR) + "/.venv/bin/python";
+  const std::string script = std::string(TWIP_SOURCE_DIR) + "/scripts/plot_controller.py";
+  if (!std::filesystem::exists(python)) {
+    std::cerr << "twip experiment: plots skipped: " << python
+              << " is missing (scripts/bootstrap.sh installs it with matplotlib)\n";
+    return;
+  }
+  const std::string command = "'" + python + "' '" + script + "' '" + csv + "' 1>&2";
+  if (std::system(command.c_str()) != 0) {
+    std::cerr << "twip experiment: the plot script failed: " << command << "\n";
+    throw ExitStatus{1};
+  }
+}
+
 }  // namespace
 
 void AddExperimentCommand(CLI::App& app) {
@@ -44,7 +73,8 @@ void AddExperimentCommand(CLI::App& app) {
       "experiment", "Controller experiments on the twin with ideal state feedback (Sections 5.7.2, 5.8.5)");
   cmd->require_subcommand(1);
   auto scene = std::make_shared<std::string>(DefaultScene());
-  auto csv = std::make_shared<std::string>();
+  auto out = std::make_shared<std::string>();
+  auto no_plots = std::make_shared<bool>(false);
   auto no_governor = std::make_shared<bool>(false);
   auto final_approach = std::make_shared<double>(0.0);
   auto trajectory = std::make_shared<std::string>();
@@ -56,7 +86,10 @@ void AddExperimentCommand(CLI::App& app) {
                                  "trajectory shifted by 1.5 m in x and y at t = 1 s (Section 5.8.5)");
   for (CLI::App* c : {sp, tr}) {
     c->add_option("--scene", *scene, "MJCF scene")->check(CLI::ExistingFile);
-    c->add_option("--csv", *csv, "Write every 5 ms sample to this CSV");
+    c->add_option("--out", *out,
+                  "Write DIR/<name>.csv (every 5 ms sample), DIR/<name>.json and the plots "
+                  "DIR/<name>_states.png, DIR/<name>_governor.png");
+    c->add_flag("--no-plots", *no_plots, "With --out: no plots");
     c->add_flag("--no-governor", *no_governor, "Run without the command governor");
     c->add_option("--duration", *duration, "Simulated time [s] (default 10.5 / 8)")
         ->check(CLI::Range(0.1, 1000.0));
@@ -81,7 +114,6 @@ void AddExperimentCommand(CLI::App& app) {
     o.guidance.final_approach_radius = static_cast<float>(*final_approach);
     if (*duration > 0) o.duration = *duration;
     const auto log = sim::RunSetpointExperiment(o);
-    if (!csv->empty()) sim::WriteControlCsv(log, *csv);
     const auto m = sim::Summarize(log, o.command_time, 0.01, M_PI / 180.0);
     nlohmann::json j = {{"experiment", "setpoint"},
                         {"governor", o.governor},
@@ -89,6 +121,12 @@ void AddExperimentCommand(CLI::App& app) {
                         {"tolerances", {{"position_m", 0.01}, {"heading_deg", 1.0}}},
                         {"metrics", MetricsJson(m)}};
     std::cout << j.dump(2) << "\n";
+    if (!out->empty()) {
+      std::string name = "setpoint";
+      if (!o.governor) name += "_no_governor";
+      if (*final_approach > 0) name += "_final_approach";
+      WriteOutputs(*out, name, log, j, !*no_plots);
+    }
   });
   tr->callback([=] {
     const controller::ControllerDesign d = controller::DesignController();
@@ -106,7 +144,6 @@ void AddExperimentCommand(CLI::App& app) {
     o.shift_time = *shift_time;
     if (*duration > 0) o.duration = *duration;
     const auto log = sim::RunTrajectoryExperiment(r, o);
-    if (!csv->empty()) sim::WriteControlCsv(log, *csv);
     const auto m = sim::Summarize(log, o.shift_time, 0.02, 6.0 * M_PI / 180.0);
     const auto check = controller::CheckTrajectory(r, controller::TrajectoryStaticDoaLimits(),
                                                    controller::TrajectoryDynamicDoaLimits());
@@ -117,6 +154,7 @@ void AddExperimentCommand(CLI::App& app) {
                         {"metrics", MetricsJson(m)},
                         {"trajectory_check", TrajectoryCheckJson(check)}};
     std::cout << j.dump(2) << "\n";
+    if (!out->empty()) WriteOutputs(*out, o.governor ? "trajectory" : "trajectory_no_governor", log, j, !*no_plots);
   });
 }
 

@@ -113,6 +113,8 @@ std::vector<ControlSample> RunTrajectoryExperiment(const controller::ReferenceTr
         smp.x_des = xd(C::kXB) + (shifted ? o.shift_x : 0.0);
         smp.y_des = xd(C::kYB) + (shifted ? o.shift_y : 0.0);
         smp.theta_des = xd(C::kTheta);
+        smp.alpha_des = xd(C::kAlpha);
+        smp.v_d_des = xd(C::kVD);
         const rt::PlanarPose desired{static_cast<float>(smp.x_des), static_cast<float>(smp.y_des),
                                      static_cast<float>(smp.theta_des)};
         smp.guidance = rt::Guidance(o.guidance, desired, Pose(s), static_cast<float>(s.v_d));
@@ -204,7 +206,7 @@ void WriteControlCsv(const std::vector<ControlSample>& log, const std::string& p
   std::ofstream out(path);
   if (!out) throw std::runtime_error(path + ": cannot write");
   out << "t,x,y,theta,d,alpha,v_alpha,v_d,v_theta,i_R,i_L,u_R,u_L,saturated,"
-         "x_des,y_des,theta_des,e_d,e_theta,regime,e_C_d,e_C_theta,d_T,theta_T,"
+         "x_des,y_des,theta_des,alpha_des,v_d_des,e_d,e_theta,regime,e_C_d,e_C_theta,d_T,theta_T,"
          "governed,status,active,two_dof,V_D,V_T,eta_L,eta_S,"
          "method,case,V_T_sal,eta_L_sal,eta_S_sal,status_sal,V_T_dal,eta_L_dal,eta_S_dal,status_dal\n";
   out << std::setprecision(9);
@@ -214,7 +216,7 @@ void WriteControlCsv(const std::vector<ControlSample>& log, const std::string& p
     out << s.t << "," << s.x << "," << s.y << "," << s.theta << "," << s.d << "," << s.alpha << ","
         << s.v_alpha << "," << s.v_d << "," << s.v_theta << "," << s.i_R << "," << s.i_L << ","
         << m.u.u_R << "," << m.u.u_L << "," << m.saturated << "," << m.x_des << "," << m.y_des
-        << "," << m.theta_des << "," << m.e[rt::kD] << "," << m.e[rt::kTheta] << ","
+        << "," << m.theta_des << "," << m.alpha_des << "," << m.v_d_des << "," << m.e[rt::kD] << "," << m.e[rt::kTheta] << ","
         << static_cast<int>(m.guidance.regime) << "," << g.e_C[rt::kD] << ","
         << g.e_C[rt::kTheta] << "," << s.d + g.e_C[rt::kD] << ","  // (5.46)
         << s.theta + g.e_C[rt::kTheta] << ","                       // (5.47)

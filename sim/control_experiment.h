@@ -22,6 +22,7 @@ struct ControlSample {
   Voltages u;                       // applied (saturated) terminal voltages
   bool saturated = false;
   double x_des = 0, y_des = 0, theta_des = 0;  // desired pose (with the shift)
+  double alpha_des = 0, v_d_des = 0;           // desired tilt and forward speed
   float e[8] = {};                  // (5.8), c-d order
   controller::rt::GuidanceResult guidance;
   // The governor whose e_T is used (setpoint: the only one; trajectory: the
