@@ -65,23 +65,32 @@ GovernorResult GovernSetpoint(const DoaSet& s, const float e[kStates], float eta
     // convex parabola, so exactly one root lies in [0, 1): the larger one.
     const float a = Lyapunov(s, e_R);
     const float b = 2.0f * Quadratic(s.P, e_R, diff);
-    const float c0 = V_R - r.eta_S;
+    const float c0 = V_R - r.eta_S;  // <= 0
     float c = 0.0f;
     if (a > 0.0f) {
       const float disc = b * b - 4.0f * a * c0;
-      c = (-b + std::sqrt(disc > 0.0f ? disc : 0.0f)) / (2.0f * a);
+      const float root = std::sqrt(disc > 0.0f ? disc : 0.0f);
+      // The larger root without cancellation: (-b + root) / (2a), written as
+      // -2 c0 / (b + root) when b > 0.
+      c = b > 0.0f ? (b + root > 0.0f ? -2.0f * c0 / (b + root) : 0.0f) : (-b + root) / (2.0f * a);
     }
     if (!(c >= 0.0f)) c = 0.0f;  // round-off at V_R = eta_S (and NaN)
     if (c >= 1.0f) c = 0.0f;     // cannot happen for V_D > eta_S; keep the safe side
     r.c = c;
     r.status = GovernorStatus::kTemporary;
-    for (int i = 0; i < kStates; ++i) r.e_T[i] = (1.0f - c) * e_R[i];  // (5.43)
+    for (int i = 0; i < kStates; ++i) {
+      r.e_T[i] = (1.0f - c) * e_R[i];  // (5.43)
+      // e - e_T = (e - e_R) + c e_R: no cancellation when |e| >> |e_C|.
+      r.e_C[i] = diff[i] + c * e_R[i];  // (5.34)
+    }
   } else {
     r.c = 0.0f;
     r.status = V_R <= eta_L ? GovernorStatus::kReferenceOnly : GovernorStatus::kOutsideDoa;
-    for (int i = 0; i < kStates; ++i) r.e_T[i] = e_R[i];
+    for (int i = 0; i < kStates; ++i) {
+      r.e_T[i] = e_R[i];
+      r.e_C[i] = diff[i];  // (5.34)
+    }
   }
-  Difference(e, r.e_T, r.e_C);  // (5.34)
   r.V_T = Lyapunov(s, r.e_C);
   return r;
 }

@@ -159,6 +159,75 @@ TEST(GuidanceTest, RegimeSwitchAtR) {
   EXPECT_NEAR(r.e_d, 0.0999f, kFloatTol);  // both give Delta_d straight ahead: continuous
 }
 
+// --- final approach for setpoints (GuidanceParams::final_approach_radius) ---
+
+GuidanceResult F(PlanarPose desired, PlanarPose est, float v_d) {
+  GuidanceParams p;
+  p.final_approach_radius = 0.005f;
+  return Guidance(p, desired, est, v_d);
+}
+
+TEST(GuidanceFinalApproachTest, DrivesStraightAtThePointInsideR) {
+  // Target (0.05, 0.03) from the origin, heading 0: Delta_theta = 0.5404195,
+  // e_d = cos(0.5404195) 0.0583095 = 0.05, e_theta = 0.5404195, whatever
+  // v_d is (no |v_d| / v_lim scaling).
+  for (float v_d : {0.0f, 0.3f, -0.3f}) {
+    const GuidanceResult r = F({0.05f, 0.03f, 0.3f}, {0.0f, 0.0f, 0.0f}, v_d);
+    EXPECT_EQ(r.regime, GuidanceRegime::kApproach);
+    EXPECT_NEAR(r.e_d, 0.05f, kHandTol);
+    EXPECT_NEAR(r.e_theta, 0.5404195f, kHandTol);
+  }
+  // Target behind-left (-0.05, 0.03): reverse onto it, turning the back
+  // towards it: psi = 2.6011732 folds to psi - pi = -0.5404195, e_d = -0.05.
+  GuidanceResult r = F({-0.05f, 0.03f, 0.0f}, {0.0f, 0.0f, 0.0f}, 0.0f);
+  EXPECT_NEAR(r.e_d, -0.05f, kHandTol);
+  EXPECT_NEAR(r.e_theta, -0.5404195f, kHandTol);
+  // Exactly beside the robot (psi = pi/2 folds to -pi/2): no distance to
+  // drive along the axis until it has turned.
+  r = F({0.0f, 0.05f, 0.0f}, {0.0f, 0.0f, 0.0f}, 0.0f);
+  EXPECT_NEAR(r.e_d, 0.0f, 1e-8f);
+  EXPECT_NEAR(std::fabs(r.e_theta), 0.5f * kPi, kFloatTol);
+  // Outside R nothing changes: the far regime of the thesis.
+  r = F({1.5f, 1.5f, 0.0f}, {0.0f, 0.0f, 0.0f}, 0.0f);
+  EXPECT_EQ(r.regime, GuidanceRegime::kFar);
+  EXPECT_NEAR(r.e_d, 2.1213203f, kHandTol);
+  // Continuous at R for a target straight ahead.
+  r = F({0.0999f, 0.0f, 0.7f}, {0.0f, 0.0f, 0.0f}, 0.0f);
+  EXPECT_NEAR(r.e_d, 0.0999f, kFloatTol);
+  EXPECT_NEAR(r.e_theta, 0.0f, kFloatTol);
+}
+
+TEST(GuidanceFinalApproachTest, TurnsInPlaceInsideTheFinalRadius) {
+  // 3 mm ahead of a robot heading 1 rad, desired heading 0: turn by -1 rad;
+  // e_d is the error's projection on the robot's axis, cos(-1) 0.003.
+  GuidanceResult r = F({0.003f, 0.0f, 0.0f}, {0.0f, 0.0f, 1.0f}, 0.0f);
+  EXPECT_EQ(r.regime, GuidanceRegime::kAlign);
+  EXPECT_NEAR(r.e_theta, -1.0f, kFloatTol);
+  EXPECT_NEAR(r.e_d, 0.003f * 0.5403023f, kHandTol);
+  // Across +-pi: desired 3.1, robot -3.1 (and ten revolutions further).
+  r = F({0.0f, 0.0f, 3.1f}, {0.001f, 0.0f, -3.1f}, 0.0f);
+  EXPECT_NEAR(r.e_theta, 6.2f - 2.0f * kPi, kFloatTol);
+  r = F({0.0f, 0.0f, 3.1f}, {0.001f, 0.0f, -3.1f - 20.0f * kPi}, 0.0f);
+  EXPECT_NEAR(r.e_theta, 6.2f - 2.0f * kPi, kUnwrappedTol);
+  // Exactly at the target.
+  r = F({1.0f, 2.0f, 0.5f}, {1.0f, 2.0f, 0.2f}, 0.0f);
+  EXPECT_EQ(r.regime, GuidanceRegime::kAlign);
+  EXPECT_EQ(r.e_d, 0.0f);
+  EXPECT_NEAR(r.e_theta, 0.3f, kFloatTol);
+}
+
+TEST(GuidanceTest, ThesisNearRegimeAtRestBesideTheTargetIsAnEquilibrium) {
+  // docs/decisions.md: at v_d = 0 with the desired heading reached, (5.13)
+  // and (5.15) give e_d = 0 and e_theta = 0 anywhere on the line through the
+  // target across the desired heading: the lateral offset stays.
+  for (float lateral : {0.01f, 0.04f, -0.09f}) {
+    const GuidanceResult r = G({1.5f, 1.5f, 0.0f}, {1.5f, 1.5f - lateral, 0.0f}, 0.0f);
+    EXPECT_EQ(r.regime, GuidanceRegime::kNear);
+    EXPECT_NEAR(r.e_d, 0.0f, 1e-8f);
+    EXPECT_EQ(r.e_theta, 0.0f);
+  }
+}
+
 TEST(ControlLawTest, ComposeErrorSplitsTheCurrents) {
   const float e_Fw[5] = {1.0f, 2.0f, 3.0f, 4.0f, 1.0f};  // d, alpha, v_d, v_alpha, i_Fw
   const float e_He[3] = {5.0f, 6.0f, 0.5f};              // theta, v_theta, i_He
@@ -266,6 +335,52 @@ TEST(CommandGovernorTest, FallbacksWhenNoTemporaryEquilibriumExists) {
   }
   EXPECT_TRUE(saw_reference_only);
   EXPECT_TRUE(saw_outside);
+}
+
+TEST(CommandGovernorTest, ZeroErrorAndErrorsFarOutsideTheDoa) {
+  const DoaSet& s = gen::kDoaSetpoint;
+  float e[kStates];
+  Zero(e);
+  GovernorResult r = GovernSetpoint(s, e);
+  EXPECT_EQ(r.status, GovernorStatus::kInactive);
+  EXPECT_EQ(r.V_D, 0.0f);
+  for (int i = 0; i < kStates; ++i) EXPECT_EQ(r.e_C[i], 0.0f);
+  // 1 km away: still cut to the safe level, with d alone.
+  e[kD] = 1000.0f;
+  r = GovernSetpoint(s, e);
+  EXPECT_EQ(r.status, GovernorStatus::kTemporary);
+  EXPECT_NEAR(r.V_T, r.eta_S, kVRelTol * r.eta_S);
+  EXPECT_NEAR(r.e_C[kD], std::sqrt(r.eta_S / s.P[kD][kD]), 1e-3f);
+  // Far away, turned around and falling (tilt 1 rad, 10 rad/s): no e_T, the
+  // fallback e_R, every output finite.
+  e[kTheta] = 3.0f;
+  e[kAlpha] = 1.0f;
+  e[kVAlpha] = 10.0f;
+  r = GovernSetpoint(s, e);
+  EXPECT_EQ(r.status, GovernorStatus::kOutsideDoa);
+  EXPECT_TRUE(r.two_dof);
+  EXPECT_EQ(r.c, 0.0f);
+  for (int i = 0; i < kStates; ++i) EXPECT_TRUE(std::isfinite(r.e_C[i])) << i;
+  EXPECT_TRUE(std::isfinite(r.V_T));
+  EXPECT_LE(r.V_T, r.V_D);
+}
+
+TEST(CommandGovernorTest, NothingLeftForTheController) {
+  // eta_L = 0 (the trajectory takes a whole limit): only e = 0 is inside.
+  const DoaSet& s = gen::kDoaTrajectoryDynamic;
+  float e[kStates];
+  Zero(e);
+  EXPECT_EQ(GovernSetpoint(s, e, 0.0f).status, GovernorStatus::kInactive);
+  e[kD] = 0.01f;
+  const GovernorResult r = GovernSetpoint(s, e, 0.0f);
+  EXPECT_NE(r.status, GovernorStatus::kInactive);
+  EXPECT_EQ(r.eta_S, 0.0f);
+  // The trajectory governor then takes the static allocation.
+  const TrajectoryGovernorResult t = GovernTrajectory(
+      gen::kDoaTrajectoryStatic, s, e, {s.u_C, 0.0f}, 0.0f, 0.0f, 0.0f);
+  EXPECT_EQ(t.dynamic_alloc.eta_L, 0.0f);
+  EXPECT_EQ(t.method, Allocation::kStatic);
+  EXPECT_EQ(t.selected.status, GovernorStatus::kInactive);
 }
 
 TEST(CommandGovernorTest, DynamicLimitingLevel) {
