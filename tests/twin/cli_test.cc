@@ -109,3 +109,21 @@ TEST(TwipCli, ValidatePrintsTheTableAndPasses) {
 }
 
 }  // namespace
+
+// `twip design --check-trajectory`: (5.71) and the static limits of a
+// trajectory file; `twip experiment trajectory --write-trajectory` writes one.
+TEST(TwipCli, CheckTrajectoryReadsAFileAndNamesBadLines) {
+  const std::string traj = TempPath("eight.csv");
+  Result r = RunTwip("experiment trajectory --duration 0.5 --write-trajectory " + traj);
+  ASSERT_EQ(r.status, 0) << r.output;
+  r = RunTwip("design --check-trajectory " + traj);
+  EXPECT_EQ(r.status, 0) << r.output;
+  EXPECT_NE(r.output.find("\"required_beta\""), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("\"beta_sufficient\": true"), std::string::npos) << r.output;
+  const std::string bad = TempPath("bad_traj.csv");
+  std::ofstream(bad) << "# twip trajectory 1\n# dt_s: 0.005\n"
+                        "k,t,x_B,y_B,theta,alpha,v_alpha,v_d,v_theta,i_R,i_L,u_R,u_L\n0,0,0\n";
+  r = RunTwip("design --check-trajectory " + bad);
+  EXPECT_NE(r.status, 0);
+  EXPECT_NE(r.output.find(bad + ":4: expected 13 columns"), std::string::npos) << r.output;
+}
