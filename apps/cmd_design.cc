@@ -93,6 +93,7 @@ void AddDesignCommand(CLI::App& app) {
                   "allocation needs; 'figure-eight' checks the analytic reference. Exit 1 if "
                   "either does not fit.");
   cmd->callback([=] {
+    (void)json;  // keeps the flag's storage alive as long as the callback (CLI11 writes into it)
     const controller::ControllerDesign d = controller::DesignController();
     if (!check->empty()) {
       controller::ReferenceTrajectory r;
