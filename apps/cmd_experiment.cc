@@ -143,7 +143,12 @@ void AddExperimentCommand(CLI::App& app) {
     o.governor = !*no_governor;
     o.shift_time = *shift_time;
     if (*duration > 0) o.duration = *duration;
-    const auto log = sim::RunTrajectoryExperiment(r, o);
+    std::vector<sim::ControlSample> log;
+    try {
+      log = sim::RunTrajectoryExperiment(r, o);
+    } catch (const std::invalid_argument& e) {
+      throw CLI::ValidationError("--trajectory", e.what());
+    }
     const auto m = sim::Summarize(log, o.shift_time, 0.02, 6.0 * M_PI / 180.0);
     const auto check = controller::CheckTrajectory(r, controller::TrajectoryStaticDoaLimits(),
                                                    controller::TrajectoryDynamicDoaLimits());

@@ -85,6 +85,17 @@ std::vector<ControlSample> RunTrajectoryExperiment(const controller::ReferenceTr
     throw std::invalid_argument("trajectory '" + r.name + "' has " + std::to_string(r.rows()) +
                                 " rows, the run needs " + std::to_string(steps) +
                                 " (shorten the duration)");
+  {
+    // The twin starts at rest; a trajectory that starts moving would start
+    // with a velocity error the experiment does not intend.
+    const C::State& x0 = r.x[0];
+    const double moving = std::max({std::abs(x0(C::kAlpha)), std::abs(x0(C::kVAlpha)),
+                                    std::abs(x0(C::kVD)), std::abs(x0(C::kVTheta))});
+    if (moving > 1e-6)
+      throw std::invalid_argument("trajectory '" + r.name + "': row 0 is not at rest upright "
+                                  "(alpha, v_alpha, v_d, v_theta up to " + std::to_string(moving) +
+                                  "); the twin starts at rest: start the file at a rest point");
+  }
   Twin twin(o.scene);
   twin.ResetUpright();
   {

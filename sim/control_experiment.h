@@ -53,8 +53,8 @@ struct TrajectoryExperimentOptions {
   controller::rt::GuidanceParams guidance{};
 };
 // The twin starts at rest at the trajectory's first pose. Throws
-// std::invalid_argument if the trajectory is shorter than the run or its
-// dt is not the controller's 5 ms.
+// std::invalid_argument if the trajectory is shorter than the run, its dt
+// is not the controller's 5 ms, or its first row is not at rest upright.
 std::vector<ControlSample> RunTrajectoryExperiment(const controller::ReferenceTrajectory& r,
                                                    const TrajectoryExperimentOptions& o);
 

@@ -8,6 +8,8 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <stdexcept>
+#include <string>
 
 #include <Eigen/Dense>
 
@@ -233,6 +235,28 @@ TEST(TwinLoopTest, TrajectoryExperimentCatchesUpInsideTheDoa) {
   EXPECT_EQ(m.saturated_steps, 0);
   EXPECT_LT(m.max_alpha, gen::kDoaTrajectoryDynamic.e_alpha);
   EXPECT_GT(dynamic, 0);
+}
+
+TEST(TwinLoopTest, TrajectoryExperimentRejectsWhatItCannotRun) {
+  const controller::ControllerDesign d = controller::DesignController();
+  controller::FigureEightOptions fo;
+  fo.duration = 8.0;
+  controller::ReferenceTrajectory r = controller::GenerateFigureEight(d, fo);
+  sim::TrajectoryExperimentOptions o;
+  o.scene = Scene();
+  o.duration = 9.0;  // longer than the trajectory
+  EXPECT_THROW(sim::RunTrajectoryExperiment(r, o), std::invalid_argument);
+  o.duration = 1.0;
+  r.x.erase(r.x.begin(), r.x.begin() + 600);  // starts at 3 s, moving
+  r.u.erase(r.u.begin(), r.u.begin() + 600);
+  try {
+    sim::RunTrajectoryExperiment(r, o);
+    ADD_FAILURE() << "a moving start was accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("not at rest"), std::string::npos) << e.what();
+  }
+  r.dt = 0.01;
+  EXPECT_THROW(sim::RunTrajectoryExperiment(r, o), std::invalid_argument);
 }
 
 }  // namespace
