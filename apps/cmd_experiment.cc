@@ -94,6 +94,11 @@ void AddExperimentCommand(CLI::App& app) {
     c->add_option("--duration", *duration, "Simulated time [s] (default 10.5 / 8)")
         ->check(CLI::Range(0.1, 1000.0));
   }
+  auto target = std::make_shared<std::vector<double>>(std::vector<double>{1.5, 1.5, 0.0});
+  sp->add_option("--target", *target,
+                 "Setpoint x,y [m] and heading [deg] commanded at t = 3.5 s (default 1.5,1.5,0)")
+      ->expected(3)
+      ->delimiter(',');
   sp->add_option("--final-approach", *final_approach,
                  "Final-approach radius r_F [m] of the guidance (0: the thesis's (5.13)-(5.15); "
                  "docs/decisions.md)")
@@ -112,12 +117,16 @@ void AddExperimentCommand(CLI::App& app) {
     o.scene = *scene;
     o.governor = !*no_governor;
     o.guidance.final_approach_radius = static_cast<float>(*final_approach);
+    o.shift_x = (*target)[0];
+    o.shift_y = (*target)[1];
+    o.theta_desired = (*target)[2] * M_PI / 180.0;
     if (*duration > 0) o.duration = *duration;
     const auto log = sim::RunSetpointExperiment(o);
     const auto m = sim::Summarize(log, o.command_time, 0.01, M_PI / 180.0);
     nlohmann::json j = {{"experiment", "setpoint"},
                         {"governor", o.governor},
                         {"final_approach_radius_m", *final_approach},
+                        {"target", {{"x_m", o.shift_x}, {"y_m", o.shift_y}, {"theta_deg", (*target)[2]}}},
                         {"tolerances", {{"position_m", 0.01}, {"heading_deg", 1.0}}},
                         {"metrics", MetricsJson(m)}};
     std::cout << j.dump(2) << "\n";

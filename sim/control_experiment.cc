@@ -47,7 +47,7 @@ std::vector<ControlSample> RunSetpointExperiment(const SetpointExperimentOptions
         const bool moved = s.t >= o.command_time - 1e-9;
         smp.x_des = moved ? o.shift_x : 0.0;
         smp.y_des = moved ? o.shift_y : 0.0;
-        smp.theta_des = o.theta_desired;
+        smp.theta_des = moved ? o.theta_desired : 0.0;
         const rt::PlanarPose desired{static_cast<float>(smp.x_des), static_cast<float>(smp.y_des),
                                      static_cast<float>(smp.theta_des)};
         smp.guidance = rt::Guidance(o.guidance, desired, Pose(s), static_cast<float>(s.v_d));

@@ -37,7 +37,7 @@ struct SetpointExperimentOptions {
   std::string scene;                 // MJCF path
   double command_time = 3.5;         // [s] Section 5.7.2
   double shift_x = 1.5, shift_y = 1.5;  // [m]
-  double theta_desired = 0.0;        // [rad]
+  double theta_desired = 0.0;        // [rad] commanded with the shift (0 before)
   double duration = 10.5;            // [s]
   bool governor = true;
   controller::rt::GuidanceParams guidance{};

@@ -146,6 +146,30 @@ TEST(TwinLoopTest, SetpointExperimentWithFinalApproachMeetsTheAcceptance) {
   EXPECT_LT(std::hypot(m.final_along, m.final_lateral), kFinalApproachRadius);
 }
 
+// The final approach from other directions: behind-left, straight beside
+// (a pure lateral error), straight behind, and with a 90 deg heading change.
+TEST(TwinLoopTest, FinalApproachSettlesFromEveryDirection) {
+  struct Case {
+    double x, y, theta_deg;
+  };
+  for (const Case c : {Case{-1.0, 0.5, 0.0}, Case{0.0, 0.3, 0.0}, Case{-0.5, 0.0, 0.0},
+                       Case{0.5, 0.0, 90.0}}) {
+    sim::SetpointExperimentOptions o = Setpoint(true, kFinalApproachRadius);
+    o.shift_x = c.x;
+    o.shift_y = c.y;
+    o.theta_desired = c.theta_deg * M_PI / 180.0;
+    const auto m = sim::Summarize(sim::RunSetpointExperiment(o), o.command_time,
+                                  kPositionTolerance, kHeadingTolerance);
+    SCOPED_TRACE("target " + std::to_string(c.x) + ", " + std::to_string(c.y) + ", " +
+                 std::to_string(c.theta_deg) + " deg");
+    ASSERT_GE(m.settled_at, o.command_time);
+    EXPECT_LE(m.settled_at - o.command_time, kArriveWithin);
+    EXPECT_LT(std::hypot(m.final_along, m.final_lateral), kFinalApproachRadius);
+    EXPECT_LT(m.max_alpha, M_PI / 6);
+    EXPECT_EQ(m.saturated_steps, 0);
+  }
+}
+
 TEST(TwinLoopTest, SetpointExperimentWithoutGovernorFailsOrViolatesLimits) {
   const sim::SetpointExperimentOptions o = Setpoint(false, 0.0f);
   const auto m = sim::Summarize(sim::RunSetpointExperiment(o), o.command_time,
