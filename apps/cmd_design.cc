@@ -103,8 +103,15 @@ void AddDesignCommand(CLI::App& app) {
       } catch (const std::runtime_error& e) {
         throw CLI::ValidationError("--check-trajectory", e.what());
       }
-      const controller::TrajectoryCheck c = controller::CheckTrajectory(
-          r, controller::TrajectoryStaticDoaLimits(), controller::TrajectoryDynamicDoaLimits());
+      controller::TrajectoryCheck c;
+      try {
+        controller::AllocationLimits a;
+        a.dt = d.inputs.dt;
+        c = controller::CheckTrajectory(r, controller::TrajectoryStaticDoaLimits(),
+                                        controller::TrajectoryDynamicDoaLimits(), a);
+      } catch (const std::invalid_argument& e) {
+        throw CLI::ValidationError("--check-trajectory", e.what());
+      }
       nlohmann::json out = {{"trajectory", r.name.empty() ? *check : r.name},
                             {"rows", r.rows()},
                             {"dt", r.dt},

@@ -159,8 +159,10 @@ void AddExperimentCommand(CLI::App& app) {
       throw CLI::ValidationError("--trajectory", e.what());
     }
     const auto m = sim::Summarize(log, o.shift_time, 0.02, 6.0 * M_PI / 180.0);
+    controller::AllocationLimits a;
+    a.dt = d.inputs.dt;
     const auto check = controller::CheckTrajectory(r, controller::TrajectoryStaticDoaLimits(),
-                                                   controller::TrajectoryDynamicDoaLimits());
+                                                   controller::TrajectoryDynamicDoaLimits(), a);
     nlohmann::json j = {{"experiment", "trajectory"},
                         {"trajectory", r.name},
                         {"governor", o.governor},

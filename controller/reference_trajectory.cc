@@ -164,7 +164,11 @@ ReferenceTrajectory ReadReferenceCsv(const std::string& path) {
       ++c;
     }
     if (c != 13) fail("expected 13 columns (" + std::string(kColumns) + "), found " + std::to_string(c));
-    if (v[0] != r.rows()) fail("k must count 0, 1, 2, ... (found " + cell + " at row " + std::to_string(r.rows()) + ")");
+    if (v[0] != r.rows()) {
+      std::ostringstream what;
+      what << "k must count 0, 1, 2, ... (found " << v[0] << " where " << r.rows() << " belongs)";
+      fail(what.str());
+    }
     if (std::abs(v[1] - v[0] * r.dt) > 1e-6 * std::max(1.0, v[1]))
       fail("t must be k * dt_s");
     C::State x;
@@ -179,6 +183,11 @@ ReferenceTrajectory ReadReferenceCsv(const std::string& path) {
 
 TrajectoryCheck CheckTrajectory(const ReferenceTrajectory& r, const DoaLimits& sal,
                                 const DoaLimits& dal, const AllocationLimits& a) {
+  if (r.rows() < 1) throw std::invalid_argument("trajectory '" + r.name + "' has no rows");
+  if (std::abs(r.dt - a.dt) > 1e-9)
+    throw std::invalid_argument("trajectory '" + r.name + "': dt_s = " + std::to_string(r.dt) +
+                                " s, but (5.71) is per controller step of " +
+                                std::to_string(a.dt) + " s: resample the trajectory to it");
   TrajectoryCheck c;
   std::vector<double> u_R, u_L, alpha, i_R, i_L;
   for (int k = 0; k < r.rows(); ++k) {

@@ -86,8 +86,11 @@ struct TrajectoryCheck {
 struct AllocationLimits {
   double u_battery = 7.4, u_F_max = 0.26;
   double i_lim = 3.0, i_F_max = 0.18;
+  double dt = 0.005;  // [s] the controller step: beta is a decay per step (5.26)
   double alpha_lim = 0.39;  // [rad] the tilt limit of Table 5.4 (0.34 + 0.05 of (5.50))
 };
+// Throws std::invalid_argument if r.dt is not a.dt (nu[k+1] - nu[k] of
+// (5.71) is a change per controller step) or r has no rows.
 TrajectoryCheck CheckTrajectory(const ReferenceTrajectory& r, const DoaLimits& sal,
                                 const DoaLimits& dal,
                                 const AllocationLimits& a = AllocationLimits{});

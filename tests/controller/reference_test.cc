@@ -131,6 +131,10 @@ TEST(FigureEightTest, RequiredDecayRateAgreesWithTheLimitingLevels) {
   EXPECT_NEAR(c.required_beta, RequiredBetaFromLevels(r), 2e-3 * c.required_beta);
   EXPECT_GT(c.required_beta, c.beta);
   EXPECT_FALSE(c.dal_ok);
+  // Another sample time would change what a step is: refused.
+  r.dt = 0.01;
+  EXPECT_THROW(CheckTrajectory(r, TrajectoryStaticDoaLimits(), TrajectoryDynamicDoaLimits()),
+               std::invalid_argument);
 }
 
 TEST(ReferenceCsvTest, RoundTripAndClearErrors) {
