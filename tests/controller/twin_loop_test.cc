@@ -10,6 +10,7 @@
 #include <cstdio>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include <Eigen/Dense>
 
@@ -37,6 +38,39 @@ std::string Scene() { return std::string(TWIP_MJCF_DIR) + "/scene.xml"; }
 constexpr double kStep = 0.3;              // [m] Fig. 3.12
 constexpr double kSettleTime = 3.0;        // [s] after the step
 constexpr double kSettleTolerance = 0.01;  // [m]
+
+// Summarize on a hand-made log: errors in the desired frame, "settled"
+// must hold to the end, and V / eta_L of the used governor.
+TEST(TwinLoopTest, SummarizeReadsErrorsInTheDesiredFrame) {
+  std::vector<sim::ControlSample> log(6);
+  for (size_t k = 0; k < log.size(); ++k) {
+    sim::ControlSample& s = log[k];
+    s.state.t = 0.005 * static_cast<double>(k);
+    s.x_des = 1.0;
+    s.y_des = 2.0;
+    s.theta_des = M_PI / 2;  // desired heading +y: along = y error, lateral = -x error
+    s.state.theta = M_PI / 2;
+    s.governed = true;
+    s.governor.eta_L = 0.5f;
+    s.governor.V_T = 0.1f;
+  }
+  // k = 0..1 far; k = 2 in; k = 3 out again (2 cm along); k = 4, 5 in.
+  const double along[6] = {0.5, 0.5, 0.001, 0.02, 0.002, 0.003};
+  for (size_t k = 0; k < log.size(); ++k) {
+    log[k].state.x = 1.0 - 0.004;  // 4 mm to the right of the desired heading
+    log[k].state.y = 2.0 - along[k];
+  }
+  log[1].governor.status = rt::GovernorStatus::kTemporary;
+  log[1].governor.V_T = 0.4f;
+  const sim::ExperimentMetrics m = sim::Summarize(log, 0.0, 0.01, M_PI / 180);
+  EXPECT_NEAR(m.final_along, 0.003, 1e-12);
+  EXPECT_NEAR(m.final_lateral, -0.004, 1e-12);
+  EXPECT_DOUBLE_EQ(m.settled_at, 0.020);
+  EXPECT_DOUBLE_EQ(m.settled_along_at, 0.020);
+  EXPECT_NEAR(m.max_V_T_over_eta_L, 0.8, 1e-6);
+  EXPECT_NEAR(m.governor_active_time, 0.005, 1e-12);
+  EXPECT_NEAR(m.max_V_T_active, 0.4, 1e-6);
+}
 
 TEST(TwinLoopTest, StepOf30cmShowsNonMinimumPhaseReverseMotion) {
   sim::Twin twin(Scene());

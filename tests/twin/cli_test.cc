@@ -127,3 +127,31 @@ TEST(TwipCli, CheckTrajectoryReadsAFileAndNamesBadLines) {
   EXPECT_NE(r.status, 0);
   EXPECT_NE(r.output.find(bad + ":4: expected 13 columns"), std::string::npos) << r.output;
 }
+
+// `twip experiment ... --out DIR`: samples, figures of merit and the plots
+// like Figs. 5.5/5.6 and 5.8/5.9.
+TEST(TwipCli, ExperimentWritesSamplesMetricsAndPlots) {
+  const std::string dir = TempPath("experiment");
+  for (const std::string& args : {std::string("setpoint --duration 4"),
+                                  std::string("trajectory --duration 2")}) {
+    const Result r = RunTwip("experiment " + args + " --out " + dir);
+    ASSERT_EQ(r.status, 0) << r.output;
+    const std::string name = args.substr(0, args.find(' '));
+    std::ifstream json(dir + "/" + name + ".json");
+    EXPECT_TRUE(json.good()) << name;
+    std::ifstream csv(dir + "/" + name + ".csv");
+    std::string header;
+    std::getline(csv, header);
+    EXPECT_EQ(header.rfind("t,x,y,theta,d,", 0), 0u) << header;
+    EXPECT_NE(header.find("V_T_dal,eta_L_dal,eta_S_dal,status_dal"), std::string::npos) << header;
+    for (const char* plot : {"_states", "_governor"}) {
+      std::ifstream png(dir + "/" + name + plot + ".png", std::ios::binary);
+      char sig[8] = {};
+      png.read(sig, 8);
+      EXPECT_EQ(std::string(sig + 1, 3), "PNG") << name << plot;
+    }
+  }
+  const Result bad = RunTwip("experiment setpoint --target 1,2");
+  EXPECT_NE(bad.status, 0);
+  EXPECT_NE(bad.output.find("--target"), std::string::npos) << bad.output;
+}
