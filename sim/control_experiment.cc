@@ -9,6 +9,7 @@
 #include "controller/generated/runtime_params.h"
 #include "controller/runtime/control_law.h"
 #include "controller/runtime/friction_compensation.h"
+#include "controller/runtime/tracking.h"
 
 namespace twip::sim {
 namespace {
@@ -17,8 +18,18 @@ namespace rt = controller::rt;
 namespace gen = controller::gen;
 using C = model::CModel;
 
-rt::PlanarPose Pose(const TrueState& s) {
-  return {static_cast<float>(s.x), static_cast<float>(s.y), static_cast<float>(s.theta)};
+rt::CState Estimated(const TrueState& s) {
+  rt::CState c;
+  c.x = static_cast<float>(s.x);
+  c.y = static_cast<float>(s.y);
+  c.theta = static_cast<float>(s.theta);
+  c.alpha = static_cast<float>(s.alpha);
+  c.v_alpha = static_cast<float>(s.v_alpha);
+  c.v_d = static_cast<float>(s.v_d);
+  c.v_theta = static_cast<float>(s.v_theta);
+  c.i_R = static_cast<float>(s.i_R);
+  c.i_L = static_cast<float>(s.i_L);
+  return c;
 }
 
 // u = sat(K e_C + u_F + u_ff) (Figure 5.1).
@@ -48,14 +59,12 @@ std::vector<ControlSample> RunSetpointExperiment(const SetpointExperimentOptions
         smp.x_des = moved ? o.shift_x : 0.0;
         smp.y_des = moved ? o.shift_y : 0.0;
         smp.theta_des = moved ? o.theta_desired : 0.0;
-        const rt::PlanarPose desired{static_cast<float>(smp.x_des), static_cast<float>(smp.y_des),
-                                     static_cast<float>(smp.theta_des)};
-        smp.guidance = rt::Guidance(o.guidance, desired, Pose(s), static_cast<float>(s.v_d));
-        // Desired: at rest upright, so every other error is -x.
-        const float e[rt::kStates] = {smp.guidance.e_d, smp.guidance.e_theta,
-                                      static_cast<float>(-s.alpha), static_cast<float>(-s.v_alpha),
-                                      static_cast<float>(-s.v_d), static_cast<float>(-s.v_theta),
-                                      static_cast<float>(-s.i_R), static_cast<float>(-s.i_L)};
+        rt::CState desired;  // at rest upright
+        desired.x = static_cast<float>(smp.x_des);
+        desired.y = static_cast<float>(smp.y_des);
+        desired.theta = static_cast<float>(smp.theta_des);
+        float e[rt::kStates];
+        smp.guidance = rt::TrackingError(o.guidance, desired, Estimated(s), e);
         for (int i = 0; i < rt::kStates; ++i) smp.e[i] = e[i];
         const float* e_C = e;
         if (o.governor) {
@@ -126,18 +135,18 @@ std::vector<ControlSample> RunTrajectoryExperiment(const controller::ReferenceTr
         smp.theta_des = xd(C::kTheta);
         smp.alpha_des = xd(C::kAlpha);
         smp.v_d_des = xd(C::kVD);
-        const rt::PlanarPose desired{static_cast<float>(smp.x_des), static_cast<float>(smp.y_des),
-                                     static_cast<float>(smp.theta_des)};
-        smp.guidance = rt::Guidance(o.guidance, desired, Pose(s), static_cast<float>(s.v_d));
-        const float e[rt::kStates] = {
-            smp.guidance.e_d,
-            smp.guidance.e_theta,
-            static_cast<float>(xd(C::kAlpha) - s.alpha),
-            static_cast<float>(xd(C::kVAlpha) - s.v_alpha),
-            static_cast<float>(xd(C::kVD) - s.v_d),
-            static_cast<float>(xd(C::kVTheta) - s.v_theta),
-            static_cast<float>(xd(C::kIR) - s.i_R),
-            static_cast<float>(xd(C::kIL) - s.i_L)};
+        rt::CState desired;
+        desired.x = static_cast<float>(smp.x_des);
+        desired.y = static_cast<float>(smp.y_des);
+        desired.theta = static_cast<float>(smp.theta_des);
+        desired.alpha = static_cast<float>(xd(C::kAlpha));
+        desired.v_alpha = static_cast<float>(xd(C::kVAlpha));
+        desired.v_d = static_cast<float>(xd(C::kVD));
+        desired.v_theta = static_cast<float>(xd(C::kVTheta));
+        desired.i_R = static_cast<float>(xd(C::kIR));
+        desired.i_L = static_cast<float>(xd(C::kIL));
+        float e[rt::kStates];
+        smp.guidance = rt::TrackingError(o.guidance, desired, Estimated(s), e);
         for (int i = 0; i < rt::kStates; ++i) smp.e[i] = e[i];
         const rt::WheelVoltages u_ff{static_cast<float>(ud(0)), static_cast<float>(ud(1))};
         const float* e_C = e;

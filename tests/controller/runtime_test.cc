@@ -11,6 +11,7 @@
 #include "controller/runtime/control_law.h"
 #include "controller/runtime/friction_compensation.h"
 #include "controller/runtime/guidance.h"
+#include "controller/runtime/tracking.h"
 
 namespace twip::controller::rt {
 namespace {
@@ -226,6 +227,41 @@ TEST(GuidanceTest, ThesisNearRegimeAtRestBesideTheTargetIsAnEquilibrium) {
     EXPECT_NEAR(r.e_d, 0.0f, 1e-8f);
     EXPECT_EQ(r.e_theta, 0.0f);
   }
+}
+
+TEST(TrackingErrorTest, GuidanceForThePlaneDifferencesForTheRest) {
+  CState desired, est;
+  desired.x = 1.5f;
+  desired.y = 1.5f;
+  desired.alpha = 0.02f;
+  desired.v_alpha = 0.1f;
+  desired.v_d = 0.4f;
+  desired.v_theta = -0.3f;
+  desired.i_R = 0.25f;
+  desired.i_L = 0.2f;
+  est.alpha = -0.01f;
+  est.v_alpha = 0.3f;
+  est.v_d = 0.1f;
+  est.v_theta = 0.2f;
+  est.i_R = 0.5f;
+  est.i_L = -0.1f;
+  float e[kStates];
+  const GuidanceResult g = TrackingError(GuidanceParams{}, desired, est, e);
+  // The far regime from the origin: (5.9), (5.11) with the estimated v_d.
+  EXPECT_EQ(g.regime, GuidanceRegime::kFar);
+  EXPECT_NEAR(e[kD], 2.1213203f, kHandTol);
+  EXPECT_NEAR(e[kTheta], 0.7853982f, kHandTol);
+  const float rest[6] = {0.03f, -0.2f, 0.3f, -0.5f, -0.25f, 0.3f};
+  for (int i = 0; i < 6; ++i) EXPECT_NEAR(e[kAlpha + i], rest[i], kFloatTol) << i;
+  // Near regime: the guidance sees the estimated v_d (5.14), (5.15).
+  desired = CState{};
+  est = CState{};
+  est.x = -0.05f;
+  est.y = 0.03f;
+  est.v_d = 0.05f;
+  TrackingError(GuidanceParams{}, desired, est, e);
+  EXPECT_NEAR(e[kTheta], -0.5404195f * 0.583095f * 0.5f, kHandTol);
+  EXPECT_NEAR(e[kVD], -0.05f, kFloatTol);
 }
 
 TEST(ControlLawTest, ComposeErrorSplitsTheCurrents) {
