@@ -22,6 +22,7 @@ void AddBenchCommand(CLI::App& app);  // twip bench
 void AddSensorsCommand(CLI::App& app);  // twip sensors (cmd_sensors.cc)
 void AddDelaysCommand(CLI::App& app);   // twip delays (cmd_sensors.cc)
 void AddRunCommand(CLI::App& app);      // twip run (cmd_run.cc)
+void AddRolloutCommand(CLI::App& app);  // twip rollout, twip rollout merge (cmd_rollout.cc)
 void AddDesignCommand(CLI::App& app);   // twip design (cmd_design.cc)
 void AddRenderCommand(CLI::App& app);  // twip render, twip render-bench (cmd_render.cc)
 

@@ -3,7 +3,8 @@
 #   - Debian packages (apt-get), only those that are missing;
 #   - the pinned MuJoCo C SDK from the official `mujoco` PyPI wheel, into the
 #     project-local virtual environment .venv/ (headers + libmujoco.so);
-#   - matplotlib (pinned) in the same .venv/, for the plots in scripts/.
+#   - matplotlib (pinned) in the same .venv/, for the plots in scripts/;
+#   - pyarrow (pinned) in the same .venv/, for the Parquet tables of `twip rollout`.
 # Re-running it when everything is present prints a line per part and changes nothing.
 set -euo pipefail
 here=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
@@ -56,3 +57,5 @@ pin() {
 pin mujoco "$MUJOCO_VERSION"
 # matplotlib for the plots in scripts/ (plot_validation.py, plot_delays.py).
 pin matplotlib "$MATPLOTLIB_VERSION"
+# pyarrow for the Parquet summary of `twip rollout` (scripts/rollout_parquet.py, docs/rollout.md).
+pin pyarrow "$PYARROW_VERSION"

@@ -13,3 +13,5 @@ target_sources(twip_sim PRIVATE ideal_loop.cc)
 # Issue 7: the firmware's host HAL and the closed-loop run (`twip run`).
 target_sources(twip_sim PRIVATE firmware_hal.cc run.cc)
 target_link_libraries(twip_sim PUBLIC twip_firmware)
+# Issue 10: batch rollouts over randomized robots (`twip rollout`, docs/rollout.md).
+target_sources(twip_sim PRIVATE rollout.cc)

@@ -1,11 +1,13 @@
 #include "sim/load.h"
 
 #include <array>
+#include <cctype>
 #include <filesystem>
 #include <fstream>
 #include <map>
 #include <sstream>
 #include <mutex>
+#include <set>
 
 #include "plugins/register.h"
 
@@ -84,7 +86,74 @@ Loaded LoadMjcfString(const std::string& xml, const std::string& label) {
       label);
 }
 
-Loaded LoadMjcfVariant(const std::string& path, const std::vector<MjcfEdit>& edits) {
+namespace {
+
+// `main` and the files it includes (<include file="..."/>), recursively.
+std::set<std::string> IncludedFiles(const std::map<std::string, std::string>& files,
+                                    const std::string& main) {
+  std::set<std::string> out;
+  std::vector<std::string> todo{main};
+  const std::string tag = "<include file=\"";
+  while (!todo.empty()) {
+    const std::string name = todo.back();
+    todo.pop_back();
+    auto it = files.find(name);
+    if (it == files.end() || !out.insert(name).second) continue;
+    for (size_t p = it->second.find(tag); p != std::string::npos; p = it->second.find(tag, p + 1)) {
+      const size_t v = p + tag.size();
+      const size_t q = it->second.find('"', v);
+      if (q != std::string::npos) todo.push_back(it->second.substr(v, q - v));
+    }
+  }
+  return out;
+}
+
+// Sets a.attribute in the start tag a.element that follows a.anchor (see load.h),
+// looking in `main` and the files it includes.
+void SetAttribute(std::map<std::string, std::string>& files, const std::string& dir,
+                  const std::string& main, const MjcfAttribute& a) {
+  const std::string& anchor = a.anchor.empty() ? a.element : a.anchor;
+  std::string* text = nullptr;
+  std::string file;
+  size_t at = std::string::npos;
+  int found = 0;
+  const std::set<std::string> used = IncludedFiles(files, main);
+  for (auto& [name, t] : files) {
+    if (!used.count(name)) continue;
+    for (size_t p = t.find(anchor); p != std::string::npos; p = t.find(anchor, p + 1)) {
+      ++found;
+      text = &t;
+      file = name;
+      at = p;
+    }
+  }
+  if (found != 1) {
+    throw LoadError(dir + "/" + main + ": the text '" + anchor + "' must occur exactly once in it " +
+                    "and the files it includes, to set attribute '" + a.attribute + "' (found " +
+                    std::to_string(found) + ")");
+  }
+  const size_t start = text->find(a.element, at);
+  const size_t end = start == std::string::npos ? start : text->find('>', start);
+  if (end == std::string::npos) {
+    throw LoadError(dir + "/" + file + ": no element '" + a.element + "' after '" + anchor + "'");
+  }
+  const std::string key = a.attribute + "=\"";
+  for (size_t p = text->find(key, start); p != std::string::npos && p < end; p = text->find(key, p + 1)) {
+    if (!std::isspace(static_cast<unsigned char>((*text)[p - 1]))) continue;
+    const size_t v = p + key.size();
+    const size_t q = text->find('"', v);
+    if (q == std::string::npos || q > end) break;
+    text->replace(v, q - v, a.value);
+    return;
+  }
+  const size_t close = (*text)[end - 1] == '/' ? end - 1 : end;
+  text->insert(close, " " + a.attribute + "=\"" + a.value + "\"");
+}
+
+}  // namespace
+
+Loaded LoadMjcfVariant(const std::string& path, const std::vector<MjcfEdit>& edits,
+                       const std::vector<MjcfAttribute>& attributes) {
   namespace fs = std::filesystem;
   const fs::path main(path);
   const fs::path dir = main.parent_path();
@@ -110,6 +179,7 @@ Loaded LoadMjcfVariant(const std::string& path, const std::vector<MjcfEdit>& edi
     }
     it->second.replace(at, e.from.size(), e.to);
   }
+  for (const MjcfAttribute& a : attributes) SetAttribute(files, dir.string(), main.filename().string(), a);
   mjVFS vfs;
   mj_defaultVFS(&vfs);
   for (const auto& [name, text] : files) {

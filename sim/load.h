@@ -35,6 +35,16 @@ struct MjcfEdit {
   std::string file;  // file name inside the folder of `path`, e.g. "twip.xml"
   std::string from, to;
 };
-Loaded LoadMjcfVariant(const std::string& path, const std::vector<MjcfEdit>& edits);
+// An attribute set on one element: the start tag that begins with `element`
+// (e.g. `<config key="resistance"` or `<inertial`), the first one at or after
+// the one occurrence of `anchor` (e.g. `name="motor_R"`) in the files of the
+// folder; `anchor` empty: `element` itself must occur exactly once. The
+// attribute's value is replaced, or the attribute is added. Throws LoadError
+// naming the file and the text when the anchor or element is not found once.
+struct MjcfAttribute {
+  std::string anchor, element, attribute, value;
+};
+Loaded LoadMjcfVariant(const std::string& path, const std::vector<MjcfEdit>& edits,
+                       const std::vector<MjcfAttribute>& attributes = {});
 
 }  // namespace twip::sim

@@ -56,6 +56,12 @@ RunScenario ParseRunScenario(const std::string& text, const std::string& path,
     throw ScenarioError(path + ": not valid JSON: " + e.what());
   }
   if (!top.is_object()) throw ScenarioError(path + ": the file must be a JSON object");
+  for (const char* k : {"randomize", "success"}) {
+    if (top.contains(k)) {
+      Fail(path, k, "is read by `twip rollout` (batches of randomized robots, docs/rollout.md); "
+                    "`twip run` runs the nominal robot: remove it, or run `twip rollout --count 1`");
+    }
+  }
   if (top.contains("input")) {
     Fail(path, "input", "is for the open-loop `twip sensors`; `twip run` is closed loop (use "
                         "mode, setpoints and commands)");
@@ -198,20 +204,13 @@ RunSummary RunClosedLoop(const RunScenario& rs, const std::string& dir) {
   namespace fs = std::filesystem;
   const Scenario& sc = rs.base;
   const auto wall0 = std::chrono::steady_clock::now();
-  Twin twin(sc.model);
+  Twin twin = rs.mjcf_attributes.empty()
+                  ? Twin(sc.model)
+                  : Twin(LoadMjcfVariant(sc.model, {}, rs.mjcf_attributes), sc.model + " (perturbed)");
   mjModel* m = twin.model();
   mjData* d = twin.data();
   const TwipLayout& L = twin.layout();
-  if (!sc.keyframe.empty()) {
-    const int key = mj_name2id(m, mjOBJ_KEY, sc.keyframe.c_str());
-    if (key < 0) {
-      throw ScenarioError(sc.file + ": field 'start.keyframe' names '" + sc.keyframe +
-                          "', which " + sc.model + " does not define");
-    }
-    mj_resetDataKeyframe(m, d, key);
-  } else {
-    twin.ResetUpright(sc.alpha0);
-  }
+  ResetToStart(sc, twin);
   plugins::ReseedSensors(m, d, sc.sensor_seed);
   mj_forward(m, d);
 
@@ -401,6 +400,8 @@ RunSummary RunClosedLoop(const RunScenario& rs, const std::string& dir) {
                    {"link", sc.link.seed}}},
         {"robot_clock", {{"period_s", sc.clock.nominal_period}, {"ppm", sc.clock.ppm}}},
         {"start_alpha_deg", sc.alpha0 * deg},
+        {"start_v_alpha_deg_s", sc.v_alpha0 * deg},
+        {"start_theta_deg", sc.theta0 * deg},
         {"ticks", sum.ticks},
         {"fell", sum.fell},
         {"firmware_fall", sum.firmware_fall},
@@ -426,6 +427,10 @@ RunSummary RunClosedLoop(const RunScenario& rs, const std::string& dir) {
         {"wall_time_s", sum.wall_time},
         {"real_time_factor", sum.real_time_factor},
     };
+    for (const MjcfAttribute& a : rs.mjcf_attributes) {
+      j["model_perturbation"].push_back({{"anchor", a.anchor}, {"element", a.element},
+                                         {"attribute", a.attribute}, {"value", a.value}});
+    }
     Open(fs::path(dir) / "summary.json") << j.dump(2) << "\n";
   }
   return sum;

@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "firmware/firmware.h"
+#include "sim/load.h"
 #include "sim/scenario.h"
 
 namespace twip::sim {
@@ -41,6 +42,10 @@ struct RunScenario {
   std::vector<Push> pushes;
   double settle_time = 5.0;  // [s] metrics of holding start here
   firmware::FirmwareParams params;  // with the scenario's "firmware" overrides
+  // The robot's model is base.model with these attributes set (a perturbed
+  // robot of `twip rollout`, sim/rollout.h); the firmware's parameters stay
+  // nominal: the robot's program does not know how its robot differs.
+  std::vector<MjcfAttribute> mjcf_attributes;
 };
 
 // Reads `path`: the fields of sim/scenario.h plus mode, setpoints, commands,

@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 
 #include "plugins/seeded_random.h"
+#include "sim/twin.h"
 
 namespace twip::sim {
 namespace {
@@ -102,6 +103,25 @@ uint64_t Derived(uint64_t seed, const char* what) {
 
 }  // namespace
 
+void ResetToStart(const Scenario& sc, Twin& twin) {
+  mjModel* m = twin.model();
+  mjData* d = twin.data();
+  if (!sc.keyframe.empty()) {
+    const int key = mj_name2id(m, mjOBJ_KEY, sc.keyframe.c_str());
+    if (key < 0) {
+      throw ScenarioError(sc.file + ": field 'start.keyframe' names '" + sc.keyframe +
+                          "', which " + sc.model + " does not define");
+    }
+    mj_resetDataKeyframe(m, d, key);
+    return;
+  }
+  twin.ResetUpright(sc.alpha0);
+  const TwipLayout& L = twin.layout();
+  d->qpos[L.theta] = sc.theta0;
+  d->qvel[L.alpha] = sc.v_alpha0;
+  mj_forward(m, d);
+}
+
 VoltageSegment Scenario::VoltagesAt(double t) const {
   VoltageSegment v;
   for (const auto& s : voltages) {
@@ -145,8 +165,12 @@ Scenario ParseScenario(const std::string& text, const std::string& path,
     Fields start(top.At("start"), path, "start");
     s.keyframe = start.Text("keyframe", "");
     s.alpha0 = start.Number("alpha_deg", 0, -90, 90, "deg") * M_PI / 180.0;
-    if (!s.keyframe.empty() && start.Has("alpha_deg")) {
-      start.FailField("alpha_deg", "cannot be combined with 'start.keyframe'");
+    s.v_alpha0 = start.Number("v_alpha_deg_s", 0, -1000, 1000, "deg/s") * M_PI / 180.0;
+    s.theta0 = start.Number("theta_deg", 0, -36000, 36000, "deg") * M_PI / 180.0;
+    for (const char* k : {"alpha_deg", "v_alpha_deg_s", "theta_deg"}) {
+      if (!s.keyframe.empty() && start.Has(k)) {
+        start.FailField(k, "cannot be combined with 'start.keyframe'");
+      }
     }
     start.RejectUnknown();
   }

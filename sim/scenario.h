@@ -17,6 +17,8 @@
 
 namespace twip::sim {
 
+class Twin;
+
 class ScenarioError : public std::runtime_error {
  public:
   using std::runtime_error::runtime_error;
@@ -35,6 +37,8 @@ struct Scenario {
   uint64_t seed = 1;         // master seed
   std::string keyframe;      // start from this MJCF keyframe, or
   double alpha0 = 0;         // [rad] initial tilt (upright scene)
+  double v_alpha0 = 0;       // [rad/s] initial tilt rate (upright scene)
+  double theta0 = 0;         // [rad] initial heading (upright scene)
   std::vector<VoltageSegment> voltages;  // sorted by t, first at t = 0
   uint64_t sensor_seed = 1;  // for plugins::ReseedSensors
   RobotClock clock;
@@ -44,6 +48,11 @@ struct Scenario {
   // The voltages in force at time t.
   VoltageSegment VoltagesAt(double t) const;
 };
+
+// Puts the twin in the scenario's start state: its keyframe, or upright at
+// alpha0 with tilt rate v_alpha0 and heading theta0 (the wheels turning with
+// the body), at rest otherwise. Throws ScenarioError if the keyframe is missing.
+void ResetToStart(const Scenario& sc, Twin& twin);
 
 // Reads and checks `path`. Relative "model" paths resolve against the
 // scenario's directory, then `mjcf_dir`; absent, the model is `default_model`.

@@ -61,14 +61,7 @@ SensorRunSummary RunSensorScenario(const Scenario& sc, const std::string& dir) {
   mjModel* m = twin.model();
   mjData* d = twin.data();
   const TwipLayout& L = twin.layout();
-  if (!sc.keyframe.empty()) {
-    const int key = mj_name2id(m, mjOBJ_KEY, sc.keyframe.c_str());
-    if (key < 0) throw ScenarioError(sc.file + ": field 'start.keyframe' names '" + sc.keyframe +
-                                     "', which " + sc.model + " does not define");
-    mj_resetDataKeyframe(m, d, key);
-  } else {
-    twin.ResetUpright(sc.alpha0);
-  }
+  ResetToStart(sc, twin);
   plugins::ReseedSensors(m, d, sc.sensor_seed);
   const int acc = RequireSensor(m, "accelerometer", sc.model);
   const int gyro = RequireSensor(m, "gyro", sc.model);

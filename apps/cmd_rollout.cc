@@ -1,0 +1,194 @@
+// twip rollout: batches of closed-loop runs over randomized robots (issue 10,
+// sim/rollout.h, docs/rollout.md); twip rollout merge: shards into one batch.
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <iomanip>
+#include <iostream>
+#include <memory>
+#include <set>
+#include <sstream>
+
+#include <CLI/CLI.hpp>
+
+#include "apps/commands.h"
+#include "sim/rollout.h"
+
+namespace twip::apps {
+namespace {
+
+std::string Clock(double s) {
+  if (!std::isfinite(s) || s < 0) return "--:--";
+  const long t = std::lround(s);
+  char b[32];
+  if (t >= 3600) std::snprintf(b, sizeof(b), "%ld:%02ld:%02ld", t / 3600, t / 60 % 60, t % 60);
+  else std::snprintf(b, sizeof(b), "%ld:%02ld", t / 60, t % 60);
+  return b;
+}
+
+// The progress bar on stderr: runs done, rate, simulated seconds per wall
+// second and the time remaining, from the runs this invocation has finished.
+class ProgressBar {
+ public:
+  ProgressBar() : tty_(isatty(STDERR_FILENO) != 0) {}
+  void Update(const sim::BatchProgress& p) {
+    const uint64_t ran = p.done - p.resumed;
+    const double rate = p.elapsed > 0 ? double(ran) / p.elapsed : 0;
+    const double eta = rate > 0 ? double(p.total - p.done) / rate : -1;
+    const int width = 30;
+    const int fill = p.total ? static_cast<int>(width * double(p.done) / double(p.total)) : width;
+    std::ostringstream s;
+    s << "[" << std::string(fill, '#') << std::string(width - fill, '.') << "] " << p.done << "/" << p.total
+      << " runs, " << std::setprecision(3) << rate << " runs/s, " << (p.elapsed > 0 ? p.sim_time / p.elapsed : 0)
+      << " sim-s/s, " << Clock(p.elapsed) << " elapsed, " << Clock(eta) << " left";
+    // A terminal gets one line redrawn; a log file a line per 5 % of the batch.
+    if (tty_) {
+      std::cerr << "\r" << s.str() << "   " << std::flush;
+    } else if (p.done == p.total || p.done * 20 / std::max<uint64_t>(p.total, 1) != last_ * 20 / std::max<uint64_t>(p.total, 1)) {
+      std::cerr << s.str() << "\n";
+    }
+    last_ = p.done;
+  }
+  void Finish() {
+    if (tty_) std::cerr << "\n";
+  }
+
+ private:
+  bool tty_;
+  uint64_t last_ = 0;
+};
+
+// "0,5,17" or "0-9,20".
+std::set<uint64_t> ParseList(const std::string& text) {
+  std::set<uint64_t> out;
+  std::stringstream s(text);
+  std::string item;
+  while (std::getline(s, item, ',')) {
+    if (item.empty()) continue;
+    const size_t dash = item.find('-');
+    try {
+      size_t used = 0;
+      if (dash == std::string::npos) {
+        const uint64_t v = std::stoull(item, &used);
+        if (used != item.size()) throw std::invalid_argument(item);
+        out.insert(v);
+      } else {
+        const uint64_t a = std::stoull(item.substr(0, dash)), b = std::stoull(item.substr(dash + 1));
+        if (b < a) throw std::invalid_argument(item);
+        for (uint64_t i = a; i <= b; ++i) out.insert(i);
+      }
+    } catch (const std::exception&) {
+      throw CLI::ValidationError("--keep-logs", "'" + item + "' is not a run index or a range a-b");
+    }
+  }
+  return out;
+}
+
+// summary.parquet from summary.csv and rollout.json, through pyarrow in the
+// project's .venv (scripts/rollout_parquet.py). Returns false with a message
+// if it cannot: the CSV and JSONL are complete either way.
+void WriteParquet(const std::string& dir) {
+  const std::string py = std::string(TWIP_SOURCE_DIR) + "/.venv/bin/python";
+  const std::string script = std::string(TWIP_SOURCE_DIR) + "/scripts/rollout_parquet.py";
+  auto quote = [](const std::string& s) {
+    std::string q = "'";
+    for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
+    return q + "'";
+  };
+  const int rc = std::filesystem::exists(py)
+                     ? std::system((quote(py) + " " + quote(script) + " " + quote(dir)).c_str())
+                     : -1;
+  if (rc != 0) {
+    std::cerr << "twip rollout: warning: " << dir << "/summary.parquet not written (needs pyarrow in "
+              << TWIP_SOURCE_DIR << "/.venv: scripts/bootstrap.sh); summary.csv is complete, convert it "
+              << "later with .venv/bin/python scripts/rollout_parquet.py " << dir << "\n";
+  }
+}
+
+void Report(const std::string& what, const sim::BatchResult& r, const std::string& dir) {
+  size_t ok = 0;
+  for (const sim::ResultRow& row : r.rows) ok += row.cells[2] != 0;
+  std::cerr << what << ": " << r.rows.size() << " runs (" << r.resumed << " resumed, " << r.ran << " run now), "
+            << ok << " successful";
+  if (r.ran > 0 && r.wall_time > 0) {
+    std::cerr << "; " << r.sim_time << " s simulated in " << r.wall_time << " s wall: "
+              << r.sim_time / r.wall_time << " sim-s/s";
+  }
+  std::cerr << " -> " << dir << "\n";
+}
+
+}  // namespace
+
+void AddRolloutCommand(CLI::App& app) {
+  auto* cmd = app.add_subcommand(
+      "rollout", "Batch of closed-loop runs over randomized robots (Monte Carlo), resumable, shardable");
+  cmd->require_subcommand(0, 1);
+  auto scenario = std::make_shared<std::string>();
+  auto out = std::make_shared<std::string>();
+  auto count = std::make_shared<uint64_t>(0);
+  auto threads = std::make_shared<int>(0);
+  auto shard = std::make_shared<std::string>("0/1");
+  auto keep = std::make_shared<std::string>();
+  cmd->add_option("--scenario", *scenario, "Scenario file (JSON; \"randomize\" and \"success\": docs/scenarios.md)");
+  cmd->add_option("--count", *count, "Number of runs N of the whole batch (run i has its own seed)");
+  cmd->add_option("--threads", *threads, "Worker threads (default: all cores)")->check(CLI::Range(0, 1024));
+  cmd->add_option("--shard", *shard, "I/N: this process runs the runs i with i % N == I (cluster array jobs)");
+  cmd->add_option("--keep-logs", *keep, "Runs whose full logs to keep, e.g. 0,5,10-12 (DIR/logs/run_NNNNNN)");
+  cmd->add_option("--out", *out, "Output directory (resumes the batch found there)");
+
+  auto* merge = cmd->add_subcommand("merge", "Combine shard directories of one batch into one");
+  auto dirs = std::make_shared<std::vector<std::string>>();
+  auto merge_out = std::make_shared<std::string>();
+  merge->add_option("dirs", *dirs, "Shard directories")->required()->check(CLI::ExistingDirectory);
+  merge->add_option("--out", *merge_out, "Output directory (new)")->required();
+  merge->callback([=] {
+    const sim::BatchResult r = sim::MergeBatches(*dirs, *merge_out);
+    WriteParquet(*merge_out);
+    Report("twip rollout merge", r, *merge_out);
+  });
+
+  cmd->callback([=] {
+    if (merge->parsed()) return;
+    if (scenario->empty() || out->empty() || *count == 0) {
+      throw CLI::ValidationError("twip rollout", "needs --scenario FILE, --count N (> 0) and --out DIR "
+                                                 "(or: twip rollout merge DIR... --out DIR)");
+    }
+    sim::BatchOptions o;
+    o.count = *count;
+    o.threads = *threads;
+    o.out_dir = *out;
+    o.keep_logs = ParseList(*keep);
+    {
+      const size_t slash = shard->find('/');
+      try {
+        size_t a = 0, b = 0;
+        if (slash == std::string::npos) throw std::invalid_argument(*shard);
+        o.shard.index = std::stoull(shard->substr(0, slash), &a);
+        o.shard.count = std::stoull(shard->substr(slash + 1), &b);
+        if (a != slash || b != shard->size() - slash - 1) throw std::invalid_argument(*shard);
+      } catch (const std::exception&) {
+        throw CLI::ValidationError("--shard", "must be I/N, e.g. 3/8 (got '" + *shard + "')");
+      }
+      if (o.shard.count == 0 || o.shard.index >= o.shard.count) {
+        throw CLI::ValidationError("--shard", "I/N needs 0 <= I < N (got '" + *shard + "')");
+      }
+    }
+    for (uint64_t i : o.keep_logs) {
+      if (i >= o.count) {
+        throw CLI::ValidationError("--keep-logs", "run " + std::to_string(i) + " is not in a batch of " +
+                                                      std::to_string(o.count));
+      }
+    }
+    const sim::RolloutSpec spec = sim::LoadRolloutSpec(*scenario, DefaultScene(), TWIP_MJCF_DIR);
+    auto bar = std::make_shared<ProgressBar>();
+    o.progress = [bar](const sim::BatchProgress& p) { bar->Update(p); };
+    const sim::BatchResult r = sim::RunBatch(spec, o);
+    bar->Finish();
+    WriteParquet(*out);
+    Report("twip rollout", r, *out);
+  });
+}
+
+}  // namespace twip::apps
