@@ -33,3 +33,7 @@ twip_add_gtest(twin_validate_test SOURCES twin/validate_test.cc LIBS twip_test_f
 add_subdirectory(firmware)
 add_subdirectory(estimator)
 add_subdirectory(render)
+# Issue 10: batch rollouts (library and `twip rollout` command line).
+twip_add_gtest(rollout_test SOURCES rollout/rollout_test.cc LIBS twip_sim TIMEOUT 120)
+target_compile_definitions(rollout_test PRIVATE TWIP_EXE="$<TARGET_FILE:twip>")
+add_dependencies(rollout_test twip)
