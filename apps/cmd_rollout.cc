@@ -114,7 +114,7 @@ void Report(const std::string& what, const sim::BatchResult& r, const std::strin
             << ok << " successful";
   if (r.ran > 0 && r.wall_time > 0) {
     std::cerr << "; " << r.sim_time << " s simulated in " << r.wall_time << " s wall: "
-              << r.sim_time / r.wall_time << " sim-s/s";
+              << r.sim_time / r.wall_time << " sim-s/s, " << r.cpu_time << " s CPU";
   }
   std::cerr << " -> " << dir << "\n";
 }

@@ -22,7 +22,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 # The errors shown, with the factor to the unit on the plot.
 ERRORS = [
     ("setpoint_error_m", "final distance to the set point", 1e3, "mm"),
-    ("max_abs_alpha_deg", "largest |tilt| (whole run)", 1.0, "deg"),
+    ("max_abs_alpha_deg", "largest tilt magnitude (whole run)", 1.0, "deg"),
     ("alpha_rms_settled_deg", "rms tilt after settle_time", 1.0, "deg"),
     ("est_alpha_rms_deg", "tilt estimate error, rms", 1.0, "deg"),
     ("est_d_rms_m", "distance estimate error, rms", 1e3, "mm"),
@@ -70,7 +70,14 @@ def main() -> None:
     for ax, (name, title, k, unit) in zip(axes.flat, errors):
         good = [x * k for x, s in zip(col[name], ok) if s and not math.isnan(x)]
         bad = [x * k for x, s in zip(col[name], ok) if not s and not math.isnan(x)]
-        ax.hist([good, bad], bins=20, stacked=True, color=["tab:blue", "tab:red"],
+        values = good + bad
+        bins = 20
+        if values and min(values) > 0 and max(values) > 10 * sorted(values)[len(values) // 2]:
+            # Outliers (e.g. a set point never received): log-spaced bins.
+            lo_v, hi_v = math.log10(min(values)), math.log10(max(values))
+            bins = [10 ** (lo_v + (hi_v - lo_v) * i / 30) for i in range(31)]
+            ax.set_xscale("log")
+        ax.hist([good, bad], bins=bins, stacked=True, color=["tab:blue", "tab:red"],
                 label=["successful", "failed"])
         st = agg["all_runs"][name]
         for q, ls in (("p50", "-"), ("p95", "--")):

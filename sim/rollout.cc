@@ -1,6 +1,7 @@
 #include "sim/rollout.h"
 
 #include <fcntl.h>
+#include <sys/resource.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -286,6 +287,7 @@ const Metric kMetrics[] = {
     {"tracker_samples", "-", T::kInt, [](const RunSummary& s) { return double(s.counters.tracker_samples); }},
     {"tracker_seq_gaps", "-", T::kInt, [](const RunSummary& s) { return double(s.counters.tracker_seq_gaps); }},
     {"crc_errors", "-", T::kInt, [](const RunSummary& s) { return double(s.counters.crc_errors); }},
+    {"setpoints_received", "-", T::kInt, [](const RunSummary& s) { return double(s.counters.setpoints); }},
     {"falls", "-", T::kInt, [](const RunSummary& s) { return double(s.counters.falls); }},
     {"saturated_ticks", "-", T::kInt, [](const RunSummary& s) { return double(s.counters.saturated_ticks); }},
     {"arm_rejected", "-", T::kInt, [](const RunSummary& s) { return double(s.counters.arm_rejected); }},
@@ -884,6 +886,14 @@ class Appender {
 
 }  // namespace
 
+namespace {
+double CpuSeconds() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return double(u.ru_utime.tv_sec + u.ru_stime.tv_sec) + 1e-6 * double(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
+}
+}  // namespace
+
 BatchResult RunBatch(const RolloutSpec& spec, const BatchOptions& o) {
   if (o.shard.count == 0 || o.shard.index >= o.shard.count) {
     throw std::invalid_argument("--shard I/N needs 0 <= I < N (got " + std::to_string(o.shard.index) + "/" +
@@ -891,6 +901,7 @@ BatchResult RunBatch(const RolloutSpec& spec, const BatchOptions& o) {
   }
   if (!o.keep_logs.empty() && o.out_dir.empty()) throw std::invalid_argument("keep_logs needs an output directory");
   const auto wall0 = std::chrono::steady_clock::now();
+  const double cpu0 = CpuSeconds();
   const Manifest manifest = ManifestOf(spec, o);
   BatchResult result;
   result.columns = manifest.columns;
@@ -975,6 +986,7 @@ BatchResult RunBatch(const RolloutSpec& spec, const BatchOptions& o) {
 
   std::sort(rows.begin(), rows.end(), [](const ResultRow& a, const ResultRow& b) { return a.index < b.index; });
   result.wall_time = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+  result.cpu_time = CpuSeconds() - cpu0;
   if (!o.out_dir.empty()) WriteOutputs(o.out_dir, manifest, rows);
   result.rows = std::move(rows);
   return result;

@@ -124,6 +124,7 @@ struct BatchResult {
   std::vector<ResultRow> rows;   // every run of the shard, sorted by index
   uint64_t resumed = 0, ran = 0;
   double sim_time = 0, wall_time = 0;  // of the runs done by this invocation
+  double cpu_time = 0;  // [s] user + system CPU time of the process during RunBatch (all threads)
 };
 // Runs the shard's runs on `threads` workers, each with its own model and
 // data. With out_dir: writes out_dir/rollout.json (what the batch is), appends
