@@ -2,9 +2,10 @@
 """Monte Carlo report of a `twip rollout` directory: plots and a Markdown table.
 
 Reads DIR/summary.csv, DIR/aggregate.json and DIR/rollout.json and writes
-DIR/report.png (distributions of the errors over the randomized robots) and
+DIR/report.png (distributions of the errors over the randomized robots; the
+statistics over all runs) and
 DIR/params.png (each error against the drawn parameters it depends on most,
-by rank correlation), and prints a Markdown summary for docs/. By hand:
+by rank correlation over the successful runs), and prints a Markdown summary for docs/. By hand:
     .venv/bin/python scripts/rollout_report.py DIR
 (docs/rollout.md gives the batch it was made for.)
 """
@@ -102,7 +103,10 @@ def main() -> None:
     fig, axes = plt.subplots(2, 3, figsize=(12, 6.5))
     strongest = {}
     for ax, (name, title, k, unit) in zip(axes.flat, errors):
-        rho = {p: spearman(col[p], col[name]) for p in params}
+        # Over the successful runs: a failure (a fall, a lost set point) is
+        # another mechanism and would dominate the ranks.
+        succ = lambda v: [x for x, s in zip(v, ok) if s]  # noqa: E731
+        rho = {p: spearman(succ(col[p]), succ(col[name])) for p in params}
         rho = {p: r for p, r in rho.items() if not math.isnan(r)}
         if not rho:
             ax.axis("off")
@@ -117,7 +121,7 @@ def main() -> None:
         ax.grid(alpha=0.3)
     for ax in list(axes.flat)[len(errors):]:
         ax.axis("off")
-    fig.suptitle("errors against the drawn parameter they follow most (red: failed runs)")
+    fig.suptitle("errors against the drawn parameter they follow most (Spearman over successful runs; red: failed)")
     fig.tight_layout()
     fig.savefig(d / "params.png", dpi=110)
     plt.close(fig)
@@ -126,13 +130,14 @@ def main() -> None:
           f"({100 * rate:.1f} %, Wilson 95 % {100 * lo:.1f}-{100 * hi:.1f} %), "
           f"failed runs: {agg['failed_runs']}")
     print()
-    print("| metric | unit | p05 | p50 | p95 | max | strongest parameter (Spearman) |")
-    print("|---|---|---|---|---|---|---|")
+    print("| metric | unit | p05 | p50 | p95 | max | max of successful | strongest parameter (Spearman) |")
+    print("|---|---|---|---|---|---|---|---|")
     for name, title, k, unit in errors:
         st = agg["all_runs"][name]
         best = strongest.get(name, ("-", float("nan")))
+        so = agg["successful_runs"][name]
         print(f"| {title} | {unit} | {st['p05'] * k:.3g} | {st['p50'] * k:.3g} | {st['p95'] * k:.3g} "
-              f"| {st['max'] * k:.3g} | {best[0]} ({best[1]:+.2f}) |")
+              f"| {st['max'] * k:.3g} | {so.get('max', float('nan')) * k:.3g} | {best[0]} ({best[1]:+.2f}) |")
     print(f"\nplots: {d / 'report.png'}, {d / 'params.png'}")
 
 
