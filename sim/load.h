@@ -37,8 +37,8 @@ struct MjcfEdit {
 };
 // An attribute set on one element: the start tag that begins with `element`
 // (e.g. `<config key="resistance"` or `<inertial`), the first one at or after
-// the one occurrence of `anchor` (e.g. `name="motor_R"`) in the files of the
-// folder; `anchor` empty: `element` itself must occur exactly once. The
+// the one occurrence of `anchor` (e.g. `name="motor_R"`) in `path` and the
+// files it includes; `anchor` empty: `element` itself must occur exactly once. The
 // attribute's value is replaced, or the attribute is added. Throws LoadError
 // naming the file and the text when the anchor or element is not found once.
 struct MjcfAttribute {

@@ -208,6 +208,32 @@ TEST(Rollout, PerturbationChangesTheMuJoCoModelNotTheFirmware) {
   EXPECT_NE(v("wheel.radius"), 0.033);
 }
 
+// The attribute edit of LoadMjcfVariant: ambiguous or missing anchors are
+// errors naming the file and the text, not a silently perturbed other element.
+TEST(Rollout, AttributeEditsNeedAUniqueAnchor) {
+  auto error = [](const MjcfAttribute& a) {
+    try {
+      LoadMjcfVariant(kScene, {}, {a});
+    } catch (const LoadError& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_EQ(error({"", "<inertial", "mass", "1"}),
+            std::string(TWIP_MJCF_DIR) + "/scene.xml: the text '<inertial' must occur exactly once in it and the "
+            "files it includes, to set attribute 'mass' (found 3)");
+  EXPECT_NE(error({"name=\"motor_X\"", "<config key=\"resistance\"", "value", "2"}).find("(found 0)"),
+            std::string::npos);
+  // Set where present, added where absent (the tyre's size comes from its class).
+  Loaded l = LoadMjcfVariant(kScene, {}, {{"name=\"motor_R\"", "<config key=\"resistance\"", "value", "2.25"},
+                                          {"", "<geom name=\"tyre_L\"", "size", "0.034"}});
+  const TwipLayout L = TwipLayout::Find(l.model.get(), "variant");
+  EXPECT_EQ(std::string(mj_getPluginConfig(l.model.get(), l.model->actuator_plugin[L.motor_R], "resistance")), "2.25");
+  EXPECT_EQ(std::string(mj_getPluginConfig(l.model.get(), l.model->actuator_plugin[L.motor_L], "resistance")), "1.5");
+  EXPECT_EQ(l.model->geom_size[3 * L.tyre_L], 0.034);
+  EXPECT_EQ(l.model->geom_size[3 * L.tyre_R], 0.033);
+}
+
 bool SameRows(const BatchResult& a, const BatchResult& b) {
   if (a.rows.size() != b.rows.size()) return false;
   for (size_t i = 0; i < a.rows.size(); ++i) {
