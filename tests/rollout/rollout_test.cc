@@ -335,6 +335,15 @@ TEST(TwipRollout, MergedShardsEqualTheSingleRun) {
   EXPECT_EQ(Read(m / "summary.csv"), csv);
   EXPECT_EQ(Read(m / "aggregate.json"), Read(all / "aggregate.json"));
   EXPECT_TRUE(fs::exists(all / "summary.parquet")) << "pyarrow missing? scripts/bootstrap.sh";
+
+  // Bad options name themselves and write nothing.
+  const fs::path none = Fresh("none");
+  const Cli bad_shard = Twip(base + "--shard 2/2 --out " + none.string());
+  EXPECT_NE(bad_shard.status, 0);
+  EXPECT_NE(bad_shard.output.find("--shard: I/N needs 0 <= I < N (got '2/2')"), std::string::npos) << bad_shard.output;
+  const Cli bad_keep = Twip(base + "--keep-logs 1,9 --out " + none.string());
+  EXPECT_NE(bad_keep.output.find("--keep-logs: run 9 is not in a batch of 5"), std::string::npos) << bad_keep.output;
+  EXPECT_FALSE(fs::exists(none));
 }
 
 TEST(TwipRollout, KilledBatchResumesWithoutRedoingOrLosingRuns) {
