@@ -347,16 +347,18 @@ TEST(TwipRollout, MergedShardsEqualTheSingleRun) {
 }
 
 TEST(TwipRollout, KilledBatchResumesWithoutRedoingOrLosingRuns) {
-  const fs::path sc = WriteScenario(1.5);
+  // Long enough (24 runs) that it cannot end before the test kills it.
+  constexpr long kCount = 24;
+  const fs::path sc = WriteScenario(1.0);
   const fs::path dir = Fresh("killed"), ref = Fresh("reference");
-  const std::string args = "rollout --scenario " + sc.string() + " --count 10 --threads 1 --out ";
+  const std::string args = "rollout --scenario " + sc.string() + " --count " + std::to_string(kCount) + " --threads 1 --out ";
   const pid_t pid = fork();
   ASSERT_GE(pid, 0);
   if (pid == 0) {
     const int null = ::open("/dev/null", O_WRONLY);
     dup2(null, 2);
-    const std::string out = dir.string(), scenario = sc.string();
-    execl(TWIP_EXE, TWIP_EXE, "rollout", "--scenario", scenario.c_str(), "--count", "10", "--threads", "1",
+    const std::string out = dir.string(), scenario = sc.string(), count = std::to_string(kCount);
+    execl(TWIP_EXE, TWIP_EXE, "rollout", "--scenario", scenario.c_str(), "--count", count.c_str(), "--threads", "1",
           "--out", out.c_str(), static_cast<char*>(nullptr));
     _exit(127);
   }
@@ -375,25 +377,25 @@ TEST(TwipRollout, KilledBatchResumesWithoutRedoingOrLosingRuns) {
   before = before.substr(0, before.rfind('\n') + 1);  // finished runs
   const long done = std::count(before.begin(), before.end(), '\n');
   ASSERT_GE(done, 3);
-  ASSERT_LT(done, 10);
+  ASSERT_LT(done, kCount);
   // As if killed in the middle of writing a record too.
   std::ofstream(jsonl, std::ios::app) << "{\"index\": 9, \"cel";
 
   const Cli resumed = Twip(args + dir.string());
   ASSERT_EQ(resumed.status, 0) << resumed.output;
-  EXPECT_NE(resumed.output.find("10 runs (" + std::to_string(done) + " resumed, " + std::to_string(10 - done) +
+  EXPECT_NE(resumed.output.find(std::to_string(kCount) + " runs (" + std::to_string(done) + " resumed, " + std::to_string(kCount - done) +
                                 " run now)"), std::string::npos) << resumed.output;
   const std::string after = Read(jsonl);
   EXPECT_EQ(after.substr(0, before.size()), before);  // finished runs kept, not redone
-  EXPECT_EQ(std::count(after.begin(), after.end(), '\n'), 10);
+  EXPECT_EQ(std::count(after.begin(), after.end(), '\n'), kCount);
   ASSERT_EQ(Twip(args + ref.string()).status, 0);
   EXPECT_EQ(Read(dir / "summary.csv"), Read(ref / "summary.csv"));
   EXPECT_EQ(Read(dir / "aggregate.json"), Read(ref / "aggregate.json"));
 
   // Another batch in the same directory is refused, and nothing is touched.
-  const Cli other = Twip("rollout --scenario " + sc.string() + " --count 11 --out " + dir.string());
+  const Cli other = Twip("rollout --scenario " + sc.string() + " --count 25 --out " + dir.string());
   EXPECT_NE(other.status, 0);
-  EXPECT_NE(other.output.find("holds another batch (--count (10 vs 11) differs"), std::string::npos) << other.output;
+  EXPECT_NE(other.output.find("holds another batch (--count (24 vs 25) differs"), std::string::npos) << other.output;
   EXPECT_EQ(Read(jsonl), after);
   fs::remove_all(dir.parent_path());
 }
