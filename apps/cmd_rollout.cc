@@ -1,5 +1,6 @@
 // twip rollout: batches of closed-loop runs over randomized robots (issue 10,
-// sim/rollout.h, docs/rollout.md); twip rollout merge: shards into one batch.
+// sim/rollout.h, docs/rollout.md); twip rollout merge: shards into one batch;
+// twip rollout replay: one run of a batch again, with full logs.
 #include <unistd.h>
 
 #include <cmath>
@@ -149,8 +150,25 @@ void AddRolloutCommand(CLI::App& app) {
     Report("twip rollout merge", r, *merge_out);
   });
 
+  auto* replay = cmd->add_subcommand(
+      "replay", "Run one robot of a batch again with full logs (run.csv, telemetry.csv, summary.json)");
+  auto replay_scenario = std::make_shared<std::string>();
+  auto replay_run = std::make_shared<uint64_t>(0);
+  auto replay_out = std::make_shared<std::string>();
+  replay->add_option("--scenario", *replay_scenario, "The batch's scenario file")->required();
+  replay->add_option("--run", *replay_run, "Index of the run in the batch")->required();
+  replay->add_option("--out", *replay_out, "Output directory")->required();
+  replay->callback([=] {
+    const sim::RolloutSpec spec = sim::LoadRolloutSpec(*replay_scenario, DefaultScene(), TWIP_MJCF_DIR);
+    const sim::RolloutRun run = sim::PrepareRun(spec, *replay_run);
+    const sim::RunSummary s = sim::RunClosedLoop(run.scenario, *replay_out);
+    std::cerr << "twip rollout replay: run " << run.index << " (seed " << run.seed << "): "
+              << (sim::Succeeded(spec.success, run.scenario, s) ? "successful" : "FAILED")
+              << (s.fell ? ", fell" : "") << " -> " << *replay_out << "\n";
+  });
+
   cmd->callback([=] {
-    if (merge->parsed()) return;
+    if (merge->parsed() || replay->parsed()) return;
     if (scenario->empty() || out->empty() || *count == 0) {
       throw CLI::ValidationError("twip rollout", "needs --scenario FILE, --count N (> 0) and --out DIR "
                                                  "(or: twip rollout merge DIR... --out DIR)");

@@ -300,6 +300,25 @@ std::string Read(const fs::path& p) {
   s << in.rdbuf();
   return s.str();
 }
+// The cell of run `row` (0-based data row) in column `name` of a CSV text.
+std::string CsvCell(const std::string& csv, size_t row, const std::string& name) {
+  std::stringstream in(csv);
+  std::string line, cell;
+  std::getline(in, line);
+  size_t col = 0;
+  bool found = false;
+  for (std::stringstream h(line); std::getline(h, cell, ','); ++col) {
+    if (cell == name) {
+      found = true;
+      break;
+    }
+  }
+  for (size_t i = 0; i <= row; ++i) std::getline(in, line);
+  std::stringstream r(line);
+  for (size_t i = 0; i <= col; ++i) std::getline(r, cell, ',');
+  return found ? cell : "";
+}
+
 fs::path Fresh(const std::string& name) {
   const fs::path p = fs::temp_directory_path() / ("twip_rollout_test_" + std::to_string(getpid())) / name;
   fs::remove_all(p);
@@ -335,6 +354,16 @@ TEST(TwipRollout, MergedShardsEqualTheSingleRun) {
   EXPECT_EQ(Read(m / "summary.csv"), csv);
   EXPECT_EQ(Read(m / "aggregate.json"), Read(all / "aggregate.json"));
   EXPECT_TRUE(fs::exists(all / "summary.parquet")) << "pyarrow missing? scripts/bootstrap.sh";
+
+  // Replay: run 3 alone, with full logs, is the batch's run 3.
+  const fs::path rep = Fresh("replay3");
+  const Cli replay = Twip("rollout replay --scenario " + sc.string() + " --run 3 --out " + rep.string());
+  ASSERT_EQ(replay.status, 0) << replay.output;
+  const std::string summary = Read(rep / "summary.json");
+  const size_t at = summary.find("\"max_abs_alpha_deg\": ");
+  ASSERT_NE(at, std::string::npos);
+  EXPECT_EQ(std::stod(summary.substr(at + 21)), std::stod(CsvCell(csv, 3, "max_abs_alpha_deg")));
+  EXPECT_TRUE(fs::exists(rep / "run.csv"));
 
   // Bad options name themselves and write nothing.
   const fs::path none = Fresh("none");
