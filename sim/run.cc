@@ -59,7 +59,7 @@ RunScenario ParseRunScenario(const std::string& text, const std::string& path,
   for (const char* k : {"randomize", "success"}) {
     if (top.contains(k)) {
       Fail(path, k, "is read by `twip rollout` (batches of randomized robots, docs/rollout.md); "
-                    "`twip run` runs the nominal robot: remove it, or run `twip rollout --count 1`");
+                    "`twip run` runs the nominal robot: remove it, or use `twip rollout replay --run I`");
     }
   }
   if (top.contains("input")) {

@@ -50,8 +50,8 @@ struct Scenario {
 };
 
 // Puts the twin in the scenario's start state: its keyframe, or upright at
-// alpha0 with tilt rate v_alpha0 and heading theta0 (the wheels turning with
-// the body), at rest otherwise. Throws ScenarioError if the keyframe is missing.
+// alpha0 with tilt rate v_alpha0 and heading theta0 (the wheels at rest on
+// the floor), at rest otherwise. Throws ScenarioError if the keyframe is missing.
 void ResetToStart(const Scenario& sc, Twin& twin);
 
 // Reads and checks `path`. Relative "model" paths resolve against the

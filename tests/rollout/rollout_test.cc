@@ -195,6 +195,9 @@ TEST(Rollout, PerturbationChangesTheMuJoCoModelNotTheFirmware) {
   EXPECT_NEAR(d->qpos[L.alpha], v("start.alpha_deg") * M_PI / 180, 1e-15);
   EXPECT_NEAR(d->qpos[L.theta], v("start.theta_deg") * M_PI / 180, 1e-15);
   EXPECT_NEAR(d->qvel[L.alpha], v("start.v_alpha_deg_s") * M_PI / 180, 1e-15);
+  // The wheels rest on the floor: their absolute rate alpha_dot + omega_delta is zero (3.29).
+  EXPECT_EQ(d->qvel[L.alpha] + d->qvel[L.wheel_R], 0.0);
+  EXPECT_EQ(d->qvel[L.alpha] + d->qvel[L.wheel_L], 0.0);
   // Scenario-level draws are in the run's scenario.
   EXPECT_EQ(r.scenario.base.clock.ppm, v("robot_clock.ppm"));
   EXPECT_EQ(r.scenario.base.link.hold_mean, v("link.hold_mean"));
@@ -268,7 +271,10 @@ TEST(Rollout, ResultsAreBitIdenticalForOneAndTwoThreads) {
   t.nominal.params.tilt_time_constant = 0.3f;
   o.count = 1;
   const BatchResult tuned = RunBatch(t, o);
-  EXPECT_NE(tuned.rows[0].cells[col], one.rows[0].cells[col]);
+  const size_t est = col + 5;  // est_alpha_rms_deg: the filter's time constant shows there
+  ASSERT_EQ(one.columns[est].name, "est_alpha_rms_deg");
+  EXPECT_NE(tuned.rows[0].cells[est], one.rows[0].cells[est]);
+  EXPECT_EQ(tuned.rows[0].cells[3], one.rows[0].cells[3]);  // the same robot (p_body_mass)
 }
 
 TEST(Rollout, PercentilesInterpolateBetweenClosestRanks) {
