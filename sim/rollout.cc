@@ -1,6 +1,7 @@
 #include "sim/rollout.h"
 
 #include <fcntl.h>
+#include <sys/file.h>
 #include <sys/resource.h>
 #include <unistd.h>
 
@@ -856,12 +857,20 @@ Manifest ManifestOf(const RolloutSpec& spec, const BatchOptions& o) {
   return m;
 }
 
-// Appends one line to a file, flushed to the disk before returning.
+// Appends one line to a file, flushed to the disk before returning. Holds
+// an exclusive lock on it (flock), so that two processes never write one
+// batch (e.g. a requeued cluster job while the old one still runs).
 class Appender {
  public:
   explicit Appender(const fs::path& p) : path_(p.string()) {
     fd_ = ::open(path_.c_str(), O_WRONLY | O_APPEND | O_CREAT | O_CLOEXEC, 0644);
     if (fd_ < 0) throw std::runtime_error("cannot open " + path_ + ": " + std::strerror(errno));
+    if (::flock(fd_, LOCK_EX | LOCK_NB) != 0) {
+      ::close(fd_);
+      fd_ = -1;
+      throw std::runtime_error(path_ + " is in use by another process (a twip rollout still running on this "
+                               "batch?): wait for it or stop it first");
+    }
   }
   ~Appender() {
     if (fd_ >= 0) ::close(fd_);
@@ -918,14 +927,15 @@ BatchResult RunBatch(const RolloutSpec& spec, const BatchOptions& o) {
         throw std::runtime_error(o.out_dir + " holds another batch (" + diff + " differs, see its rollout.json): "
                                  "choose another --out, or delete it to start again");
       }
+      log = std::make_unique<Appender>(dir / "runs.jsonl");  // locked before it is read and repaired
       rows = ReadRecords(dir, manifest, true);
     } else {
       if (fs::exists(dir / "runs.jsonl")) {
         throw std::runtime_error(o.out_dir + " has runs.jsonl but no rollout.json: not resuming over it");
       }
       WriteAtomically(dir / "rollout.json", ToJson(manifest).dump(2) + "\n");
+      log = std::make_unique<Appender>(dir / "runs.jsonl");
     }
-    log = std::make_unique<Appender>(dir / "runs.jsonl");
   }
   result.resumed = rows.size();
   std::set<uint64_t> done;

@@ -7,6 +7,7 @@
 
 #include <fcntl.h>
 #include <signal.h>
+#include <sys/file.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -426,6 +427,17 @@ TEST(TwipRollout, KilledBatchResumesWithoutRedoingOrLosingRuns) {
   ASSERT_EQ(Twip(args + ref.string()).status, 0);
   EXPECT_EQ(Read(dir / "summary.csv"), Read(ref / "summary.csv"));
   EXPECT_EQ(Read(dir / "aggregate.json"), Read(ref / "aggregate.json"));
+
+  // A batch another process is writing is not touched (flock on runs.jsonl).
+  {
+    const int fd = ::open(jsonl.c_str(), O_RDONLY);
+    ASSERT_EQ(flock(fd, LOCK_EX | LOCK_NB), 0);
+    const Cli busy = Twip(args + dir.string());
+    EXPECT_NE(busy.status, 0);
+    EXPECT_NE(busy.output.find("runs.jsonl is in use by another process"), std::string::npos) << busy.output;
+    ::close(fd);
+  }
+  EXPECT_EQ(Read(jsonl), after);
 
   // Another batch in the same directory is refused, and nothing is touched.
   const Cli other = Twip("rollout --scenario " + sc.string() + " --count 25 --out " + dir.string());
