@@ -121,9 +121,11 @@ void ResetToStart(const Scenario& sc, Twin& twin) {
   // Tipping about the axle with the wheels at rest on the floor: relative to
   // the body they turn back at the tilt rate (omega_delta = -v_alpha, (3.29)),
   // so the rolling contact starts consistent.
-  d->qvel[L.alpha] = sc.v_alpha0;
-  d->qvel[L.wheel_R] = -sc.v_alpha0;
-  d->qvel[L.wheel_L] = -sc.v_alpha0;
+  if (sc.v_alpha0 != 0) {  // (leaves a start at rest exactly as ResetUpright made it)
+    d->qvel[L.alpha] = sc.v_alpha0;
+    d->qvel[L.wheel_R] = -sc.v_alpha0;
+    d->qvel[L.wheel_L] = -sc.v_alpha0;
+  }
   mj_forward(m, d);
 }
 
