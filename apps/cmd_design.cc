@@ -2,8 +2,10 @@
 // as one JSON object: K (2 x 8, c-d state order, u_C = K e_C), the decoupled
 // discrete models, the LQRY gains and, per parameter set of Tables 5.3/5.4,
 // the DoA results P, eta0, L.
+#include <cmath>
 #include <fstream>
 #include <iostream>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -61,6 +63,11 @@ nlohmann::json DesignJson(const controller::ControllerDesign& d) {
 
 nlohmann::json DoaJson(const controller::DoaResult& r) {
   const controller::DoaLimits& l = r.limits;
+  // Half-width of the EDoA along each state (order of "states"): the largest
+  // |e_C,j| on V(e_C) = eta0 is sqrt(eta0 (P^-1)_jj); on V = eta it scales
+  // with sqrt(eta / eta0).
+  std::vector<double> extent;
+  for (Eigen::Index j = 0; j < r.Q.rows(); ++j) extent.push_back(std::sqrt(r.eta0 * r.Q(j, j)));
   return {{"name", l.name},
           {"limits", {{"u_C", l.u_C}, {"e_alpha", l.e_alpha}, {"e_i", l.e_i},
                       {"beta", l.beta}, {"k_S", l.k_S}}},
@@ -69,6 +76,7 @@ nlohmann::json DoaJson(const controller::DoaResult& r) {
           {"L", Matrix(r.L)},
           {"L_d", Matrix(r.L_d)},
           {"log_det_Q", r.log_det_Q},
+          {"extent_eta0", extent},
           {"solver", {{"name", "SDPA"}, {"phase", r.sdp.phase}, {"iterations", r.sdp.iterations},
                       {"primal_error", r.sdp.primal_error}, {"dual_error", r.sdp.dual_error}}},
           {"checks", {{"decay_lmi_min_eig_rel", r.decay_lmi_min_eig},

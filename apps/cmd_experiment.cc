@@ -38,6 +38,8 @@ nlohmann::json MetricsJson(const sim::ExperimentMetrics& m) {
           {"max_V_T_active", m.max_V_T_active},
           {"max_V_T_over_eta_L", m.max_V_T_over_eta_L},
           {"max_e_C_d_m", m.max_e_C_d},
+          {"max_e_C_d_per_sqrt_eta_S_m", m.max_e_C_d_per_sqrt_eta_S},
+          {"governor_released_after_s", after(m.released_at)},
           {"max_e_d_m", m.max_e_d}};
 }
 

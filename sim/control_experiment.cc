@@ -185,6 +185,7 @@ ExperimentMetrics Summarize(const std::vector<ControlSample>& log, double event_
   ExperimentMetrics m;
   m.event_time = event_time;
   const double dt = log.size() > 1 ? log[1].state.t - log[0].state.t : 0.0;
+  bool was_active = false;  // the governor at the previous sample
   for (const ControlSample& smp : log) {
     const TrueState& s = smp.state;
     const rt::GovernorResult& g = smp.governor;
@@ -203,14 +204,26 @@ ExperimentMetrics Summarize(const std::vector<ControlSample>& log, double event_
     m.final_along = c * ex + sn * ey;
     m.final_lateral = -sn * ex + c * ey;
     m.final_heading = std::remainder(smp.theta_des - s.theta, 2.0 * M_PI);
+    const bool active = smp.governed && g.active();
+    const bool was = was_active;
+    was_active = active;
     if (s.t < event_time - 1e-9) continue;
     if (smp.governed) {
       const double ratio = g.eta_L > 0 ? g.V_T / g.eta_L : (g.V_T > 0 ? INFINITY : 0.0);
       m.max_V_T_over_eta_L = std::max(m.max_V_T_over_eta_L, ratio);
     }
     m.max_e_C_d = std::max(m.max_e_C_d, std::abs(static_cast<double>(g.e_C[rt::kD])));
+    if (active) {
+      m.released_at = -1;
+      if (g.eta_S > 0)
+        m.max_e_C_d_per_sqrt_eta_S =
+            std::max(m.max_e_C_d_per_sqrt_eta_S, std::abs(static_cast<double>(g.e_C[rt::kD])) /
+                                                     std::sqrt(static_cast<double>(g.eta_S)));
+    } else if (was) {
+      m.released_at = s.t;
+    }
     m.max_e_d = std::max(m.max_e_d, std::abs(static_cast<double>(smp.e[rt::kD])));
-    const bool quiet = !(smp.governed && g.active());
+    const bool quiet = !active;
     const bool heading_in = std::abs(m.final_heading) < heading_tol;
     const bool in = quiet && heading_in && std::hypot(ex, ey) < position_tol;
     const bool along_in = quiet && heading_in && std::abs(m.final_along) < position_tol;

@@ -73,6 +73,12 @@ struct ExperimentMetrics {
   double max_V_T_active = 0;        // max V(e_C) while the governor is active
   double max_V_T_over_eta_L = 0;    // max V(e_C) / eta_L of the used allocation, after the event
   double max_e_C_d = 0;             // [m] max |e_C,d| after the event
+  // max |e_C,d| / sqrt(eta_S) while the governor is active: on V(e_C) = eta_S
+  // it is at most sqrt((P^-1)_dd) of the used P, whatever eta_S is.
+  double max_e_C_d_per_sqrt_eta_S = 0;
+  // The governor's last deactivation after the event (it stays inactive
+  // from then on); -1 if it is active at the end or never was.
+  double released_at = -1;
   double max_e_d = 0;               // [m] max |e_d| (guidance) after the event
   int saturated_steps = 0;
 };

@@ -62,6 +62,8 @@ TEST(TwinLoopTest, SummarizeReadsErrorsInTheDesiredFrame) {
   }
   log[1].governor.status = rt::GovernorStatus::kTemporary;
   log[1].governor.V_T = 0.4f;
+  log[1].governor.eta_S = 0.25f;
+  log[1].governor.e_C[rt::kD] = -0.1f;
   const sim::ExperimentMetrics m = sim::Summarize(log, 0.0, 0.01, M_PI / 180);
   EXPECT_NEAR(m.final_along, 0.003, 1e-12);
   EXPECT_NEAR(m.final_lateral, -0.004, 1e-12);
@@ -70,6 +72,8 @@ TEST(TwinLoopTest, SummarizeReadsErrorsInTheDesiredFrame) {
   EXPECT_NEAR(m.max_V_T_over_eta_L, 0.8, 1e-6);
   EXPECT_NEAR(m.governor_active_time, 0.005, 1e-12);
   EXPECT_NEAR(m.max_V_T_active, 0.4, 1e-6);
+  EXPECT_NEAR(m.max_e_C_d_per_sqrt_eta_S, 0.2, 1e-6);  // 0.1 / sqrt(0.25)
+  EXPECT_DOUBLE_EQ(m.released_at, 0.010);              // inactive again from k = 2
 }
 
 TEST(TwinLoopTest, StepOf30cmShowsNonMinimumPhaseReverseMotion) {
@@ -232,6 +236,27 @@ double InverseDd(const rt::DoaSet& s) {
   return P.inverse()(rt::kD, rt::kD);
 }
 
+// The governor of Section 5.6 on the design's linear closed loop instead of
+// the twin (no friction, no trajectory, eta_L = eta0): from e = (e_d0, 0, ...)
+// the largest |e_C,d| / sqrt(eta_S) while it is active. About an equilibrium
+// e[k+1] = A e - B K e_C (design.h: the sign), and the temporary equilibria
+// are equilibria (A N = N), so this is the loop the DoA of (5.33) is about.
+double LinearGovernedPeak(const controller::ControllerDesign& d, const rt::DoaSet& s,
+                          double e_d0, double seconds) {
+  Eigen::VectorXd e = Eigen::VectorXd::Zero(rt::kStates), e_C(rt::kStates);
+  e(rt::kD) = e_d0;
+  double peak = 0.0;
+  for (long k = 0; k < std::lround(seconds / gen::kDesignDt); ++k) {
+    float ef[rt::kStates];
+    for (int i = 0; i < rt::kStates; ++i) ef[i] = static_cast<float>(e(i));
+    const rt::GovernorResult g = rt::GovernSetpoint(s, ef);
+    for (int i = 0; i < rt::kStates; ++i) e_C(i) = g.e_C[i];
+    if (g.active()) peak = std::max(peak, std::abs(e_C(rt::kD)) / std::sqrt(double{g.eta_S}));
+    e = d.coupled.A * e - d.coupled.B * (d.K * e_C);
+  }
+  return peak;
+}
+
 // The combination rule of Section 5.8.3, re-derived from the two results.
 bool ExpectedDynamic(const rt::TrajectoryGovernorResult& t) {
   const rt::GovernorResult &s = t.static_alloc, &d = t.dynamic_alloc;
@@ -258,36 +283,44 @@ TEST(TwinLoopTest, TrajectoryExperimentCatchesUpInsideTheDoa) {
   const auto m = sim::Summarize(log, o.shift_time, kTrackPosition, kTrackHeading);
   const double q_sal = InverseDd(gen::kDoaTrajectoryStatic), q_dal = InverseDd(gen::kDoaTrajectoryDynamic);
   int dynamic = 0, static_sel = 0;
-  double released = -1;  // the governor's last deactivation
   for (const auto& smp : log) {
     if (smp.state.t < o.shift_time) continue;
     const rt::GovernorResult& g = smp.governor;
-    if (g.active()) {
-      released = -1;
-      (smp.traj.method == rt::Allocation::kDynamic ? dynamic : static_sel) += 1;
-    } else if (released < 0) {
-      released = smp.state.t;
-    }
+    if (g.active()) (smp.traj.method == rt::Allocation::kDynamic ? dynamic : static_sel) += 1;
     ASSERT_EQ(smp.traj.method == rt::Allocation::kDynamic, ExpectedDynamic(smp.traj))
         << "t = " << smp.state.t;
     const double q = smp.traj.method == rt::Allocation::kDynamic ? q_dal : q_sal;
     EXPECT_LE(std::abs(g.e_C[rt::kD]), std::sqrt(g.V_T * q) * (1 + 1e-3) + 1e-6) << smp.state.t;
   }
-  std::printf("trajectory shift 1.5 m x/y: governor released %.2f s and within 2 cm / 6 deg "
-              "%.2f s after the shift, max |e_d| %.2f m, max |e_C,d| %.3f m, max V_T / eta_L "
+  const rt::DoaSet& dal = gen::kDoaTrajectoryDynamic;
+  const double e_d0 = 1.5 * std::sqrt(2.0);
+  const double linear = LinearGovernedPeak(d, dal, e_d0, 8.0);
+  std::printf("trajectory shift 1.5 m x/y: governor released %.3f s and within 2 cm / 6 deg "
+              "%.2f s after the shift, max |e_d| %.2f m, max |e_C,d| %.3f m (bound on eta_S "
+              "= k_S eta0: %.3f m), max |e_C,d| / sqrt(eta_S) %.4f m (linear loop %.4f m, "
+              "sqrt((P^-1)_dd) %.4f m), max V_T / eta_L "
               "%.3f, max tilt %.1f deg, max |v_d| %.2f m/s, max |i| %.2f A, max |u| %.2f V, "
               "governor active %.2f s (DAL %.2f s, SAL %.2f s), saturated steps %d, final error "
               "along %.1f mm lateral %.1f mm\n",
-              released - o.shift_time, m.settled_at - m.event_time, m.max_e_d, m.max_e_C_d,
+              m.released_at - o.shift_time, m.settled_at - m.event_time, m.max_e_d, m.max_e_C_d,
+              std::sqrt(dal.k_S * dal.eta0 * q_dal), m.max_e_C_d_per_sqrt_eta_S, linear,
+              std::sqrt(q_dal),
               m.max_V_T_over_eta_L, m.max_alpha * 180 / M_PI, m.max_v_d, m.max_i, m.max_u,
               m.governor_active_time, dynamic * 0.005, static_sel * 0.005, m.saturated_steps,
               m.final_along * 1e3, m.final_lateral * 1e3);
   EXPECT_GT(m.max_e_d, 2.0);  // the shift: e_d = 1.5 sqrt(2) m
-  ASSERT_GE(released, o.shift_time) << "the governor never let go";
-  EXPECT_LE(released - o.shift_time, kCatchUpWithin);
+  ASSERT_GE(m.released_at, o.shift_time) << "the governor never let go";
+  EXPECT_LE(m.released_at - o.shift_time, kCatchUpWithin);
   ASSERT_GE(m.settled_at, o.shift_time) << "not within Table 5.1's errors at the end";
-  // The control error stays a small fraction of the 2.12 m distance error.
-  EXPECT_LT(m.max_e_C_d, 0.1 * m.max_e_d);
+  // |e_C,d| is set by P, not by the run (docs/decisions.md, "5.8.5: e_C,d"):
+  // the governor keeps V(e_C) = eta_S, so |e_C,d| <= sqrt(eta_S (P^-1)_dd)
+  // (0.227 m at eta_S = k_S eta0 for the dynamic set), and the twin's peak of
+  // |e_C,d| / sqrt(eta_S) is the linear closed loop's under the same governor.
+  // The thesis's "less than 0.15 m" needs eta_S below (0.15 / that)^2.
+  ASSERT_EQ(static_sel, 0) << "SAL selected: compare with its own P";
+  EXPECT_LE(linear, std::sqrt(q_dal) * (1 + 1e-3));
+  EXPECT_NEAR(m.max_e_C_d_per_sqrt_eta_S, linear, 0.02 * linear);
+  EXPECT_LE(m.max_e_C_d, std::sqrt(dal.k_S * dal.eta0 * q_dal) * (1 + 1e-3));
   EXPECT_LE(m.max_V_T_over_eta_L, 1.0);  // V never above the limiting level set
   EXPECT_LE(m.max_i, kCurrentLimit);
   EXPECT_EQ(m.saturated_steps, 0);
