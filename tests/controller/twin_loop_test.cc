@@ -238,20 +238,21 @@ double InverseDd(const rt::DoaSet& s) {
 
 // The governor of Section 5.6 on the design's linear closed loop instead of
 // the twin (no friction, no trajectory, eta_L = eta0): from e = (e_d0, 0, ...)
-// the largest |e_C,d| / sqrt(eta_S) while it is active. About an equilibrium
-// e[k+1] = A e - B K e_C (design.h: the sign), and the temporary equilibria
-// are equilibria (A N = N), so this is the loop the DoA of (5.33) is about.
-double LinearGovernedPeak(const controller::ControllerDesign& d, const rt::DoaSet& s,
-                          double e_d0, double seconds) {
+// the largest |e_C,j| / sqrt(eta_S) while it is active, for every state j.
+// About an equilibrium e[k+1] = A e - B K e_C (design.h: the sign), and the
+// temporary equilibria are equilibria (A N = N), so this is the loop the DoA
+// of (5.33) is about.
+Eigen::VectorXd LinearGovernedPeak(const controller::ControllerDesign& d, const rt::DoaSet& s,
+                                   double e_d0, double seconds) {
   Eigen::VectorXd e = Eigen::VectorXd::Zero(rt::kStates), e_C(rt::kStates);
+  Eigen::VectorXd peak = Eigen::VectorXd::Zero(rt::kStates);
   e(rt::kD) = e_d0;
-  double peak = 0.0;
   for (long k = 0; k < std::lround(seconds / gen::kDesignDt); ++k) {
     float ef[rt::kStates];
     for (int i = 0; i < rt::kStates; ++i) ef[i] = static_cast<float>(e(i));
     const rt::GovernorResult g = rt::GovernSetpoint(s, ef);
     for (int i = 0; i < rt::kStates; ++i) e_C(i) = g.e_C[i];
-    if (g.active()) peak = std::max(peak, std::abs(e_C(rt::kD)) / std::sqrt(double{g.eta_S}));
+    if (g.active()) peak = peak.cwiseMax(e_C.cwiseAbs() / std::sqrt(double{g.eta_S}));
     e = d.coupled.A * e - d.coupled.B * (d.K * e_C);
   }
   return peak;
@@ -294,17 +295,18 @@ TEST(TwinLoopTest, TrajectoryExperimentCatchesUpInsideTheDoa) {
   }
   const rt::DoaSet& dal = gen::kDoaTrajectoryDynamic;
   const double e_d0 = 1.5 * std::sqrt(2.0);
-  const double linear = LinearGovernedPeak(d, dal, e_d0, 8.0);
+  const Eigen::VectorXd linear_peak = LinearGovernedPeak(d, dal, e_d0, 8.0);
+  const double linear = linear_peak(rt::kD);
   std::printf("trajectory shift 1.5 m x/y: governor released %.3f s and within 2 cm / 6 deg "
               "%.2f s after the shift, max |e_d| %.2f m, max |e_C,d| %.3f m (bound on eta_S "
-              "= k_S eta0: %.3f m), max |e_C,d| / sqrt(eta_S) %.4f m (linear loop %.4f m, "
-              "sqrt((P^-1)_dd) %.4f m), max V_T / eta_L "
+              "= k_S eta0: %.3f m), max |e_C,d| / sqrt(eta_S) %.4f m (linear loop %.4f m, tilt "
+              "%.4f rad, v_d error %.4f m/s; sqrt((P^-1)_dd) %.4f m), max V_T / eta_L "
               "%.3f, max tilt %.1f deg, max |v_d| %.2f m/s, max |i| %.2f A, max |u| %.2f V, "
               "governor active %.2f s (DAL %.2f s, SAL %.2f s), saturated steps %d, final error "
               "along %.1f mm lateral %.1f mm\n",
               m.released_at - o.shift_time, m.settled_at - m.event_time, m.max_e_d, m.max_e_C_d,
               std::sqrt(dal.k_S * dal.eta0 * q_dal), m.max_e_C_d_per_sqrt_eta_S, linear,
-              std::sqrt(q_dal),
+              linear_peak(rt::kAlpha), linear_peak(rt::kVD), std::sqrt(q_dal),
               m.max_V_T_over_eta_L, m.max_alpha * 180 / M_PI, m.max_v_d, m.max_i, m.max_u,
               m.governor_active_time, dynamic * 0.005, static_sel * 0.005, m.saturated_steps,
               m.final_along * 1e3, m.final_lateral * 1e3);
