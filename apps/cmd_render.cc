@@ -15,6 +15,7 @@
 #include "render/open_loop_video.h"
 #include "render/recorder.h"
 #include "render/renderer.h"
+#include "render/run_video.h"
 #include "render/video.h"
 
 namespace twip::apps {
@@ -60,6 +61,97 @@ struct QualityOptions {
   }
 };
 
+// The video options of a closed-loop run, shared by `twip run --video` and
+// `twip render --run DIR`.
+struct RunVideoFlags {
+  std::string camera = "chase", side_camera;
+  double fps = 30;
+  bool png = false, no_ghost = false, no_estimate = false, no_tracker = false;
+  int trail = 10;
+  double ghost_resync = 1.0;
+  QualityOptions quality;
+
+  // `with_common`: also --camera, --fps, --png and the quality options (twip
+  // render has its own).
+  void Add(CLI::App* cmd, bool with_common) {
+    if (with_common) {
+      cmd->add_option("--camera", camera, "chase, top, side or another camera of the MJCF")->capture_default_str();
+      cmd->add_option("--fps", fps, "Frames per simulated second")->capture_default_str()->check(CLI::Range(1.0, 1000.0));
+      cmd->add_flag("--png", png, "Also write PNG frames to DIR/frames/");
+      quality.Add(cmd);
+    }
+    cmd->add_option("--side-camera", side_camera,
+                    "Side by side: this camera in the right half of the frame (e.g. top)");
+    cmd->add_flag("--no-ghost", no_ghost, "Do not draw the c-model ghost");
+    cmd->add_option("--ghost-resync", ghost_resync, "Restart the ghost from the twin's state every this many s (0: never)")
+        ->capture_default_str()->check(CLI::Range(0.0, 1e6));
+    cmd->add_flag("--no-estimate", no_estimate, "Do not draw the firmware's estimated pose");
+    cmd->add_flag("--no-tracker", no_tracker, "Do not draw the tracker's measured poses");
+    cmd->add_option("--tracker-trail", trail, "Measured poses shown (the last ones to arrive)")
+        ->capture_default_str()->check(CLI::Range(0, render::kMaxPoses));
+  }
+  render::RunVideoOptions Options(const std::string& dir, bool mp4) const {
+    if (quality.width % 2 || quality.height % 2) {
+      throw CLI::ValidationError("--width/--height", "must be even (H.264 with yuv420p)");
+    }
+    if (!side_camera.empty() && quality.width % 4) {
+      throw CLI::ValidationError("--width", "must be a multiple of 4 with --side-camera (two even halves)");
+    }
+    render::RunVideoOptions o;
+    o.recorder.dir = dir;
+    o.recorder.mp4 = mp4;
+    o.recorder.png = png;
+    o.recorder.video.width = quality.width;
+    o.recorder.video.height = quality.height;
+    o.recorder.video.fps = fps;
+    o.recorder.video.preset = quality.preset;
+    o.recorder.render = quality.Settings();
+    o.recorder.camera.name = camera;
+    if (!side_camera.empty()) {
+      o.recorder.side_camera = render::CameraSpec{};
+      o.recorder.side_camera->name = side_camera;
+    }
+    o.ghost = !no_ghost;
+    o.estimate = !no_estimate;
+    o.tracker = !no_tracker;
+    o.tracker_trail = trail;
+    o.ghost_resync = ghost_resync;
+    return o;
+  }
+};
+
+void PrintRecording(const char* what, const render::RecordingSummary& s, double fps, int w, int h,
+                    double wall) {
+  std::cerr << what << ": " << s.frames << " frames (" << s.video_seconds << " s at " << fps << " fps, " << w
+            << "x" << h << ") in " << wall << " s -> " << (s.mp4.empty() ? s.frames_dir : s.mp4) << "\n";
+}
+
+class RunVideoCliImpl : public RunVideoCli {
+ public:
+  explicit RunVideoCliImpl(CLI::App* cmd) {
+    cmd->add_flag("--video", video_, "Also render the run live into DIR/run.mp4 (options below)");
+    flags_.Add(cmd, true);
+  }
+  sim::RunObserver* Start(const std::string& dir) override {
+    if (!video_) return nullptr;
+    live_ = std::make_unique<render::LiveRunVideo>(flags_.Options(dir, true));
+    t0_ = std::chrono::steady_clock::now();
+    return live_.get();
+  }
+  void Finish() override {
+    if (!live_) return;
+    const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0_).count();
+    PrintRecording("twip run --video", live_->summary(), flags_.fps, flags_.quality.width, flags_.quality.height,
+                   wall);
+  }
+
+ private:
+  bool video_ = false;
+  RunVideoFlags flags_;
+  std::unique_ptr<render::LiveRunVideo> live_;
+  std::chrono::steady_clock::time_point t0_;
+};
+
 void AddRender(CLI::App& app) {
   auto* cmd = app.add_subcommand(
       "render", "Video of an open-loop maneuver (MP4, PNG frames), optionally with the c-model ghost");
@@ -71,12 +163,14 @@ void AddRender(CLI::App& app) {
     std::string camera = "chase";
     bool ghost = false, png = false, no_mp4 = false;
     double fps = 30;
-    std::string path_file, out;
+    std::string path_file, out, run_dir;
     QualityOptions quality;
+    RunVideoFlags run_video;
   };
   auto o = std::make_shared<Opts>();
   o->run.duration = 3.0;
-  cmd->add_option("--model", o->model, "MJCF scene")->capture_default_str();
+  CLI::Option* model_opt = cmd->add_option("--model", o->model, "MJCF scene (with --run: default the run's)")
+                               ->capture_default_str();
   cmd->add_option("--duration", o->run.duration, "Simulated time [s]")->capture_default_str();
   cmd->add_option("--voltage", o->voltage, "Terminal voltages U_R,U_L [V]")->capture_default_str();
   cmd->add_option("--alpha0", o->alpha0_deg, "Initial tilt [deg]")->capture_default_str();
@@ -87,9 +181,28 @@ void AddRender(CLI::App& app) {
   cmd->add_option("--fps", o->fps, "Frames per simulated second")->capture_default_str()->check(CLI::Range(1.0, 1000.0));
   cmd->add_flag("--png", o->png, "Also write PNG frames to DIR/frames/");
   cmd->add_flag("--no-mp4", o->no_mp4, "Do not write DIR/video.mp4 (with --png)");
-  cmd->add_option("--out", o->out, "Output folder")->required();
+  cmd->add_option("--out", o->out, "Output folder (with --run: default the run's folder)");
+  cmd->add_option("--run", o->run_dir, "Render the closed-loop run of `twip run --out DIR` from its trace "
+                                   "(DIR/run.mp4; options below)");
   o->quality.Add(cmd);
-  cmd->callback([o] {
+  o->run_video.Add(cmd, false);
+  cmd->callback([o, model_opt] {
+    if (!o->run_dir.empty()) {
+      RunVideoFlags f = o->run_video;
+      f.camera = o->camera;
+      f.fps = o->fps;
+      f.png = o->png;
+      f.quality = o->quality;
+      const std::string out = o->out.empty() ? o->run_dir : o->out;
+      if (o->no_mp4 && !o->png) throw CLI::ValidationError("--no-mp4", "needs --png (nothing to write otherwise)");
+      const auto t0 = std::chrono::steady_clock::now();
+      const std::string model = model_opt->count() > 0 ? o->model : std::string();
+      const render::RecordingSummary s = render::RenderRunLog(o->run_dir, f.Options(out, !o->no_mp4), model);
+      const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      PrintRecording("twip render --run", s, o->fps, o->quality.width, o->quality.height, wall);
+      return;
+    }
+    if (o->out.empty()) throw CLI::ValidationError("--out", "is required (the output folder)");
     std::tie(o->run.u_R, o->run.u_L) = ParseVoltagePair(o->voltage);
     o->run.alpha0 = o->alpha0_deg * M_PI / 180.0;
     if (o->no_mp4 && !o->png) throw CLI::ValidationError("--no-mp4", "needs --png (nothing to write otherwise)");
@@ -242,6 +355,8 @@ void AddRenderBench(CLI::App& app) {
 }
 
 }  // namespace
+
+std::shared_ptr<RunVideoCli> AddRunVideoOptions(CLI::App* cmd) { return std::make_shared<RunVideoCliImpl>(cmd); }
 
 void AddRenderCommand(CLI::App& app) {
   AddRender(app);

@@ -25,6 +25,7 @@ void AddRunCommand(CLI::App& app) {
   cmd->add_option("--out", *dir, "Output directory (summary.json, run.csv, telemetry.csv)")->required();
   cmd->add_option("--seed", *seed, "Override the scenario's master seed (and the seeds derived from it)");
   cmd->add_option("--duration", *duration, "Override the scenario's duration [s]");
+  const std::shared_ptr<RunVideoCli> video = AddRunVideoOptions(cmd);  // --video (cmd_render.cc)
   cmd->callback([=] {
     std::string text;
     {
@@ -43,7 +44,9 @@ void AddRunCommand(CLI::App& app) {
       }
     }
     const sim::RunScenario rs = sim::ParseRunScenario(text, *scenario, DefaultScene(), TWIP_MJCF_DIR);
-    const sim::RunSummary r = sim::RunClosedLoop(rs, *dir);
+    std::vector<sim::RunObserver*> observers;
+    if (sim::RunObserver* v = video->Start(*dir)) observers.push_back(v);
+    const sim::RunSummary r = sim::RunClosedLoop(rs, *dir, observers);
     std::cerr << "twip run: " << rs.base.duration << " s, " << r.ticks << " ticks: "
               << (r.fell ? "FELL" : "balanced") << ", max |alpha| "
               << r.max_abs_alpha * 180 / M_PI << " deg, hold after " << rs.settle_time
@@ -51,6 +54,7 @@ void AddRunCommand(CLI::App& app) {
               << " mm; tilt estimate rms " << r.est_alpha_rms * 180 / M_PI << " deg; "
               << r.counters.tracker_samples << " tracker samples, " << r.counters.crc_errors
               << " bad checksums; " << r.real_time_factor << "x real time -> " << *dir << "\n";
+    video->Finish();
   });
 }
 

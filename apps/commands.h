@@ -1,9 +1,15 @@
 // Subcommands of the `twip` tool; each file adds one to the CLI11 app.
 #pragma once
 
+#include <memory>
 #include <string>
+#include <vector>
 
 #include <CLI/CLI.hpp>
+
+namespace twip::sim {
+class RunObserver;
+}
 
 namespace twip::apps {
 
@@ -24,5 +30,26 @@ void AddDelaysCommand(CLI::App& app);   // twip delays (cmd_sensors.cc)
 void AddRunCommand(CLI::App& app);      // twip run (cmd_run.cc)
 void AddDesignCommand(CLI::App& app);   // twip design (cmd_design.cc)
 void AddRenderCommand(CLI::App& app);  // twip render, twip render-bench (cmd_render.cc)
+void AddReportCommand(CLI::App& app);  // twip report (cmd_report.cc)
+
+// `twip run --video` (cmd_render.cc): adds --video and the video options to
+// `cmd`; Start gives the live-video observer of a run into DIR (nullptr
+// without --video), Finish prints what was written.
+class RunVideoCli {
+ public:
+  virtual ~RunVideoCli() = default;
+  virtual sim::RunObserver* Start(const std::string& dir) = 0;
+  virtual void Finish() = 0;
+};
+std::shared_ptr<RunVideoCli> AddRunVideoOptions(CLI::App* cmd);
+
+// Runs scripts/<script> with the project's .venv Python (matplotlib,
+// scripts/bootstrap.sh) on `args`; `who` names the command in messages.
+// Returns false (after saying why) if the venv is missing; throws
+// ExitStatus{1} if the script fails.
+bool RunPlotScript(const std::string& who, const std::string& script, const std::vector<std::string>& args);
+
+// DIR/report.md of a closed-loop run (scripts/run_report.py).
+void WriteRunReport(const std::string& who, const std::string& dir);
 
 }  // namespace twip::apps

@@ -165,6 +165,7 @@ void Firmware::Control() {
     out_.u = {0.0f, 0.0f};
     out_.saturated = false;
     out_.governor = rt::GovernorStatus::kInactive;
+    out_.V_D = out_.V_T = out_.eta_L = out_.eta_S = 0.0f;
     return;
   }
   float e[rt::kStates];
@@ -188,6 +189,10 @@ void Firmware::Control() {
   out_.e_theta = e[rt::kTheta];
   const rt::GovernorResult gov = rt::GovernSetpoint(gen::kDoaSetpoint, e);  // (5.34)-(5.47)
   out_.governor = gov.status;
+  out_.V_D = gov.V_D;
+  out_.V_T = gov.V_T;
+  out_.eta_L = gov.eta_L;
+  out_.eta_S = gov.eta_S;
   const rt::WheelVoltages u_C = rt::ControlLaw(gen::kK, gov.e_C);  // (5.19)
   const rt::WheelVoltages u_F =
       rt::FrictionCompensation(gen::kFriction, s.omega_delta_R, s.omega_delta_L);  // (5.6)

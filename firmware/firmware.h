@@ -57,6 +57,9 @@ struct StepOutput {
   int16_t duty_R = 0, duty_L = 0;
   controller::rt::GovernorStatus governor = controller::rt::GovernorStatus::kInactive;
   float e_d = 0, e_theta = 0;  // [m, rad] before the governor
+  // The governor's Lyapunov values (5.25) and level sets (Section 5.6), for
+  // the logs: V(e) to the desired equilibrium, V(e_C) to the temporary one.
+  float V_D = 0, V_T = 0, eta_L = 0, eta_S = 0;
   bool saturated = false;
   bool dead_reckoning = false;  // tracker data older than tracker_timeout
 };

@@ -13,6 +13,7 @@ add_library(twip_render STATIC
   path.cc
   recorder.cc
   open_loop_video.cc
+  run_video.cc
 )
 target_include_directories(twip_render PUBLIC ${PROJECT_SOURCE_DIR})
 # OSMesa must be linked into the process: MuJoCo's GL loader finds the GL

@@ -18,11 +18,14 @@ model::CModel::State CStateOf(const sim::Twin& twin) {
 }
 
 CModelGhost::CModelGhost(const sim::Twin& twin, const model::Params& p)
-    : model_(p), layout_(twin.layout()), x_(CStateOf(twin)), t_(twin.time()) {
-  const mjData* d = twin.data();
-  qpos_.assign(d->qpos, d->qpos + twin.model()->nq);
-  wheel_R0_ = d->qpos[layout_.wheel_R];
-  wheel_L0_ = d->qpos[layout_.wheel_L];
+    : CModelGhost(twin.layout(), CStateOf(twin),
+                  std::vector<mjtNum>(twin.data()->qpos, twin.data()->qpos + twin.model()->nq), twin.time(), p) {}
+
+CModelGhost::CModelGhost(const sim::TwipLayout& layout, const model::CModel::State& x,
+                         const std::vector<mjtNum>& qpos, double t, const model::Params& p)
+    : model_(p), layout_(layout), x_(x), t_(t), qpos_(qpos) {
+  wheel_R0_ = qpos_[layout_.wheel_R];
+  wheel_L0_ = qpos_[layout_.wheel_L];
   theta0_ = x_(model::CModel::kTheta);
   alpha0_ = x_(model::CModel::kAlpha);
   UpdateQpos();

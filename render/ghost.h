@@ -32,6 +32,10 @@ class CModelGhost {
  public:
   // Starts from the twin's current state.
   explicit CModelGhost(const sim::Twin& twin, const model::Params& p = model::Params{});
+  // Starts from c-state x at time t, with the twin's full qpos (for z and the
+  // wheel angles) and its layout (e.g. read back from a run's trace).
+  CModelGhost(const sim::TwipLayout& layout, const model::CModel::State& x, const std::vector<mjtNum>& qpos,
+              double t, const model::Params& p = model::Params{});
 
   // Advances the c-model by dt [s] with terminal voltages u = (u_R, u_L) [V]
   // held (saturated to the battery), RK4 with substeps <= kGhostMaxSubstep,

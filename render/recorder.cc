@@ -2,6 +2,7 @@
 
 #include <chrono>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 
 namespace twip::render {
@@ -23,6 +24,14 @@ Recorder::Recorder(const mjModel* m, const RecorderOptions& options, double samp
   if (ec) throw RenderError(options.dir + ": cannot create the output folder: " + ec.message());
   options_.render.width = options.video.width;
   options_.render.height = options.video.height;
+  if (options.side_camera) {
+    if (options.video.width % 4) {
+      throw RenderError("side by side: the frame width " + std::to_string(options.video.width) +
+                        " must be a multiple of 4 (two halves of even width)");
+    }
+    options_.render.width = options.video.width / 2;
+    frame_ = Image(options.video.width, options.video.height);
+  }
   renderer_ = std::make_unique<Renderer>(m, options_.render);
   if (options.png) {
     summary_.frames_dir = options.dir + "/frames";
@@ -45,7 +54,19 @@ bool Recorder::Due(double t) const {
 void Recorder::Offer(const mjModel* m, mjData* d, const Overlays& overlays) {
   if (!Due(d->time)) return;
   const auto t0 = std::chrono::steady_clock::now();
-  const Image& image = renderer_->Render(m, d, options_.camera, overlays);
+  const Image* shown = &renderer_->Render(m, d, options_.camera, overlays);
+  if (options_.side_camera) {
+    const int half = options_.render.width;
+    const auto copy_half = [&](const Image& src, int x0) {
+      for (int y = 0; y < src.height; ++y) std::memcpy(frame_.at(x0, y), src.at(0, y), 3 * static_cast<size_t>(half));
+    };
+    copy_half(*shown, 0);
+    Overlays right = overlays;
+    right.hud.clear();  // the heads-up text once, on the left
+    copy_half(renderer_->Render(m, d, *options_.side_camera, right), half);
+    shown = &frame_;
+  }
+  const Image& image = *shown;
   const auto t1 = std::chrono::steady_clock::now();
   while (Due(d->time)) {
     if (video_) video_->Write(image);

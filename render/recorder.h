@@ -13,6 +13,7 @@
 #pragma once
 
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -29,6 +30,9 @@ struct RecorderOptions {
   VideoSpec video;                     // size and frame rate (also of the PNGs)
   RenderSettings render;               // width/height are taken from `video`
   CameraSpec camera;
+  // Side by side: a second camera in the right half of every frame (each
+  // half is video.width / 2 wide); empty: one camera over the whole frame.
+  std::optional<CameraSpec> side_camera;
   double t0 = 0;                       // [s] time of frame 0
   long max_frames = -1;                // stop after this many frames (-1: no limit)
 };
@@ -68,6 +72,7 @@ class Recorder {
   double half_dt_;
   std::unique_ptr<Renderer> renderer_;
   std::unique_ptr<VideoWriter> video_;
+  Image frame_;  // the composed side-by-side frame
   long frames_ = 0;
   RecordingSummary summary_;
 };

@@ -11,6 +11,8 @@ constexpr double kPathRadius = 0.005;   // [m] capsule radius of the path line
 constexpr double kPathHeight = 0.002;   // [m] capsule axis above the floor
 constexpr double kTargetRadius = 0.02;  // [m] sphere marking the target point
 constexpr double kRadToDeg = 180.0 / M_PI;
+constexpr double kPoseRadius = 0.007;   // [m] disc of a measured pose (the newest: 2 x), wider than the path
+constexpr double kPoseTick = 0.04;      // [m] heading tick of the newest measured pose
 
 std::string CameraNames(const mjModel* m) {
   std::string names = "chase";
@@ -57,14 +59,16 @@ Renderer::Renderer(const mjModel* m, const RenderSettings& settings) : settings_
   mjv_defaultCamera(&camera_);
   mjv_defaultScene(&scene_);
   // Room for the model's geoms and decorations, a ghost copy of them, the path.
-  const int maxgeom = 2 * (model_->ngeom + model_->nsite + 64) + kMaxPathSegments + 8;
+  const int maxgeom = 3 * (model_->ngeom + model_->nsite + 64) + kMaxPathSegments + 2 * kMaxPoses + 8;
   mjv_makeScene(model_, &scene_, maxgeom);
   scene_.flags[mjRND_SHADOW] = settings.shadows;
   scene_.flags[mjRND_REFLECTION] = settings.reflections;
   scene_.flags[mjRND_SKYBOX] = settings.skybox;
 
   mjr_defaultContext(&context_);
-  mjr_makeContext(model_, &context_, settings.font_scale);
+  const int font = settings.font_scale > 0 ? settings.font_scale
+                                           : (settings.width >= 960 ? mjFONTSCALE_150 : mjFONTSCALE_100);
+  mjr_makeContext(model_, &context_, font);
   mjr_setBuffer(mjFB_OFFSCREEN, &context_);
   if (context_.currentBuffer != mjFB_OFFSCREEN || context_.offWidth != settings.width ||
       context_.offHeight != settings.height) {
@@ -122,7 +126,7 @@ mjvGeom* Renderer::NewGeom() {
   return scene_.geoms + scene_.ngeom++;
 }
 
-void Renderer::AddGhost(const mjModel* m, const mjtNum* qpos, const Rgba& rgba) {
+void Renderer::AddGhost(const mjModel* m, const mjtNum* qpos, const Rgba& rgba, double margin) {
   if (robot_root_ < 0) {
     throw RenderError("ghost: the model has no body '" + settings_.robot_body + "' to copy");
   }
@@ -135,10 +139,10 @@ void Renderer::AddGhost(const mjModel* m, const mjtNum* qpos, const Rgba& rgba) 
     mjvGeom g = scene_.geoms[i];
     if (g.objtype != mjOBJ_GEOM || m->body_rootid[m->geom_bodyid[g.objid]] != robot_root_) continue;
     if (g.type == mjGEOM_MESH) {
-      const float s = 1.0f + static_cast<float>(kGhostMargin / std::max(1e-6, m->geom_rbound[g.objid]));
+      const float s = 1.0f + static_cast<float>(margin / std::max(1e-6, m->geom_rbound[g.objid]));
       for (float& v : g.size) v *= s;
     } else {
-      for (float& v : g.size) v += static_cast<float>(kGhostMargin);
+      for (float& v : g.size) v += static_cast<float>(margin);
     }
     g.rgba[0] = rgba.r;
     g.rgba[1] = rgba.g;
@@ -190,6 +194,52 @@ void Renderer::AddPath(const Overlays& o) {
   }
 }
 
+mjvGeom* Renderer::AddConnector(int type, double radius, const mjtNum from[3], const mjtNum to[3],
+                                const Rgba& c, float emission) {
+  const float rgba[4] = {c.r, c.g, c.b, c.a};
+  mjvGeom* g = NewGeom();
+  mjv_initGeom(g, type, nullptr, nullptr, nullptr, rgba);
+  mjv_connector(g, type, radius, from, to);
+  g->emission = emission;
+  g->category = mjCAT_DECOR;
+  g->segid = -1;
+  return g;
+}
+
+void Renderer::AddPoses(const Overlays& o) {
+  const size_t first = o.poses.size() > kMaxPoses ? o.poses.size() - kMaxPoses : 0;
+  for (size_t i = first; i < o.poses.size(); ++i) {
+    const auto& p = o.poses[i];
+    const bool last = i + 1 == o.poses.size();
+    const double r = (last ? 2.0 : 1.0) * kPoseRadius;
+    const mjtNum from[3] = {p[0], p[1], 0.0}, to[3] = {p[0], p[1], 0.009};  // above the path (7 mm)
+    AddConnector(mjGEOM_CYLINDER, r, from, to, o.poses_rgba);
+    if (last) {
+      const mjtNum a[3] = {p[0], p[1], 0.010};
+      const mjtNum b[3] = {p[0] + kPoseTick * std::cos(p[2]), p[1] + kPoseTick * std::sin(p[2]), 0.010};
+      AddConnector(mjGEOM_CAPSULE, 0.5 * kPoseRadius, a, b, o.poses_rgba);
+    }
+  }
+}
+
+void Renderer::AddEstimate(const Overlays& o) {
+  if (!o.estimate) return;
+  const Overlays::TiltedPose& e = *o.estimate;
+  const double ct = std::cos(e.theta), st = std::sin(e.theta), sa = std::sin(e.alpha);
+  const auto along = [&](double l, mjtNum* p) {
+    p[0] = e.x + l * sa * ct;
+    p[1] = e.y + l * sa * st;
+    p[2] = e.z + l * std::cos(e.alpha);
+  };
+  mjtNum from[3], to[3];
+  along(kEstimateMast[0], from);
+  along(kEstimateMast[1], to);
+  AddConnector(mjGEOM_CAPSULE, 0.004, from, to, o.estimate_rgba, kEstimateEmission);
+  const mjtNum a[3] = {e.x, e.y, 0.007};
+  const mjtNum b[3] = {e.x + 0.06 * ct, e.y + 0.06 * st, 0.007};
+  AddConnector(mjGEOM_ARROW, 0.004, a, b, o.estimate_rgba, kEstimateEmission);
+}
+
 void Renderer::ReadPixels() {
   const mjrRect viewport{0, 0, settings_.width, settings_.height};
   mjr_readPixels(pixels_.data(), nullptr, viewport, &context_);
@@ -203,7 +253,9 @@ const Image& Renderer::Render(const mjModel* m, mjData* d, const CameraSpec& cam
                               const Overlays& overlays) {
   gl_->MakeCurrent();
   UpdateScene(m, d, camera);
-  if (overlays.ghost_qpos) AddGhost(m, overlays.ghost_qpos, overlays.ghost_rgba);
+  if (overlays.ghost_qpos) AddGhost(m, overlays.ghost_qpos, overlays.ghost_rgba, kGhostMargin);
+  AddEstimate(overlays);
+  AddPoses(overlays);
   AddPath(overlays);
   const mjrRect viewport{0, 0, settings_.width, settings_.height};
   mjr_setBuffer(mjFB_OFFSCREEN, &context_);

@@ -40,7 +40,7 @@ struct RenderSettings {
   // time at 1280x720 (rasterization and the resolve on read-back;
   // docs/performance.md).
   int samples = 0;
-  int font_scale = mjFONTSCALE_150;
+  int font_scale = -1;  // mjtFontScale of the heads-up text; -1: 150 from 960 px wide, else 100
   std::string robot_body = "body";  // the ghost copies the geoms of this body's tree
 };
 
@@ -68,6 +68,19 @@ struct Overlays {
   // Ghost: a full qpos (m->nq values) for the robot; nullptr: no ghost.
   const mjtNum* ghost_qpos = nullptr;
   Rgba ghost_rgba{1.0f, 0.5f, 0.0f, 0.3f};  // translucent orange
+  // An estimated pose (e.g. the firmware's): a rod along the estimated body
+  // axis sticking out of the top of the housing (kEstimateMast), and a
+  // heading arrow on the floor below the estimated axle.
+  struct TiltedPose {
+    double x = 0, y = 0, z = 0, theta = 0, alpha = 0;  // axle midpoint [m], heading, tilt [rad]
+  };
+  std::optional<TiltedPose> estimate;
+  Rgba estimate_rgba{0.2f, 0.4f, 1.0f, 1.0f};  // blue
+  // Measured planar poses (x, y, theta) [m, m, rad], e.g. the tracker's
+  // samples as they arrive: small discs on the floor, the last one larger and
+  // with a heading tick.
+  std::vector<std::array<double, 3>> poses;
+  Rgba poses_rgba{0.0f, 0.85f, 0.95f, 1.0f};  // cyan
   // Desired path on the floor (x, y) [m], drawn as a polyline; target point.
   std::vector<std::array<double, 2>> path;
   std::optional<std::array<double, 2>> target;
@@ -81,8 +94,15 @@ struct Overlays {
 // that where the ghost and the robot agree the ghost is a thin shell around
 // the robot instead of fighting it for the same depth.
 inline constexpr double kGhostMargin = 0.0015;  // [m]
+// The estimate's rod runs along the estimated body axis from and to these
+// distances from the axle [m]: through the top of the housing (0.162 m above
+// the axle) into a mast above it, whose angle to the housing is the error.
+inline constexpr double kEstimateMast[2] = {0.12, 0.26};
+// A thin upright rod lit from above is dark at its sides: more emission.
+inline constexpr float kEstimateEmission = 0.8f;
 inline constexpr float kOverlayEmission = 0.4f;  // path, target, ghost: visible in shade
 inline constexpr int kMaxPathSegments = 2000;    // longer paths are drawn subsampled
+inline constexpr int kMaxPoses = 200;            // measured poses drawn (the last ones)
 
 class Renderer {
  public:
@@ -112,9 +132,13 @@ class Renderer {
 
  private:
   void UpdateScene(const mjModel* m, mjData* d, const CameraSpec& camera);
-  void AddGhost(const mjModel* m, const mjtNum* qpos, const Rgba& rgba);
+  void AddGhost(const mjModel* m, const mjtNum* qpos, const Rgba& rgba, double margin);
   void AddPath(const Overlays& o);
+  void AddPoses(const Overlays& o);
+  void AddEstimate(const Overlays& o);
   mjvGeom* NewGeom();
+  mjvGeom* AddConnector(int type, double radius, const mjtNum from[3], const mjtNum to[3], const Rgba& rgba,
+                        float emission = kOverlayEmission);
   void ReadPixels();
 
   RenderSettings settings_;

@@ -7,6 +7,7 @@
 #include <fstream>
 #include <iomanip>
 #include <map>
+#include <memory>
 #include <sstream>
 
 #include <nlohmann/json.hpp>
@@ -15,6 +16,7 @@
 #include "sim/firmware_hal.h"
 #include "sim/ideal_loop.h"
 #include "sim/pc_link.h"
+#include "sim/run_trace.h"
 #include "sim/serial_frame.h"
 #include "sim/tracker.h"
 #include "sim/twin.h"
@@ -194,7 +196,8 @@ struct Outgoing {
 
 }  // namespace
 
-RunSummary RunClosedLoop(const RunScenario& rs, const std::string& dir) {
+RunSummary RunClosedLoop(const RunScenario& rs, const std::string& dir,
+                          const std::vector<RunObserver*>& observers) {
   namespace fs = std::filesystem;
   const Scenario& sc = rs.base;
   const auto wall0 = std::chrono::steady_clock::now();
@@ -221,6 +224,15 @@ RunSummary RunClosedLoop(const RunScenario& rs, const std::string& dir) {
   Tracker tracker(sc.tracker);
   PcLink link(sc.link);
   FrameParser pc_rx;  // the PC's decoder of the telemetry (robot -> PC is not delayed here)
+  // Observers: the trace (with an output folder), then the caller's.
+  std::unique_ptr<TraceWriter> trace;
+  std::vector<RunObserver*> obs;
+  if (!dir.empty()) {
+    trace = std::make_unique<TraceWriter>(dir);
+    obs.push_back(trace.get());
+  }
+  obs.insert(obs.end(), observers.begin(), observers.end());
+  for (RunObserver* o : obs) o->OnStart(rs, twin, link);
 
   // PC events in time order (set points, commands); tracker samples join as taken.
   std::multimap<double, std::vector<uint8_t>> pending;
@@ -333,6 +345,7 @@ RunSummary RunClosedLoop(const RunScenario& rs, const std::string& dir) {
               << int(o.governor) << ',' << e.alpha << ',' << e.v_alpha << ',' << e.d << ','
               << e.v_d << ',' << e.x << ',' << e.y << ',' << e.theta << ',' << e.v_theta << '\n';
         }
+        for (RunObserver* ob : obs) ob->OnTick(tick, t_tick, twin, fw);
         ++tick;
       }
     }
@@ -353,6 +366,7 @@ RunSummary RunClosedLoop(const RunScenario& rs, const std::string& dir) {
     tracker.Collect(p0, p1, &images);
     for (; sent_images < images.size(); ++sent_images) {
       const TrackerSample& im = images[sent_images];
+      for (RunObserver* ob : obs) ob->OnTrackerImage(im);
       TrackerPayload tp;
       tp.index = im.index;
       tp.x = static_cast<float>(im.x);
@@ -364,11 +378,13 @@ RunSummary RunClosedLoop(const RunScenario& rs, const std::string& dir) {
     }
     // Everything ready by now goes into the link, in time order.
     while (!pending.empty() && pending.begin()->first <= p1.t) {
-      link.Send(pending.begin()->first, pending.begin()->second);
+      const uint64_t id = link.Send(pending.begin()->first, pending.begin()->second);
+      for (RunObserver* ob : obs) ob->OnSend(id, pending.begin()->first, pending.begin()->second);
       pending.erase(pending.begin());
     }
   }
 
+  for (RunObserver* ob : obs) ob->OnEnd(twin, link);
   sum.ticks = static_cast<size_t>(tick);
   sum.final_mode = fw.mode();
   sum.counters = fw.counters();

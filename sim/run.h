@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "firmware/firmware.h"
+#include "sim/run_observer.h"
 #include "sim/scenario.h"
 
 namespace twip::sim {
@@ -70,7 +71,10 @@ struct RunSummary {
 
 // Runs the scenario; writes DIR/run.csv (one row per tick: truth, what the
 // firmware applied and estimated), DIR/telemetry.csv (the 0x81 frames as the
-// PC decoded them) and DIR/summary.json. dir empty: no files.
-RunSummary RunClosedLoop(const RunScenario& scenario, const std::string& dir);
+// PC decoded them), DIR/summary.json and the trace (DIR/trace.json,
+// trace.csv, tracker.csv: sim/run_trace.h). dir empty: no files. Observers
+// (e.g. the live video, render/run_video.h) are called as the run goes.
+RunSummary RunClosedLoop(const RunScenario& scenario, const std::string& dir,
+                         const std::vector<RunObserver*>& observers = {});
 
 }  // namespace twip::sim

@@ -1,0 +1,162 @@
+#include "render/run_video.h"
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+
+namespace twip::render {
+namespace {
+
+std::string Format(const char* fmt, double a, double b = 0, double c = 0) {
+  char buf[128];
+  std::snprintf(buf, sizeof buf, fmt, a, b, c);
+  return buf;
+}
+
+constexpr double kDeg = 180.0 / M_PI;
+
+}  // namespace
+
+const char* ModeName(int mode) {
+  switch (mode) {
+    case 0: return "idle";
+    case 1: return "balancing";
+    case 2: return "set point";
+    case 3: return "fallen";
+    default: return "unknown";
+  }
+}
+
+const char* GovernorName(int status) {
+  switch (status) {
+    case 0: return "inactive";
+    case 1: return "temporary equilibrium";
+    case 2: return "reference only";
+    case 3: return "outside DoA";
+    default: return "unknown";
+  }
+}
+
+RunFrames::RunFrames(const mjModel* m, const sim::TraceHeader& header, const RunVideoOptions& options)
+    : m_(m), h_(header), options_(options) {
+  if (m->nq != h_.nq || m->nv != h_.nv) {
+    throw RenderError("run video: the model has nq " + std::to_string(m->nq) + ", nv " + std::to_string(m->nv) +
+                      ", the run's trace " + std::to_string(h_.nq) + ", " + std::to_string(h_.nv) +
+                      " (render with the model the run used, --model)");
+  }
+  layout_.x = h_.x;
+  layout_.y = h_.y;
+  layout_.z = h_.z;
+  layout_.theta = h_.theta;
+  layout_.alpha = h_.alpha;
+  layout_.wheel_R = h_.wheel_R;
+  layout_.wheel_L = h_.wheel_L;
+  d_ = mj_makeData(m);
+  if (options_.path) {
+    for (const sim::TracePathPoint& p : h_.path) overlays_.path.push_back({p.x, p.y});
+  }
+}
+
+RunFrames::~RunFrames() { mj_deleteData(d_); }
+
+void RunFrames::Add(const sim::TraceRow& row, const std::vector<sim::TrackerRecord>& tracker) {
+  if (static_cast<int>(row.qpos.size()) != m_->nq || static_cast<int>(row.qvel.size()) != m_->nv) {
+    throw RenderError("run video: a row of tick " + std::to_string(row.tick) + " does not match the model");
+  }
+  if (!recorder_) {
+    RecorderOptions o = options_.recorder;
+    o.t0 = row.t;
+    o.max_frames = std::lround(h_.duration * o.video.fps);
+    recorder_ = std::make_unique<Recorder>(m_, o, h_.tick_period);
+    StartGhost(row);
+  } else if (options_.ghost_resync > 0 && row.t - ghost_start_ >= options_.ghost_resync - 1e-9) {
+    StartGhost(row);
+  } else {
+    ghost_->Step(Eigen::Vector2d(u_R_, u_L_), row.t - t_prev_);
+  }
+  t_prev_ = row.t;
+  u_R_ = row.u_R;
+  u_L_ = row.u_L;
+  if (!recorder_->Due(row.t)) return;
+  mju_copy(d_->qpos, row.qpos.data(), m_->nq);
+  mju_copy(d_->qvel, row.qvel.data(), m_->nv);
+  d_->time = row.t;
+  mj_kinematics(m_, d_);
+  mj_camlight(m_, d_);
+  Overlay(row, tracker);
+  recorder_->Offer(m_, d_, overlays_);
+}
+
+void RunFrames::StartGhost(const sim::TraceRow& row) {
+  model::CModel::State x;
+  x << row.qpos[layout_.x], row.qpos[layout_.y], row.qpos[layout_.theta], row.qpos[layout_.alpha],
+      row.qvel[layout_.alpha], row.v_d, row.qvel[layout_.theta], row.i_R, row.i_L;
+  ghost_ = std::make_unique<CModelGhost>(layout_, x, row.qpos, row.t);
+  ghost_start_ = row.t;
+}
+
+void RunFrames::Overlay(const sim::TraceRow& row, const std::vector<sim::TrackerRecord>& tracker) {
+  Overlays& o = overlays_;
+  const double alpha = row.qpos[layout_.alpha];
+  const double ghost_alpha = ghost_->state()(model::CModel::kAlpha);
+  std::string governor = GovernorName(row.governor);
+  if (row.mode == 2 && row.eta_S > 0) governor += Format(", V/eta_S %.2f", row.V_T / row.eta_S);
+  o.hud = {{"time", Format("%.2f s", row.t)},
+           {"mode", ModeName(row.mode)},
+           {"governor", governor},
+           {"tilt", Format("%.1f deg (est. %.1f, model %.1f)", alpha * kDeg, row.est_alpha * kDeg, ghost_alpha * kDeg)}};
+  o.ghost_qpos = options_.ghost ? ghost_->qpos() : nullptr;
+  o.estimate.reset();
+  if (options_.estimate) {
+    // The estimate has no axle height: the twin's (the wheels are on the floor).
+    o.estimate = Overlays::TiltedPose{row.est_x, row.est_y, row.qpos[layout_.z], row.est_theta, row.est_alpha};
+  }
+  o.poses.clear();
+  if (options_.tracker) {
+    for (const sim::TrackerRecord& r : tracker) {
+      if (r.t_arrival >= 0 && r.t_arrival <= row.t_tick) o.poses.push_back({r.x, r.y, r.theta});
+    }
+    const size_t keep = static_cast<size_t>(std::max(0, options_.tracker_trail));
+    if (o.poses.size() > keep) o.poses.erase(o.poses.begin(), o.poses.end() - static_cast<long>(keep));
+  }
+  o.target.reset();
+  if (options_.path) {
+    for (size_t i = 1; i < h_.path.size(); ++i) {
+      if (h_.path[i].t <= row.t) o.target = std::array<double, 2>{h_.path[i].x, h_.path[i].y};
+    }
+  }
+}
+
+RecordingSummary RunFrames::Finish() {
+  if (!recorder_) throw RenderError("run video: the run had no ticks, nothing to render");
+  return recorder_->Finish();
+}
+
+void LiveRunVideo::OnStart(const sim::RunScenario& rs, const sim::Twin& twin, const sim::PcLink& link) {
+  link_ = &link;
+  frames_ = std::make_unique<RunFrames>(twin.model(), sim::MakeTraceHeader(rs, twin), options_);
+}
+
+void LiveRunVideo::OnTick(int64_t tick, double t_tick, const sim::Twin& twin, const firmware::Firmware& fw) {
+  tracker_.Update(*link_, t_tick);
+  frames_->Add(sim::MakeTraceRow(tick, t_tick, twin, fw), tracker_.records());
+}
+
+void LiveRunVideo::OnEnd(const sim::Twin&, const sim::PcLink&) { summary_ = frames_->Finish(); }
+
+RecordingSummary RenderRunLog(const std::string& dir, const RunVideoOptions& options, const std::string& model) {
+  const sim::TraceHeader h = sim::ReadTraceHeader(dir);
+  const std::vector<sim::TraceRow> rows = sim::ReadTrace(dir, h);
+  const std::vector<sim::TrackerRecord> tracker = sim::ReadTrackerLog(dir);
+  const std::string path = model.empty() ? h.model : model;
+  if (!std::filesystem::exists(path)) {
+    throw sim::RunLogError(dir + "/trace.json: field 'model' names " + path +
+                           ", which does not exist (give the run's model with --model)");
+  }
+  sim::Twin twin(path);
+  RunFrames frames(twin.model(), h, options);
+  for (const sim::TraceRow& r : rows) frames.Add(r, tracker);
+  return frames.Finish();
+}
+
+}  // namespace twip::render

@@ -1,0 +1,173 @@
+// The video of a closed-loop run: the frames rendered live (an observer of
+// RunClosedLoop) and the frames rendered later from the run's trace are the
+// same pixels; the trace reads back to the numbers written; the overlays of a
+// run (ghost, estimate, tracker poses, path, target) are in its frames.
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+
+#include <gtest/gtest.h>
+
+#include "render/image.h"
+#include "render/run_video.h"
+#include "sim/run.h"
+#include "sim/run_trace.h"
+#include "tests/render/render_test_util.h"
+#include "tests/twin/mujoco_fixture.h"
+
+namespace twip::testing {
+namespace {
+
+namespace fs = std::filesystem;
+
+// 0.6 s from 2 deg, a set point 0.3 m ahead sent at 0.1 s: the robot drives,
+// the tracker's packets arrive from about 0.07 s on.
+constexpr const char* kScenario = R"({
+  "version": 1, "model": "scene.xml", "duration": 0.6, "seed": 3,
+  "start": {"alpha_deg": 2}, "mode": "balancing", "settle_time": 0.5,
+  "setpoints": [[0.1, 0.3, 0.0, 0.0]]
+})";
+
+class RunVideoTest : public MuJoCoTest {
+ protected:
+  void SetUp() override {
+    MuJoCoTest::SetUp();
+    dir_ = fs::temp_directory_path() / ("twip_run_video_" + std::to_string(::getpid()));
+    fs::remove_all(dir_);
+  }
+  void TearDown() override {
+    if (!std::getenv("TWIP_KEEP_TEST_OUTPUT")) fs::remove_all(dir_);
+    MuJoCoTest::TearDown();
+  }
+  static render::RunVideoOptions Options(const fs::path& out) {
+    render::RunVideoOptions o;
+    o.recorder.dir = out.string();
+    o.recorder.mp4 = false;
+    o.recorder.png = true;
+    o.recorder.video.width = 160;
+    o.recorder.video.height = 120;
+    o.recorder.video.fps = 10;
+    o.ghost_resync = 0.3;  // one restart within the run, replayed too
+    return o;
+  }
+  fs::path dir_;
+};
+
+TEST_F(RunVideoTest, FramesRenderedLiveAndFromTheTraceAreTheSamePixels) {
+  const sim::RunScenario rs = sim::ParseRunScenario(kScenario, "inline.json", Mjcf("scene.xml"), TWIP_MJCF_DIR);
+  render::LiveRunVideo live(Options(dir_ / "live"));
+  const sim::RunSummary sum = sim::RunClosedLoop(rs, (dir_ / "run").string(), {&live});
+  const render::RecordingSummary a = live.summary();
+  const render::RecordingSummary b = render::RenderRunLog((dir_ / "run").string(), Options(dir_ / "log"));
+  ASSERT_EQ(a.frames, 6);  // 0.6 s at 10 fps
+  ASSERT_EQ(b.frames, a.frames);
+  EXPECT_EQ(a.state_times, b.state_times);
+  long differing_neighbours = 0;
+  render::Image previous;
+  for (long k = 0; k < a.frames; ++k) {
+    char name[32];
+    std::snprintf(name, sizeof name, "frame_%05ld.png", k);
+    const render::Image x = render::ReadPng((dir_ / "live" / "frames" / name).string());
+    const render::Image y = render::ReadPng((dir_ / "log" / "frames" / name).string());
+    ASSERT_EQ(x.width, 160);
+    ASSERT_EQ(y.height, 120);
+    EXPECT_TRUE(x.rgb == y.rgb) << "frame " << k << " differs between live and log";
+    if (k > 0 && x.rgb != previous.rgb) ++differing_neighbours;
+    previous = x;
+  }
+  // Not a still: the robot drives, so consecutive frames differ.
+  EXPECT_EQ(differing_neighbours, a.frames - 1);
+
+  // The trace has a row per tick, at full precision: its last row is the
+  // twin's last tick state, read back to the bit from text.
+  const sim::TraceHeader h = sim::ReadTraceHeader((dir_ / "run").string());
+  const std::vector<sim::TraceRow> rows = sim::ReadTrace((dir_ / "run").string(), h);
+  EXPECT_EQ(rows.size(), sum.ticks);
+  EXPECT_EQ(h.nq, 7);
+  ASSERT_EQ(h.path.size(), 2u);
+  EXPECT_EQ(h.path[1].x, 0.3);
+  EXPECT_EQ(h.path[1].t, 0.1);
+  for (size_t i = 1; i < rows.size(); ++i) {
+    EXPECT_EQ(rows[i].tick, rows[i - 1].tick + 1);
+    ASSERT_GT(rows[i].t, rows[i - 1].t);
+  }
+  // The set point reached the firmware: mode 2 (set point) by the end.
+  EXPECT_EQ(rows.back().mode, 2);
+  EXPECT_NEAR(rows.back().sp_x, 0.3, 1e-6);
+
+  // Tracker: every arrival after its image, delays of tens of ms (docs/protocol.md: 8 ms
+  // latency + a hold time of about 57 ms + radio), none after the end of the run.
+  const std::vector<sim::TrackerRecord> tr = sim::ReadTrackerLog((dir_ / "run").string());
+  EXPECT_EQ(tr.size(), static_cast<size_t>(std::floor(0.6 / 0.020006)) + 1);
+  int arrived = 0;
+  for (const sim::TrackerRecord& r : tr) {
+    if (r.t_arrival < 0) continue;
+    ++arrived;
+    EXPECT_GT(r.t_arrival - r.t, 0.008);
+    EXPECT_LT(r.t_arrival - r.t, 0.3);
+    EXPECT_LE(r.t_arrival, 0.6);
+    EXPECT_FALSE(r.dropped);
+  }
+  EXPECT_GT(arrived, 15);
+}
+
+// Hue tests: cyan tracker poses and the blue estimate rod (green below blue,
+// unlike cyan) are told apart from the grey floor, the light housing, the
+// green path and the orange ghost.
+bool PoseLike(const std::uint8_t* p) { return p[1] > p[0] + 80 && p[2] > p[0] + 80; }
+bool EstimateLike(const std::uint8_t* p) { return p[2] > p[0] + 60 && p[2] > p[1] + 30 && p[1] > p[0] + 20; }
+bool GhostLike(const std::uint8_t* p) { return p[0] > p[1] + 40 && p[1] > p[2] + 40; }
+bool PathLike(const std::uint8_t* p) { return p[1] > p[0] + 60 && p[1] > p[2] + 60; }
+bool TargetLike(const std::uint8_t* p) { return p[0] > p[1] + 80 && p[2] > p[1] + 40; }
+
+TEST_F(RunVideoTest, EveryOverlayIsInTheLastFrameAndEachCanBeSwitchedOff) {
+  const sim::RunScenario rs = sim::ParseRunScenario(kScenario, "inline.json", Mjcf("scene.xml"), TWIP_MJCF_DIR);
+  sim::RunClosedLoop(rs, (dir_ / "run").string());
+  const auto last = [&](render::RunVideoOptions o) {
+    o.recorder.video.width = 320;
+    o.recorder.video.height = 240;
+    o.recorder.camera.distance = 0.8;  // the estimate's mast below the heading text
+    o.recorder.camera.elevation_deg = -30;
+    const render::RecordingSummary s = render::RenderRunLog((dir_ / "run").string(), o);
+    char name[32];
+    std::snprintf(name, sizeof name, "frame_%05ld.png", s.frames - 1);
+    return render::ReadPng((fs::path(o.recorder.dir) / "frames" / name).string());
+  };
+  const render::Image all = last(Options(dir_ / "all"));
+  EXPECT_GT(Centroid(all, PoseLike)[2], 30);
+  EXPECT_GT(Centroid(all, EstimateLike)[2], 30);
+  EXPECT_GT(Centroid(all, GhostLike)[2], 100);
+  EXPECT_GT(Centroid(all, PathLike)[2], 30);
+  EXPECT_GT(Centroid(all, TargetLike)[2], 30);
+  render::RunVideoOptions none = Options(dir_ / "none");
+  none.ghost = none.estimate = none.tracker = none.path = false;
+  const render::Image bare = last(none);
+  EXPECT_EQ(Centroid(bare, PoseLike)[2], 0);
+  EXPECT_EQ(Centroid(bare, EstimateLike)[2], 0);
+  EXPECT_EQ(Centroid(bare, GhostLike)[2], 0);
+  EXPECT_EQ(Centroid(bare, PathLike)[2], 0);
+  EXPECT_EQ(Centroid(bare, TargetLike)[2], 0);
+}
+
+TEST_F(RunVideoTest, BadRunFoldersAreNamed) {
+  const auto message = [&](const std::string& dir) {
+    try {
+      render::RenderRunLog(dir, Options(dir_ / "x"));
+    } catch (const std::exception& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_NE(message("/nonexistent/run").find("/nonexistent/run/trace.json"), std::string::npos);
+  const sim::RunScenario rs = sim::ParseRunScenario(kScenario, "inline.json", Mjcf("scene.xml"), TWIP_MJCF_DIR);
+  sim::RunClosedLoop(rs, (dir_ / "run").string());
+  // A cut-off trace names its file and line.
+  const fs::path csv = dir_ / "run" / "trace.csv";
+  fs::resize_file(csv, fs::file_size(csv) - 40);
+  const std::string m = message((dir_ / "run").string());
+  EXPECT_NE(m.find("trace.csv:"), std::string::npos) << m;
+  EXPECT_NE(m.find("columns"), std::string::npos) << m;
+}
+
+}  // namespace
+}  // namespace twip::testing
