@@ -25,6 +25,8 @@ void AddRunCommand(CLI::App& app) {
   cmd->add_option("--out", *dir, "Output directory (summary.json, run.csv, telemetry.csv)")->required();
   cmd->add_option("--seed", *seed, "Override the scenario's master seed (and the seeds derived from it)");
   cmd->add_option("--duration", *duration, "Override the scenario's duration [s]");
+  auto no_report = std::make_shared<bool>(false);
+  cmd->add_flag("--no-report", *no_report, "Do not write DIR/report.md and its plots");
   const std::shared_ptr<RunVideoCli> video = AddRunVideoOptions(cmd);  // --video (cmd_render.cc)
   cmd->callback([=] {
     std::string text;
@@ -55,6 +57,7 @@ void AddRunCommand(CLI::App& app) {
               << r.counters.tracker_samples << " tracker samples, " << r.counters.crc_errors
               << " bad checksums; " << r.real_time_factor << "x real time -> " << *dir << "\n";
     video->Finish();
+    if (!*no_report) WriteRunReport("twip run", *dir);
   });
 }
 

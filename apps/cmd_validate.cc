@@ -64,18 +64,9 @@ void AddValidateCommand(CLI::App& app) {
         }
       }
       std::cout << "wrote " << *out << "/validation.json and the time series\n";
-      // Plots with matplotlib from the project's .venv (scripts/bootstrap.sh).
-      const std::string python = std::string(TWIP_SOURCE_DIR) + "/.venv/bin/python";
-      const std::string script = std::string(TWIP_SOURCE_DIR) + "/scripts/plot_validation.py";
-      if (!std::filesystem::exists(python)) {
-        std::cerr << "twip validate: plots skipped: " << python
-                  << " is missing (scripts/bootstrap.sh installs it with matplotlib)\n";
-      } else {
-        const std::string cmd = "'" + python + "' '" + script + "' '" + *out + "'";
-        if (std::system(cmd.c_str()) != 0) {
-          std::cerr << "twip validate: the plot script failed: " << cmd << "\n";
-          throw ExitStatus{1};
-        }
+      // Plots with matplotlib from the project's .venv (scripts/bootstrap.sh), then the report.
+      if (RunPlotScript("twip validate", "plot_validation.py", {*out})) {
+        RunPlotScript("twip validate", "validate_report.py", {*out});
       }
     }
     std::cout << (rep.all_pass() ? "all checks pass\n" : "some checks FAIL\n");

@@ -21,6 +21,7 @@ int main(int argc, char** argv) {
   twip::apps::AddRunCommand(app);
   twip::apps::AddDesignCommand(app);
   twip::apps::AddRenderCommand(app);
+  twip::apps::AddReportCommand(app);
   twip::apps::AddValidateCommand(app);
   twip::apps::AddLinearizeCommand(app);
   twip::apps::RegisterMuJoCoLinearizeSource();

@@ -83,6 +83,70 @@ TEST_F(RenderCliTest, DefaultMp4HasTheSizeRateAndDurationAndShowsGhostAndPath) {
   EXPECT_GT(Count(img, PathLike), 200);
 }
 
+bool TargetLike(const std::uint8_t* p) { return p[0] > p[1] + 80 && p[2] > p[1] + 40; }
+
+nlohmann::json Probe(const std::string& mp4) {
+  const auto [probe, rc] = Shell("ffprobe -v error -count_frames -select_streams v:0 -show_entries "
+                                 "stream=codec_name,width,height,r_frame_rate,nb_read_frames "
+                                 "-show_entries format=duration -of json '" + mp4 + "'");
+  EXPECT_EQ(rc, 0) << probe;
+  return rc == 0 ? nlohmann::json::parse(probe) : nlohmann::json{};
+}
+
+// The demo's closed loop (scripts/demo.sh: scenarios/setpoint_0p3m.json, the
+// set point sent at 3 s), cut to 4 s: twip run --video writes run.mp4 of the
+// asked-for size, rate and duration, whose frame after the set point shows
+// the ghost, the path and the target by colour, and report.md with its
+// plots; twip render --run renders it again side by side.
+TEST_F(RenderCliTest, DemoRunVideoAndReport) {
+  nlohmann::json demo = nlohmann::json::parse(std::ifstream(std::string(TWIP_MJCF_DIR) +
+                                                             "/../scenarios/setpoint_0p3m.json"));
+  demo["duration"] = 4.0;
+  demo["settle_time"] = 2.0;
+  demo["model"] = std::string(TWIP_MJCF_DIR) + "/scene.xml";
+  const std::string scenario = (dir_ / "demo_4s.json").string();
+  std::ofstream(scenario) << demo.dump(2);
+  const fs::path out = dir_ / "run";
+  const auto [log, rc] = Shell(std::string(TWIP_EXE) + " run --scenario '" + scenario + "' --out '" +
+                               out.string() + "' --video --width 480 --height 272 --fps 15");
+  ASSERT_EQ(rc, 0) << log;
+  const nlohmann::json j = Probe((out / "run.mp4").string());
+  const auto& st = j["streams"][0];
+  EXPECT_EQ(st["codec_name"], "h264");
+  EXPECT_EQ(st["width"], 480);
+  EXPECT_EQ(st["height"], 272);
+  EXPECT_EQ(st["r_frame_rate"], "15/1");
+  EXPECT_EQ(st["nb_read_frames"], "60");
+  EXPECT_DOUBLE_EQ(std::stod(j["format"]["duration"].get<std::string>()), 4.0);
+  // Frame 54 (t = 3.6 s): driving to the set point.
+  const std::string png = (dir_ / "frame54.png").string();
+  const auto [x, xrc] = Shell("ffmpeg -v error -y -i '" + (out / "run.mp4").string() +
+                              "' -vf 'select=eq(n\\,54)' -frames:v 1 '" + png + "'");
+  ASSERT_EQ(xrc, 0) << x;
+  const twip::render::Image img = twip::render::ReadPng(png);
+  EXPECT_GT(Count(img, GhostLike), 100);
+  EXPECT_GT(Count(img, PathLike), 50);
+  EXPECT_GT(Count(img, TargetLike), 20);
+  // The report and every plot it names.
+  std::ifstream report(out / "report.md");
+  ASSERT_TRUE(report) << log;
+  const std::string text((std::istreambuf_iterator<char>(report)), std::istreambuf_iterator<char>());
+  for (const char* plot : {"states", "errors", "inputs", "governor", "estimation", "delays", "power"}) {
+    EXPECT_NE(text.find(std::string("plots/") + plot + ".png"), std::string::npos) << plot;
+    EXPECT_GT(fs::file_size(out / "plots" / (std::string(plot) + ".png")), 10000u) << plot;
+  }
+  EXPECT_NE(text.find("[run.mp4](run.mp4)"), std::string::npos);
+
+  // Side by side from the log: chase left, top right, one frame size.
+  const fs::path side = dir_ / "side";
+  const auto [slog, src] = Shell(std::string(TWIP_EXE) + " render --run '" + out.string() + "' --out '" +
+                                 side.string() + "' --side-camera top --width 320 --height 120 --fps 2");
+  ASSERT_EQ(src, 0) << slog;
+  const nlohmann::json s = Probe((side / "run.mp4").string());
+  EXPECT_EQ(s["streams"][0]["width"], 320);
+  EXPECT_EQ(s["streams"][0]["nb_read_frames"], "8");
+}
+
 TEST_F(RenderCliTest, BadOptionsAreNamed) {
   const std::string exe = TWIP_EXE;
   const std::string out = (dir_ / "bad").string();
@@ -100,6 +164,11 @@ TEST_F(RenderCliTest, BadOptionsAreNamed) {
     const auto [log, rc] = Shell(exe + " render --duration 0.1 --voltage 1 --out '" + out + "'");
     EXPECT_NE(rc, 0) << log;
     EXPECT_NE(log.find("--voltage"), std::string::npos) << log;
+  }
+  {
+    const auto [log, rc] = Shell(exe + " render --run /nonexistent/run");
+    EXPECT_EQ(rc, 1) << log;
+    EXPECT_NE(log.find("/nonexistent/run/trace.json: cannot read it"), std::string::npos) << log;
   }
   {
     const auto [log, rc] = Shell(exe + " render --duration 0.1 --path /nonexistent.csv --out '" + out + "'");

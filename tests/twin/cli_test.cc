@@ -1,6 +1,7 @@
 // `twip sim` and `twip bench` from the outside: output format and errors.
 #include <cstdio>
 #include <fstream>
+#include <iterator>
 #include <string>
 
 #include <gtest/gtest.h>
@@ -105,6 +106,13 @@ TEST(TwipCli, ValidatePrintsTheTableAndPasses) {
     char sig[8] = {};
     png.read(sig, 8);
     EXPECT_EQ(std::string(sig + 1, 3), "PNG") << name;
+  }
+  // The report (scripts/validate_report.py): the checks and every plot.
+  std::ifstream report(dir + "/report.md");
+  const std::string text((std::istreambuf_iterator<char>(report)), std::istreambuf_iterator<char>());
+  EXPECT_NE(text.find("all checks pass"), std::string::npos) << text;
+  for (const char* name : {"switch_off", "ground_pulses", "balancing_pulses", "closed_loop_step"}) {
+    EXPECT_NE(text.find(std::string("](") + name + ".png)"), std::string::npos) << name;
   }
 }
 
