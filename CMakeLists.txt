@@ -32,7 +32,7 @@ find_package(CLI11 REQUIRED)
 find_package(nlohmann_json 3.11 REQUIRED)
 
 # Folders in dependency order (DESIGN.md); each appears when its code does.
-foreach(dir model controller estimator firmware plugins sim render apps tests bench)
+foreach(dir model controller estimator firmware plugins assets sim render apps tests bench)
   if(EXISTS ${PROJECT_SOURCE_DIR}/${dir}/CMakeLists.txt)
     add_subdirectory(${dir})
   endif()

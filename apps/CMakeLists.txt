@@ -15,3 +15,6 @@ set_target_properties(twip PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_
 if(TARGET twip_render)
   target_link_libraries(twip PRIVATE twip_render)
 endif()
+if(TARGET twip_assets)
+  target_link_libraries(twip PRIVATE twip_assets)
+endif()

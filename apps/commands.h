@@ -31,6 +31,7 @@ void AddRunCommand(CLI::App& app);      // twip run (cmd_run.cc)
 void AddDesignCommand(CLI::App& app);   // twip design (cmd_design.cc)
 void AddRenderCommand(CLI::App& app);  // twip render, twip render-bench (cmd_render.cc)
 void AddReportCommand(CLI::App& app);  // twip report (cmd_report.cc)
+void AddMeshCommand(CLI::App& app);    // twip mesh (cmd_mesh.cc)
 
 // `twip run --video` (cmd_render.cc): adds --video and the video options to
 // `cmd`; Start gives the live-video observer of a run into DIR (nullptr

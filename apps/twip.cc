@@ -22,6 +22,7 @@ int main(int argc, char** argv) {
   twip::apps::AddDesignCommand(app);
   twip::apps::AddRenderCommand(app);
   twip::apps::AddReportCommand(app);
+  twip::apps::AddMeshCommand(app);
   twip::apps::AddValidateCommand(app);
   twip::apps::AddLinearizeCommand(app);
   twip::apps::RegisterMuJoCoLinearizeSource();

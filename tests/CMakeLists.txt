@@ -33,3 +33,6 @@ twip_add_gtest(twin_validate_test SOURCES twin/validate_test.cc LIBS twip_test_f
 add_subdirectory(firmware)
 add_subdirectory(estimator)
 add_subdirectory(render)
+if(TARGET twip_assets)
+  twip_add_gtest(assets_mesh_test SOURCES assets/mesh_test.cc LIBS twip_assets TIMEOUT 60)
+endif()
