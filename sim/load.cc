@@ -68,11 +68,12 @@ Loaded LoadMjcf(const std::string& path) {
       [&](char* err, int n) { return mj_loadXML(path.c_str(), nullptr, err, n); }, path);
 }
 
-Loaded LoadMjcfString(const std::string& xml, const std::string& label) {
+Loaded LoadMjcfString(const std::string& xml, const std::string& label, const std::string& dir) {
   return LoadWith(
       [&](char* err, int n) {
         mjSpec* spec = mj_parseXMLString(xml.c_str(), nullptr, err, n);
         if (!spec) return static_cast<mjModel*>(nullptr);
+        if (!dir.empty()) mjs_setString(spec->modelfiledir, (dir + "/").c_str());
         mjModel* m = mj_compile(spec, nullptr);
         if (!m) {
           const char* e = mjs_getError(spec);
@@ -109,6 +110,15 @@ Loaded LoadMjcfVariant(const std::string& path, const std::vector<MjcfEdit>& edi
                       "' must occur exactly once to be replaced");
     }
     it->second.replace(at, e.from.size(), e.to);
+  }
+  // The meshes the MJCF names (mjcf/meshes/*.stl), by their path relative to the folder.
+  for (auto it = fs::recursive_directory_iterator(dir, ec); !ec && it != fs::recursive_directory_iterator(); ++it) {
+    const std::string ext = it->path().extension().string();
+    if (ext != ".stl" && ext != ".obj" && ext != ".msh") continue;
+    std::ifstream f(it->path(), std::ios::binary);
+    std::stringstream bytes;
+    bytes << f.rdbuf();
+    files[fs::relative(it->path(), dir).generic_string()] = bytes.str();
   }
   mjVFS vfs;
   mj_defaultVFS(&vfs);

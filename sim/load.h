@@ -24,8 +24,10 @@ struct Loaded {
 // Registers the twip plugins, compiles `path` and makes its data.
 // Throws LoadError: "<path>: <MuJoCo's or the plugin's message>".
 Loaded LoadMjcf(const std::string& path);
-// The same from an XML string (tests); `label` stands for the file name.
-Loaded LoadMjcfString(const std::string& xml, const std::string& label = "<string>");
+// The same from an XML string (tests); `label` stands for the file name;
+// files the XML names (meshes) are found relative to `dir` if not empty.
+Loaded LoadMjcfString(const std::string& xml, const std::string& label = "<string>",
+                      const std::string& dir = "");
 
 // A variant of the MJCF file `path` with text replaced in it or in the files it
 // includes from its folder (e.g. the friction plugin's coulomb value in

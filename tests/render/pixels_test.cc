@@ -99,9 +99,12 @@ TEST_F(RenderPixelsTest, RobotIsWhereItsPoseSays) {
   s.height = 360;
   s.samples = 0;  // exact ids at edges
   render::Renderer r(m, s);
+  // The body: the housing shells and the board between them (mjcf/meshes/).
   const int housing = mj_name2id(m, mjOBJ_GEOM, "housing");
+  const int board = mj_name2id(m, mjOBJ_GEOM, "board");
   const int wheel_R = mj_name2id(m, mjOBJ_GEOM, "wheel_R_visual");
   ASSERT_GE(housing, 0);
+  ASSERT_GE(board, 0);
   ASSERT_GE(wheel_R, 0);
   struct Pose {
     double x, y, theta, alpha;
@@ -141,17 +144,20 @@ TEST_F(RenderPixelsTest, RobotIsWhereItsPoseSays) {
       for (double h : {0.06, 0.10, 0.15}) {
         mjtNum p[3];
         body_point(h, 0.0, p);
-        EXPECT_EQ(id_at(p), housing) << where << ", axis point at h=" << h;
+        const int id = id_at(p);
+        EXPECT_TRUE(id == housing || id == board) << where << ", axis point at h=" << h << " on geom " << id;
       }
       for (double h : {0.20, 0.24}) {
         mjtNum p[3];
         body_point(h, 0.0, p);
         EXPECT_NE(id_at(p), housing) << where << ", point above the housing at h=" << h;
+        EXPECT_NE(id_at(p), board) << where << ", point above the housing at h=" << h;
       }
       for (double out : {-0.07, 0.07}) {
         mjtNum p[3];
         body_point(0.10, out, p);
         EXPECT_NE(id_at(p), housing) << where << ", point beside the housing at x=" << out;
+        EXPECT_NE(id_at(p), board) << where << ", point beside the housing at x=" << out;
       }
       if (std::string(camera) == "side") {
         // The right wheel (at -y, facing the side camera at y = -1 m) covers its centre.

@@ -84,7 +84,7 @@ TEST_P(BadAttributeTest, LoadFailsNamingTheAttribute) {
   ASSERT_NE(at, std::string::npos) << bad.from;
   xml.replace(at, std::string(bad.from).size(), bad.to);
   try {
-    sim::LoadMjcfString(xml, "twip_bad.xml");
+    sim::LoadMjcfString(xml, "twip_bad.xml", TWIP_MJCF_DIR);
     FAIL() << "load succeeded with " << bad.to;
   } catch (const sim::LoadError& e) {
     EXPECT_TRUE(std::regex_search(e.what(), std::regex(bad.expect))) << e.what();

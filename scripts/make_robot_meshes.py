@@ -1,0 +1,172 @@
+#!/usr/bin/env python3
+"""Generates the robot's visual meshes (docs/assets.md) as OBJ files the way a
+CAD tool exports them: millimetres, y up. scripts/make_assets.sh then brings
+them through the asset pipeline (`twip mesh`: to metres, z up, binary STL in
+mjcf/meshes/) and records their mass properties.
+
+Sizes are the thesis's robot (Section 2.3, Table A.1): 195 mm tall over the
+floor, 103 mm wide over the tyres, 33 mm deep; wheel radius 33 mm; the
+wheels' mid-planes 49 mm either side of the middle (d_W). Parts, each in the
+frame of the body it is attached to (mjcf/twip.xml; x forward, y along the
+axle to the left, z up the body, origin on the axle):
+  housing.obj  the two housing shells, front and back of the board, 16.5 mm
+               deep each less half the board, 80 mm wide, from 25 mm below to
+               162 mm above the axle (8 mm to 195 mm over the floor), the
+               outer vertical edges rounded (r = 5 mm);
+  board.obj    the PCB (1.6 mm FR4) between the shells, its edges 0.5 mm in;
+  wheel.obj    rim, disc and hub, a solid of revolution about the axle
+               (rim to r = 28.5 mm, 5 mm wide; hub 8 mm long);
+  tyre.obj     the rubber ring from r = 28.5 mm to 33 mm, 5 mm wide, its
+               outer edges rounded (r = 1.5 mm);
+  body_envelope.obj, wheel_tyre.obj  housing + board and wheel + tyre, for
+               the mass-properties report only.
+Every part is a closed, outward-oriented surface (the pipeline checks it).
+Usage: make_robot_meshes.py OUTDIR
+"""
+import math
+import pathlib
+import sys
+
+SEGMENTS = 64  # around the axle; the rounded corners get 8 each
+
+
+def rounded_rect(x0, x1, y0, y1, r, round_x1_only=False, n=8):
+    """Counter-clockwise polygon (x, y) of a rectangle with rounded corners."""
+    pts = []
+    corners = [(x1, y0, -90), (x1, y1, 0), (x0, y1, 90), (x0, y0, 180)]
+    for cx, cy, start in corners:
+        rounded = r > 0 and (not round_x1_only or cx == x1)
+        if not rounded:
+            pts.append((cx, cy))
+            continue
+        ox = cx - r if cx == x1 else cx + r
+        oy = cy - r if cy == y1 else cy + r
+        for k in range(n + 1):
+            a = math.radians(start + 90 * k / n)
+            pts.append((ox + r * math.cos(a), oy + r * math.sin(a)))
+    return pts
+
+
+def extrude(poly, z0, z1):
+    """Prism of a convex counter-clockwise polygon (x, y) between z0 < z1."""
+    n = len(poly)
+    v = [(x, y, z0) for x, y in poly] + [(x, y, z1) for x, y in poly]
+    f = []
+    for k in range(n):
+        a, b = k, (k + 1) % n
+        f += [(a, b, n + b), (a, n + b, n + a)]
+    for k in range(1, n - 1):  # caps as fans (convex)
+        f.append((0, k + 1, k))
+        f.append((n, n + k, n + k + 1))
+    return v, f
+
+
+def lathe(profile, closed, segments=SEGMENTS, phase=0.0):
+    """Solid of revolution about the y axis of a profile [(rho, y), ...].
+
+    closed: the profile is a loop (rho > 0 everywhere: a ring); otherwise it
+    runs from the axis to the axis (first and last rho == 0) and the poles
+    are single vertices. The profile is ordered so that its interior is on
+    the left when walked in (rho, y) -- counter-clockwise.
+    """
+    v, f, rings = [], [], []
+    for rho, y in profile:
+        if rho == 0:
+            rings.append([len(v)])
+            v.append((0.0, y, 0.0))
+            continue
+        ring = []
+        for k in range(segments):
+            phi = 2 * math.pi * (k + phase) / segments
+            ring.append(len(v))
+            v.append((rho * math.cos(phi), y, rho * math.sin(phi)))
+        rings.append(ring)
+    pairs = list(zip(rings, rings[1:])) + ([(rings[-1], rings[0])] if closed else [])
+    for a, b in pairs:
+        for k in range(segments):
+            k1 = (k + 1) % segments
+            if len(a) == 1:
+                f.append((a[0], b[k1], b[k]))
+            elif len(b) == 1:
+                f.append((a[k], a[k1], b[0]))
+            else:
+                f += [(a[k], a[k1], b[k1]), (a[k], b[k1], b[k])]
+    return v, f
+
+
+def signed_volume(v, f):
+    s = 0.0
+    for i, j, k in f:
+        (ax, ay, az), (bx, by, bz), (cx, cy, cz) = v[i], v[j], v[k]
+        s += ax * (by * cz - bz * cy) - ay * (bx * cz - bz * cx) + az * (bx * cy - by * cx)
+    return s / 6
+
+
+def outward(v, f):
+    """Flips all triangles if the surface faces inwards."""
+    return f if signed_volume(v, f) > 0 else [(a, c, b) for a, b, c in f]
+
+
+def mirror_x(v, f):
+    return [(-x, y, z) for x, y, z in v], [(a, c, b) for a, b, c in f]
+
+
+def join(*parts):
+    v, f = [], []
+    for pv, pf in parts:
+        base = len(v)
+        v += pv
+        f += [(a + base, b + base, c + base) for a, b, c in pf]
+    return v, f
+
+
+def write_obj(path, v, f, comment):
+    """Body-frame metres (x fwd, y left, z up) -> OBJ in mm with y up:
+    (x, y, z)_body = (x_s, -z_s, y_s) / 1000, i.e. x_s = x, y_s = z, z_s = -y."""
+    with open(path, "w") as out:
+        out.write(f"# {comment}\n# generated by scripts/make_robot_meshes.py; units mm, y up\n")
+        for x, y, z in v:
+            out.write(f"v {1000 * x:.6f} {1000 * z:.6f} {-1000 * y:.6f}\n")
+        for a, b, c in f:
+            out.write(f"f {a + 1} {b + 1} {c + 1}\n")
+
+
+def main():
+    if len(sys.argv) != 2:
+        raise SystemExit("usage: make_robot_meshes.py OUTDIR")
+    out = pathlib.Path(sys.argv[1])
+    out.mkdir(parents=True, exist_ok=True)
+    mm = 0.001
+    board_half = 0.8 * mm
+    # Housing shells: profile in (x, y) = (depth, width), extruded along z.
+    front = extrude(rounded_rect(board_half, 16.5 * mm, -40 * mm, 40 * mm, 5 * mm, round_x1_only=True),
+                    -25 * mm, 162 * mm)
+    front = (front[0], outward(*front))
+    housing = join(front, mirror_x(*front))
+    board = extrude(rounded_rect(-board_half, board_half, -39.5 * mm, 39.5 * mm, 0), -24.5 * mm, 161.5 * mm)
+    board = (board[0], outward(*board))
+    # Wheel: axis to axis, (rho, y) in mm.
+    wheel_profile = [(0, -4), (8, -4), (8, -1), (24, -1), (24, -2.5), (28.5, -2.5), (28.5, 2.5), (24, 2.5),
+                     (24, 1), (8, 1), (8, 4), (0, 4)]
+    wheel = lathe([(r * mm, y * mm) for r, y in wheel_profile], closed=False)
+    wheel = (wheel[0], outward(*wheel))
+    # Tyre: a loop, rounded on the tread side.
+    loop = rounded_rect(28.5 * mm, 33 * mm, -2.5 * mm, 2.5 * mm, 1.5 * mm, round_x1_only=True)
+    # Half a segment turned against the wheel: where the tyre sits on the rim
+    # the two surfaces share no vertex, so each stays a closed surface of its
+    # own when they are joined (wheel_tyre.obj).
+    tyre = lathe(loop, closed=True, phase=0.5)
+    tyre = (tyre[0], outward(*tyre))
+    parts = {"housing": (housing, "housing shells front and back"), "board": (board, "PCB"),
+             "wheel": (wheel, "wheel rim, disc and hub"), "tyre": (tyre, "tyre"),
+             # For the mass-properties report only (compared with Table A.1), not drawn:
+             "body_envelope": (join(housing, board), "housing and board: the body's envelope"),
+             "wheel_tyre": (join(wheel, tyre), "wheel and tyre")}
+    for name, ((v, f), comment) in parts.items():
+        write_obj(out / f"{name}.obj", v, f, comment)
+        print(f"wrote {out / (name + '.obj')}: {len(v)} vertices, {len(f)} triangles, "
+              f"{signed_volume(v, f) * 1e6:.3f} cm^3")
+
+
+if __name__ == "__main__":
+    main()
