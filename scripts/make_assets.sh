@@ -11,14 +11,15 @@
 set -euo pipefail
 here=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 twip="${TWIP_BUILD_DIR:-$here/build}/twip"
-src="$here/assets/robot"
-python3 "$here/scripts/make_robot_meshes.py" "$src"
-mkdir -p "$here/mjcf/meshes"
+cd "$here"  # paths in the reports relative to the repository
+src=assets/robot
+python3 scripts/make_robot_meshes.py "$src"
+mkdir -p mjcf/meshes
 # part, mass option: materials (assumed densities, kg/m^3): ABS 1040, FR4 1850, rubber 1100;
 # the envelopes with the masses of Table A.1 (body 0.280 kg, wheel 0.028 kg).
 while read -r part opt value out; do
   args=("$src/$part.obj" --unit mm --up y "$opt" "$value")
-  [ "$out" = stl ] && args+=(--out "$here/mjcf/meshes/$part.stl")
+  [ "$out" = stl ] && args+=(--out "mjcf/meshes/$part.stl")
   "$twip" mesh "${args[@]}" > "$src/$part.json"
   echo "make_assets: $part -> $src/$part.json$([ "$out" = stl ] && echo " and mjcf/meshes/$part.stl")"
 done <<'PARTS'

@@ -266,3 +266,40 @@ TEST_F(MeshTest, BadFilesAndOptionsAreNamed) {
 
 }  // namespace
 }  // namespace twip::testing
+
+namespace twip::testing {
+namespace {
+
+// The robot's meshes as mjcf/twip.xml places them have the thesis's sizes
+// (Section 2.3): 195 mm tall over the floor, 103 mm wide over the tyres,
+// 33 mm deep, wheel radius 33 mm; each is a closed surface.
+TEST(RobotMeshes, HaveTheThesisSizes) {
+  const std::string dir = std::string(TWIP_MJCF_DIR) + "/meshes/";
+  const auto bounds = [&](const std::string& name) {
+    const TriMesh m = assets::ImportMesh(dir + name + ".stl", {1.0, 'z'});
+    EXPECT_TRUE(assets::CheckTopology(m).closed()) << name;
+    return assets::Bounds(m);
+  };
+  constexpr double kAxle = 0.033;                     // axle height: the wheel radius (body pos in twip.xml)
+  constexpr double kWheelY = 0.037396 + 0.011604;     // wheel mid-plane from the middle (d_W)
+  constexpr double kFloat = 1e-7;                     // STL stores floats
+  const auto [hlo, hhi] = bounds("housing");
+  EXPECT_NEAR(kAxle + hhi.z(), 0.195, kFloat);        // tall over the floor
+  EXPECT_NEAR(hhi.x() - hlo.x(), 0.033, kFloat);      // deep
+  EXPECT_GT(kAxle + hlo.z(), 0.0);                    // clear of the floor
+  const auto [tlo, thi] = bounds("tyre");
+  double r_max = 0;  // the tread's polygon: its corners on the wheel radius
+  for (const auto& v : assets::ImportMesh(dir + "tyre.stl", {1.0, 'z'}).vertices) {
+    r_max = std::max(r_max, std::hypot(v.x(), v.z()));
+  }
+  EXPECT_NEAR(r_max, 0.033, kFloat);                  // wheel radius
+  EXPECT_NEAR(2 * (kWheelY + thi.y()), 0.103, kFloat);  // wide over the tyres
+  const auto [wlo, whi] = bounds("wheel");
+  EXPECT_LT(whi.x(), thi.x());                        // the rim inside the tyre
+  const auto [blo, bhi] = bounds("board");
+  EXPECT_LT(bhi.y(), hhi.y());                        // the board between the shells
+  EXPECT_LT(bhi.x(), 0.001);
+}
+
+}  // namespace
+}  // namespace twip::testing
