@@ -66,7 +66,7 @@ struct QualityOptions {
 struct RunVideoFlags {
   std::string camera = "chase", side_camera;
   double fps = 30;
-  bool png = false, no_ghost = false, no_estimate = false, no_tracker = false;
+  bool png = false, no_ghost = false, no_estimate = false, no_tracker = false, side_model = false;
   int trail = 10;
   double ghost_resync = 1.0;
   QualityOptions quality;
@@ -82,6 +82,8 @@ struct RunVideoFlags {
     }
     cmd->add_option("--side-camera", side_camera,
                     "Side by side: this camera in the right half of the frame (e.g. top)");
+    cmd->add_flag("--side-by-side", side_model,
+                  "Side by side: the twin left, the c-model's robot right (instead of the ghost overlay)");
     cmd->add_flag("--no-ghost", no_ghost, "Do not draw the c-model ghost");
     cmd->add_option("--ghost-resync", ghost_resync, "Restart the ghost from the twin's state every this many s (0: never)")
         ->capture_default_str()->check(CLI::Range(0.0, 1e6));
@@ -94,9 +96,13 @@ struct RunVideoFlags {
     if (quality.width % 2 || quality.height % 2) {
       throw CLI::ValidationError("--width/--height", "must be even (H.264 with yuv420p)");
     }
-    if (!side_camera.empty() && quality.width % 4) {
-      throw CLI::ValidationError("--width", "must be a multiple of 4 with --side-camera (two even halves)");
+    if ((!side_camera.empty() || side_model) && quality.width % 4) {
+      throw CLI::ValidationError("--width", "must be a multiple of 4 side by side (two even halves)");
     }
+    if (!side_camera.empty() && side_model) {
+      throw CLI::ValidationError("--side-by-side", "and --side-camera exclude each other (one right half)");
+    }
+    if (side_model && no_ghost) throw CLI::ValidationError("--side-by-side", "needs the model (not --no-ghost)");
     render::RunVideoOptions o;
     o.recorder.dir = dir;
     o.recorder.mp4 = mp4;
@@ -111,6 +117,7 @@ struct RunVideoFlags {
       o.recorder.side_camera = render::CameraSpec{};
       o.recorder.side_camera->name = side_camera;
     }
+    o.recorder.side_model = side_model;
     o.ghost = !no_ghost;
     o.estimate = !no_estimate;
     o.tracker = !no_tracker;

@@ -24,7 +24,10 @@ Recorder::Recorder(const mjModel* m, const RecorderOptions& options, double samp
   if (ec) throw RenderError(options.dir + ": cannot create the output folder: " + ec.message());
   options_.render.width = options.video.width;
   options_.render.height = options.video.height;
-  if (options.side_camera) {
+  if (options.side_camera && options.side_model) {
+    throw RenderError("side by side: either a second camera or the model, not both");
+  }
+  if (options.side_camera || options.side_model) {
     if (options.video.width % 4) {
       throw RenderError("side by side: the frame width " + std::to_string(options.video.width) +
                         " must be a multiple of 4 (two halves of even width)");
@@ -32,6 +35,7 @@ Recorder::Recorder(const mjModel* m, const RecorderOptions& options, double samp
     options_.render.width = options.video.width / 2;
     frame_ = Image(options.video.width, options.video.height);
   }
+  if (options.side_model) model_data_ = mj_makeData(m);
   renderer_ = std::make_unique<Renderer>(m, options_.render);
   if (options.png) {
     summary_.frames_dir = options.dir + "/frames";
@@ -44,7 +48,9 @@ Recorder::Recorder(const mjModel* m, const RecorderOptions& options, double samp
   }
 }
 
-Recorder::~Recorder() = default;
+Recorder::~Recorder() {
+  if (model_data_) mj_deleteData(model_data_);
+}
 
 bool Recorder::Due(double t) const {
   if (options_.max_frames >= 0 && frames_ >= options_.max_frames) return false;
@@ -54,17 +60,35 @@ bool Recorder::Due(double t) const {
 void Recorder::Offer(const mjModel* m, mjData* d, const Overlays& overlays) {
   if (!Due(d->time)) return;
   const auto t0 = std::chrono::steady_clock::now();
-  const Image* shown = &renderer_->Render(m, d, options_.camera, overlays);
-  if (options_.side_camera) {
-    const int half = options_.render.width;
-    const auto copy_half = [&](const Image& src, int x0) {
-      for (int y = 0; y < src.height; ++y) std::memcpy(frame_.at(x0, y), src.at(0, y), 3 * static_cast<size_t>(half));
-    };
-    copy_half(*shown, 0);
-    Overlays right = overlays;
-    right.hud.clear();  // the heads-up text once, on the left
-    copy_half(renderer_->Render(m, d, *options_.side_camera, right), half);
+  const int half = options_.render.width;
+  const auto copy_half = [&](const Image& src, int x0) {
+    for (int y = 0; y < src.height; ++y) std::memcpy(frame_.at(x0, y), src.at(0, y), 3 * static_cast<size_t>(half));
+  };
+  const Image* shown = nullptr;
+  if (options_.side_model) {
+    if (!overlays.ghost_qpos) throw RenderError("side by side with the model: no model pose (ghost) to draw");
+    Overlays left = overlays;
+    left.ghost_qpos = nullptr;  // each half shows one robot, drawn alike
+    copy_half(renderer_->Render(m, d, options_.camera, left), 0);
+    mju_copy(model_data_->qpos, overlays.ghost_qpos, m->nq);
+    model_data_->time = d->time;
+    mj_kinematics(m, model_data_);
+    mj_camlight(m, model_data_);
+    Overlays right = left;
+    right.estimate.reset();  // the firmware's estimate and the tracker belong to the twin
+    right.poses.clear();
+    right.hud = {{"model", "analytic c-model, same inputs"}};
+    copy_half(renderer_->Render(m, model_data_, options_.camera, right), half);
     shown = &frame_;
+  } else {
+    shown = &renderer_->Render(m, d, options_.camera, overlays);
+    if (options_.side_camera) {
+      copy_half(*shown, 0);
+      Overlays right = overlays;
+      right.hud.clear();  // the heads-up text once, on the left
+      copy_half(renderer_->Render(m, d, *options_.side_camera, right), half);
+      shown = &frame_;
+    }
   }
   const Image& image = *shown;
   const auto t1 = std::chrono::steady_clock::now();

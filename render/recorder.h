@@ -33,6 +33,10 @@ struct RecorderOptions {
   // Side by side: a second camera in the right half of every frame (each
   // half is video.width / 2 wide); empty: one camera over the whole frame.
   std::optional<CameraSpec> side_camera;
+  // Side by side with the model: the twin on the left (no ghost), the robot at
+  // the ghost's pose (Overlays::ghost_qpos, e.g. the c-model) on the right,
+  // drawn like the twin, through the same camera. Not with side_camera.
+  bool side_model = false;
   double t0 = 0;                       // [s] time of frame 0
   long max_frames = -1;                // stop after this many frames (-1: no limit)
 };
@@ -73,6 +77,7 @@ class Recorder {
   std::unique_ptr<Renderer> renderer_;
   std::unique_ptr<VideoWriter> video_;
   Image frame_;  // the composed side-by-side frame
+  mjData* model_data_ = nullptr;  // side_model: the robot at the ghost's pose
   long frames_ = 0;
   RecordingSummary summary_;
 };

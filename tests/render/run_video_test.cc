@@ -4,6 +4,7 @@
 // run (ghost, estimate, tracker poses, path, target) are in its frames.
 #include <cmath>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 
 #include <gtest/gtest.h>
@@ -147,6 +148,40 @@ TEST_F(RunVideoTest, EveryOverlayIsInTheLastFrameAndEachCanBeSwitchedOff) {
   EXPECT_EQ(Centroid(bare, GhostLike)[2], 0);
   EXPECT_EQ(Centroid(bare, PathLike)[2], 0);
   EXPECT_EQ(Centroid(bare, TargetLike)[2], 0);
+}
+
+// Side by side with the model: the twin left, the robot at the c-model's pose
+// right, through the same chase camera. At the first frame the model starts
+// at the twin's state, so below the heading text the halves are the same
+// pixels; by the last (no restart) the model has drifted and they differ.
+TEST_F(RunVideoTest, SideBySideShowsTheTwinLeftAndTheModelRight) {
+  const sim::RunScenario rs = sim::ParseRunScenario(kScenario, "inline.json", Mjcf("scene.xml"), TWIP_MJCF_DIR);
+  sim::RunClosedLoop(rs, (dir_ / "run").string());
+  render::RunVideoOptions o = Options(dir_ / "side");
+  o.recorder.video.width = 320;
+  o.recorder.video.height = 240;
+  o.recorder.side_model = true;
+  o.ghost_resync = 0;
+  o.estimate = o.tracker = false;  // the twin's own overlays, drawn on the left only
+  const render::RecordingSummary s = render::RenderRunLog((dir_ / "run").string(), o);
+  ASSERT_EQ(s.frames, 6);
+  constexpr int kBelowText = 100;  // rows under the four heading lines (font 100)
+  const auto halves_differ = [&](long k) {
+    char name[32];
+    std::snprintf(name, sizeof name, "frame_%05ld.png", k);
+    const render::Image img = render::ReadPng((dir_ / "side" / "frames" / name).string());
+    EXPECT_EQ(img.width, 320);
+    EXPECT_EQ(Centroid(img, GhostLike)[2], 0) << "no ghost overlay side by side";
+    long differ = 0;
+    for (int y = kBelowText; y < img.height; ++y) {
+      differ += std::memcmp(img.at(0, y), img.at(160, y), 3 * 160) != 0;
+    }
+    return differ;
+  };
+  EXPECT_EQ(halves_differ(0), 0);
+  EXPECT_GT(halves_differ(5), 10);
+  o.recorder.side_camera = render::CameraSpec{};
+  EXPECT_THROW(render::RenderRunLog((dir_ / "run").string(), o), render::RenderError);
 }
 
 TEST_F(RunVideoTest, BadRunFoldersAreNamed) {
