@@ -6,6 +6,8 @@
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
+#include <fstream>
+#include <sstream>
 
 #include <gtest/gtest.h>
 
@@ -78,6 +80,16 @@ TEST_F(RunVideoTest, FramesRenderedLiveAndFromTheTraceAreTheSamePixels) {
   }
   // Not a still: the robot drives, so consecutive frames differ.
   EXPECT_EQ(differing_neighbours, a.frames - 1);
+  // Watching does not change the run: without the video, the same logs.
+  sim::RunClosedLoop(rs, (dir_ / "plain").string());
+  for (const char* f : {"run.csv", "trace.csv", "tracker.csv", "telemetry.csv"}) {
+    std::ifstream x(dir_ / "run" / f), y(dir_ / "plain" / f);
+    std::stringstream sx, sy;
+    sx << x.rdbuf();
+    sy << y.rdbuf();
+    EXPECT_FALSE(sx.str().empty()) << f;
+    EXPECT_TRUE(sx.str() == sy.str()) << f << " differs with the live video";
+  }
 
   // The trace has a row per tick, at full precision: its last row is the
   // twin's last tick state, read back to the bit from text.
