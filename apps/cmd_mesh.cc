@@ -2,7 +2,9 @@
 // Reads a mesh in any format assimp knows, converts its units and up axis to
 // the twin's (metres, z up), writes the binary STL MuJoCo loads, and reports
 // the mass properties of the solid it bounds.
+#include <cctype>
 #include <cmath>
+#include <filesystem>
 #include <iostream>
 
 #include <nlohmann/json.hpp>
@@ -25,7 +27,7 @@ void AddMeshCommand(CLI::App& app) {
       "mesh", "Import a mesh (glTF, OBJ, PLY, STL, Collada, ...): convert units and axes, write STL, "
               "report volume, centre of mass and inertia");
   struct Opts {
-    std::string in, out, unit = "m", up = "z";
+    std::string in, out, unit = "m", up;
     double scale = -1, density = -1, mass = -1;
   };
   auto o = std::make_shared<Opts>();
@@ -33,13 +35,19 @@ void AddMeshCommand(CLI::App& app) {
   cmd->add_option("--out", o->out, "Write the converted mesh here (binary STL, metres, z up)");
   cmd->add_option("--unit", o->unit, "Length unit of the file: m, cm, mm, in, ft")->capture_default_str();
   cmd->add_option("--scale", o->scale, "Metres per file unit (instead of --unit)")->check(CLI::PositiveNumber);
-  cmd->add_option("--up", o->up, "Up axis of the file: y or z")->capture_default_str()->check(CLI::IsMember({"y", "z"}));
+  cmd->add_option("--up", o->up, "Up axis of the file: y or z (default: y for glTF, whose specification says so, else z)")
+      ->check(CLI::IsMember({"y", "z"}));
   cmd->add_option("--density", o->density, "Density [kg/m^3] for mass and inertia")->check(CLI::PositiveNumber);
   cmd->add_option("--mass", o->mass, "Mass [kg] (the density follows from the volume)")->check(CLI::PositiveNumber);
   cmd->callback([o] {
     if (o->density > 0 && o->mass > 0) throw CLI::ValidationError("--density/--mass", "give one of them, not both");
     assets::ImportOptions io;
     io.scale = o->scale > 0 ? o->scale : assets::UnitScale(o->unit);
+    if (o->up.empty()) {
+      std::string ext = std::filesystem::path(o->in).extension().string();
+      for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+      o->up = ext == ".gltf" || ext == ".glb" ? "y" : "z";
+    }
     io.up = o->up[0];
     const assets::TriMesh mesh = assets::ImportMesh(o->in, io);
     const assets::Topology top = assets::CheckTopology(mesh);
