@@ -95,8 +95,9 @@ TriMesh ImportMesh(const std::string& path, const ImportOptions& options) {
   }
   if (options.up != 'y' && options.up != 'z') throw MeshError(path + ": the up axis must be y or z");
   Assimp::Importer importer;
-  // Units and axes are ours to convert: Collada's <unit> and <up_axis> are
-  // ignored (the caller says what the file uses).
+  // Axes are ours to convert: Collada's <up_axis> is ignored (the caller
+  // says what the file uses). Its <unit> assimp 5.2 applies (no option to
+  // keep it), so Collada arrives in metres.
   importer.SetPropertyBool(AI_CONFIG_IMPORT_COLLADA_IGNORE_UP_DIRECTION, true);
   importer.SetPropertyBool(AI_CONFIG_IMPORT_COLLADA_USE_COLLADA_NAMES, true);
   importer.SetPropertyInteger(AI_CONFIG_PP_SBP_REMOVE, aiPrimitiveType_POINT | aiPrimitiveType_LINE);

@@ -232,6 +232,23 @@ TEST_F(MeshTest, EveryFormatImportsToTheSameSolidWithUnitsAndAxesConverted) {
   EXPECT_EQ(back.vertices.size(), src.vertices.size());  // identical vertices joined
 }
 
+// Collada is the one format that states its unit, and assimp applies it:
+// a file in millimetres (<unit meter="0.001">) arrives in metres, so it is
+// imported with the default unit m (docs/assets.md); its up axis is ignored.
+TEST_F(MeshTest, ColladaUnitIsAppliedByTheImporter) {
+  WriteCollada(dir_ / "mm.dae", Box(33, 80, 187));
+  std::ifstream in(dir_ / "mm.dae");
+  std::stringstream text;
+  text << in.rdbuf();
+  std::string s = text.str();
+  s.replace(s.find(R"(meter="1")"), 9, R"(meter="0.001")");
+  s.replace(s.find("Z_UP"), 4, "Y_UP");
+  std::ofstream(dir_ / "mm.dae") << s;
+  const TriMesh m = assets::ImportMesh((dir_ / "mm.dae").string(), {1.0, 'z'});
+  const auto [lo, hi] = assets::Bounds(m);
+  EXPECT_TRUE((hi - lo).isApprox(Vector3d(0.033, 0.080, 0.187), 1e-6)) << (hi - lo).transpose();
+}
+
 TEST_F(MeshTest, OpenAndMisorientedMeshesAreRecognised) {
   TriMesh open = Box(1, 1, 1);
   open.triangles.pop_back();  // a hole: the three edges of the missing triangle
