@@ -11,7 +11,7 @@ and writes DIR/report.md with DIR/plots/*.png:
   governor.png    command governor status; V(e), V(e_C) against eta_S, eta_L (5.25, 5.6)
   estimation.png  estimate minus ground truth
   delays.png      tracker packet delays (image to last byte at the robot)
-  power.png       power flows of the drives (Fig. 3.4): battery, copper, inductance, shaft
+  power.png       power flows (Fig. 3.4): P_in, P_diss,fric, P_diss,res, P_conv (3.99)-(3.102)
 Run by `twip run` (and `twip report DIR`); by hand:
     .venv/bin/python scripts/run_report.py DIR
 """
@@ -216,38 +216,47 @@ def plot_delays(trk, out):
     save(fig, out)
 
 
-def plot_power(tr, motor, out):
+def plot_power(tr, motor, friction, out):
+    """Fig. 3.4: P_in (3.99), P_diss,fric (3.100), P_diss,res (3.101), P_conv (3.102);
+    below, the electrical balance with V_M,el (3.103) and the inductance."""
     t = tr["t"]
     R, L, k, n = motor["R_M"], motor["L_M"], motor["k_M"], motor["n_WM"]
     i = np.stack([tr["i_R"], tr["i_L"]])
     u = np.stack([tr["u_R"], tr["u_L"]])
     w = np.stack([tr["qvel_%d" % LAYOUT["wheel_R"]], tr["qvel_%d" % LAYOUT["wheel_L"]]])
-    # Voltages are held from a row to the next: the electrical power of an
-    # interval is u_k times the mean current over it.
-    i_mid = 0.5 * (i[:, 1:] + i[:, :-1])
+    # Voltages are held from a row to the next: over an interval the input is
+    # u_k times the mean current; the other terms are trapezoids.
+    mid = lambda x: 0.5 * (x[..., 1:] + x[..., :-1])  # noqa: E731
     dt = np.diff(t)
-    p_el = (u[:, :-1] * i_mid).sum(0)
-    p_cu = (R * 0.5 * (i[:, 1:] ** 2 + i[:, :-1] ** 2)).sum(0)
-    p_l = (0.5 * L * np.diff(i ** 2, axis=1) / dt).sum(0)
-    p_sh = (k * n * 0.5 * (w[:, 1:] * i[:, 1:] + w[:, :-1] * i[:, :-1])).sum(0)
-    tm = 0.5 * (t[1:] + t[:-1])
-    fig, ax = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
-    ax[0].plot(tm, p_el, label="electrical in, u i", lw=1)
-    ax[0].plot(tm, p_cu, label="copper loss, R i^2", lw=1)
-    ax[0].plot(tm, p_sh, label="to the shafts, k_M n omega_delta i", lw=1)
-    ax[0].plot(tm, p_l, label="into the inductance, d/dt(L i^2 / 2)", lw=1)
+    p_in = (u[:, :-1] * mid(i)).sum(0)
+    p_res = mid(R * (i ** 2).sum(0))
+    tau_f = friction["d_V"] * w + friction["d_C"] * np.tanh(friction["d_0"] * w)  # (3.37)
+    p_fric = mid((tau_f * w).sum(0))
+    p_conv = p_in - p_fric - p_res
+    p_el = mid(k * n * (w * i).sum(0))  # (3.103)
+    p_l = 0.5 * L * np.diff((i ** 2).sum(0)) / dt
+    tm = mid(t)
+    fig, ax = plt.subplots(2, 1, figsize=(9, 6.5), sharex=True)
+    ax[0].plot(tm, p_in, label="P_in = u i (3.99)", lw=1)
+    ax[0].plot(tm, p_fric, label="P_diss,fric (3.100)", lw=1)
+    ax[0].plot(tm, p_res, label="P_diss,res = R_M i^2 (3.101)", lw=1)
+    ax[0].plot(tm, p_conv, label="P_conv = P_in - P_diss (3.102)", lw=1)
     ax[0].set_ylabel("power, both drives [W]")
     ax[0].legend(fontsize=7)
-    ax[1].plot(tm, p_el - p_cu - p_l - p_sh, color="tab:red", lw=0.8)
-    ax[1].set_ylabel("balance u i - R i^2 - L i di/dt - e i [W]")
+    ax[1].plot(tm, p_in - p_res - p_l - p_el, color="tab:red", lw=0.8)
+    ax[1].set_ylabel("P_in - P_res - dE_L/dt - V_M,el [W]", fontsize=8)
     ax[1].set_xlabel("t [s]")
+    ax[1].set_title("electrical balance of the log (V_M,el (3.103): to mechanical work)", fontsize=9)
     for a in ax:
         a.grid(alpha=0.3)
-    fig.suptitle("Power flows of the drives (Fig. 3.4), from the logged state at the ticks")
+    fig.suptitle("Power flows inside the TWIP (Fig. 3.4), from the logged state at the ticks")
     save(fig, out)
-    e_in = float(np.sum(p_el * dt))
-    e_cu = float(np.sum(p_cu * dt))
-    return e_in, e_cu
+    rms = lambda x: float(np.sqrt(np.sum(x ** 2 * dt) / np.sum(dt)))  # noqa: E731
+    return {"P_in": (rms(p_in), float(np.max(np.abs(p_in))), float(np.sum(p_in * dt))),
+            "P_diss,fric": (rms(p_fric), float(np.max(np.abs(p_fric))), float(np.sum(p_fric * dt))),
+            "P_diss,res": (rms(p_res), float(np.max(np.abs(p_res))), float(np.sum(p_res * dt))),
+            "P_conv": (rms(p_conv), float(np.max(np.abs(p_conv))), float(np.sum(p_conv * dt))),
+            "V_M,el": (rms(p_el), float(np.max(np.abs(p_el))), float(np.sum(p_el * dt)))}
 
 
 def flatten(prefix, v, out):
@@ -289,7 +298,9 @@ def main():
     plot_governor(tr, plots / "governor.png")
     plot_estimation(run, plots / "estimation.png")
     plot_delays(trk, plots / "delays.png")
-    e_in, e_cu = plot_power(tr, motor, plots / "power.png")
+    if "friction" not in header:
+        fail(f"{folder / 'trace.json'}: no 'friction' (a trace of an older twip run: run it again)")
+    powers = plot_power(tr, motor, header["friction"], plots / "power.png")
 
     lines = [f"# Run report: {pathlib.Path(summary.get('scenario', '?')).name}", ""]
     lines += [f"Scenario `{summary.get('scenario')}`, model `{summary.get('model')}`, "
@@ -314,7 +325,10 @@ def main():
     if arrived.any():
         d = (trk["t_arrival"] - trk["t"])[arrived] * 1e3
         lines += [f"| tracker delay median / max [ms] | {np.median(d):.1f} / {d.max():.1f} |"]
-    lines += [f"| energy from the battery [J] | {e_in:.4g} |", f"| copper loss [J] | {e_cu:.4g} |", ""]
+    lines += ["", "Power flows (Fig. 3.4, Table 3.1 style; both drives):", "",
+              "| term | RMS [W] | max [W] | energy [J] |", "|---|---|---|---|"]
+    lines += [f"| {name} | {r:.4g} | {m:.4g} | {e:.4g} |" for name, (r, m, e) in powers.items()]
+    lines += [""]
     captions = {
         "states": "States against the desired values (truth, firmware estimate, set point).",
         "errors": "Control errors: distance and heading to the set point, tilt.",
@@ -322,7 +336,7 @@ def main():
         "governor": "Command governor status and the Lyapunov values V(e), V(e_C) against eta_S and eta_L.",
         "estimation": "Estimation errors against ground truth.",
         "delays": "Tracker packet delays, image to the robot.",
-        "power": "Power flows of the drives (Fig. 3.4) and their balance.",
+        "power": "Power flows inside the TWIP (Fig. 3.4) and the electrical balance of the log.",
     }
     lines += ["## Plots", ""]
     for name, cap in captions.items():

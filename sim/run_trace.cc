@@ -220,6 +220,8 @@ void TraceWriter::OnStart(const RunScenario& rs, const Twin& twin, const PcLink&
             // Table A.1 (model/params.h), for the power flows of Fig. 3.4 in the report.
             {"motor", {{"R_M", p.R_M}, {"L_M", p.L_M}, {"k_M", p.k_M}, {"n_WM", p.n_WM},
                        {"u_battery", p.u_battery}, {"i_max", p.i_max}}},
+            // Friction between body and wheel (3.37), for P_diss,fric (3.100).
+            {"friction", {{"d_V", p.d_V}, {"d_C", p.d_C}, {"d_0", p.d_0}}},
             {"columns", "trace.csv: " + std::string(kFixedColumns) + ",qpos_0..,qvel_0.."}};
   OpenOut(fs::path(dir_) / "trace.json") << std::setw(2) << j << "\n";
   csv_ = OpenOut(fs::path(dir_) / "trace.csv");
