@@ -166,6 +166,12 @@ TEST_F(RenderCliTest, BadOptionsAreNamed) {
     EXPECT_NE(log.find("--voltage"), std::string::npos) << log;
   }
   {
+    fs::create_directories(dir_ / "empty");
+    const auto [log, rc] = Shell(exe + " report '" + (dir_ / "empty").string() + "'");
+    EXPECT_EQ(rc, 1) << log;
+    EXPECT_NE(log.find("empty/summary.json: missing"), std::string::npos) << log;
+  }
+  {
     const auto [log, rc] = Shell(exe + " render --run /nonexistent/run");
     EXPECT_EQ(rc, 1) << log;
     EXPECT_NE(log.find("/nonexistent/run/trace.json: cannot read it"), std::string::npos) << log;
