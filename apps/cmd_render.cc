@@ -188,7 +188,7 @@ void AddRender(CLI::App& app) {
   cmd->add_option("--fps", o->fps, "Frames per simulated second")->capture_default_str()->check(CLI::Range(1.0, 1000.0));
   cmd->add_flag("--png", o->png, "Also write PNG frames to DIR/frames/");
   cmd->add_flag("--no-mp4", o->no_mp4, "Do not write DIR/video.mp4 (with --png)");
-  cmd->add_option("--out", o->out, "Output folder (with --run: default the run's folder)");
+  cmd->add_option("--out", o->out, "Output folder (with --run: default DIR/render, so the run's own run.mp4 stays)");
   cmd->add_option("--run", o->run_dir, "Render the closed-loop run of `twip run --out DIR` from its trace "
                                    "(DIR/run.mp4; options below)");
   o->quality.Add(cmd);
@@ -200,7 +200,7 @@ void AddRender(CLI::App& app) {
       f.fps = o->fps;
       f.png = o->png;
       f.quality = o->quality;
-      const std::string out = o->out.empty() ? o->run_dir : o->out;
+      const std::string out = o->out.empty() ? o->run_dir + "/render" : o->out;
       if (o->no_mp4 && !o->png) throw CLI::ValidationError("--no-mp4", "needs --png (nothing to write otherwise)");
       const auto t0 = std::chrono::steady_clock::now();
       const std::string model = model_opt->count() > 0 ? o->model : std::string();

@@ -137,14 +137,16 @@ TEST_F(RenderCliTest, DemoRunVideoAndReport) {
   }
   EXPECT_NE(text.find("[run.mp4](run.mp4)"), std::string::npos);
 
-  // Side by side from the log: chase left, top right, one frame size.
-  const fs::path side = dir_ / "side";
-  const auto [slog, src] = Shell(std::string(TWIP_EXE) + " render --run '" + out.string() + "' --out '" +
-                                 side.string() + "' --side-camera top --width 320 --height 120 --fps 2");
+  // Side by side from the log: chase left, top right, one frame size; by
+  // default into DIR/render/, the live DIR/run.mp4 left as it was.
+  const auto live_size = fs::file_size(out / "run.mp4");
+  const auto [slog, src] = Shell(std::string(TWIP_EXE) + " render --run '" + out.string() +
+                                 "' --side-camera top --width 320 --height 120 --fps 2");
   ASSERT_EQ(src, 0) << slog;
-  const nlohmann::json s = Probe((side / "run.mp4").string());
+  const nlohmann::json s = Probe((out / "render" / "run.mp4").string());
   EXPECT_EQ(s["streams"][0]["width"], 320);
   EXPECT_EQ(s["streams"][0]["nb_read_frames"], "8");
+  EXPECT_EQ(fs::file_size(out / "run.mp4"), live_size);
 }
 
 TEST_F(RenderCliTest, BadOptionsAreNamed) {
