@@ -36,7 +36,7 @@
        brought through the asset pipeline by scripts/make_assets.sh (twip mesh:
        millimetres and y up to metres and z up, binary STL). Drawn only: class
        twip_visual has contype 0, conaffinity 0, density 0, and the bodies'
-       masses and inertias are the explicit <inertial> of Table A.1 (test
+       masses and inertias are the explicit inertial elements of Table A.1 (test
        VisualMeshTest.DynamicsAreThoseWithoutTheMeshes). -->
   <asset>
     <mesh name="housing" file="meshes/housing.stl"/>
