@@ -7,6 +7,19 @@
 
 namespace twip::estimator {
 
+EstimatorInputs TwinTunedInputs() {
+  EstimatorInputs in;
+  in.q_alpha = 1e-8;   // [rad^2] per step
+  in.q_valpha = 1e-4;  // [(rad/s)^2]
+  in.q_omega = 1e-3;   // [(rad/s)^2] wheel speeds relative to the body
+  in.q_i = 1e-2;       // [A^2]
+  in.r_Ed = 0.2;       // [counts^2] two counters' quantization (2/12) and a margin
+  in.r_Gx = 8.0;       // [LSB^2] 2.8 LSB rms after the chip's filter (plugins/README.md)
+  in.r_Gy = 8.0;
+  in.r_Sz = 1e4;       // [LSB^2] 100 LSB: the body's accelerations (6.18) leaves out
+  return in;
+}
+
 ScalarDareSolution SolveScalarDare(double q, double c, double r) {
   if (!(q > 0 && r > 0 && c != 0)) {
     throw std::invalid_argument("SolveScalarDare: needs q > 0, r > 0, c != 0");

@@ -61,6 +61,18 @@ struct EstimatorInputs {
   int sg_degree = 5;
 };
 
+// The weights the firmware runs with (the generated header): the lower
+// part's weights of Table C.2 replaced by physically scaled covariances
+// (quantization of the encoder sum, the chips' noise, a loose accelerometer
+// because (6.18) leaves out the body's accelerations; process noise in the
+// omega coordinates of (6.27)); the upper part is Table C.2's. With Table
+// C.2's lower weights the filter explains almost every innovation by current
+// jumps and barely corrects alpha and v_d (slowest error pole ~12 s), so the
+// accelerometer's mounting error (up to 1 deg, 3.2.1) at start-up persists
+// and the firmware loses the twin within 20 s. docs/decisions.md, measured
+// in docs/estimator.md.
+EstimatorInputs TwinTunedInputs();
+
 struct ScalarDareSolution {
   double p = 0;  // a priori error variance (6.34)
   double m = 0;  // gain (6.35): p c (c p c + r)^-1

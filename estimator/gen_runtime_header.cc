@@ -1,5 +1,5 @@
 // twip_estimator_gen OUT: writes the estimator's runtime parameter header
-// (codegen.h) of the default design to OUT, only if its content changed.
+// (codegen.h) of the design with TwinTunedInputs() (design.h) to OUT, only if its content changed.
 #include <fstream>
 #include <iostream>
 #include <sstream>
@@ -13,7 +13,8 @@ int main(int argc, char** argv) {
   }
   try {
     std::ostringstream text;
-    twip::estimator::WriteRuntimeHeader(text, twip::estimator::DesignEstimator());
+    twip::estimator::WriteRuntimeHeader(
+        text, twip::estimator::DesignEstimator(twip::estimator::TwinTunedInputs()));
     std::ifstream old(argv[1]);
     std::stringstream have;
     have << old.rdbuf();

@@ -7,11 +7,14 @@
 #include "controller/runtime/control_law.h"
 #include "controller/runtime/friction_compensation.h"
 #include "controller/runtime/guidance.h"
+#include "estimator/generated/runtime_params.h"
 
 namespace twip::firmware {
 
 namespace rt = controller::rt;
 namespace gen = controller::gen;
+namespace ert = estimator::rt;
+namespace egen = estimator::gen;
 
 namespace {
 // Upper bound of UART bytes taken per tick: 5 ms at 115200 baud is 58 bytes;
@@ -23,7 +26,12 @@ int16_t Duty(float u, float u_battery) {
   d = d > kPwmFull ? kPwmFull : (d < -kPwmFull ? -kPwmFull : d);
   return static_cast<int16_t>(lroundf(d));
 }
+// A live ADXL345 reads about 1 g; all-zero registers are a chip not yet written.
+bool AccelerometerLive(float f_x, float f_z) { return f_x * f_x + f_z * f_z > 0.25f * 9.81f * 9.81f; }
+
 }  // namespace
+
+Firmware::Firmware() : clock_(ert::ClockEstimatorConfig{}, egen::kSgSmooth, egen::kSgDerivative) {}
 
 void Firmware::Init(Hal* hal, const FirmwareParams& params, Boot boot) {
   hal_ = hal;
@@ -32,7 +40,14 @@ void Firmware::Init(Hal* hal, const FirmwareParams& params, Boot boot) {
   mode_ = Mode::kIdle;
   tick_ = 0;
   parser_ = FrameParser();
-  est_.Init(p_);
+  kf_.Configure(p_.cqlkf ? *p_.cqlkf : egen::kCqlkf, ert::ClockModel{}, static_cast<ert::DelayMode>(p_.delay_mode),
+                p_.constant_delay_steps);
+  clock_.Reset();
+  clock_params_ = ert::ClockParams{};
+  s_ = StateEstimate();
+  valid_ = false;
+  posed_ = false;
+  n_rx_tracker_ = 0;
   counters_ = Counters();
   out_ = StepOutput();
   setpoint_ = Setpoint();
@@ -57,30 +72,25 @@ void Firmware::Step() {
     if (n < sizeof(rx_buf_)) break;
   }
   counters_.crc_errors = parser_.crc_errors();
-  // 3. Clock estimation / time conversion: estimator/ (not in yet).
-  // 4. State estimation, with the voltages applied during the last tick.
-  est_.Update(imu_, enc_, out_.u.u_R, out_.u.u_L);
+  // 3. + 4. Clock parameters, time conversion, the CQLKF.
+  Estimate();
   // 5. Modes and safety.
-  const StateEstimate& s = est_.state();
   out_.dead_reckoning =
       !have_tracker_ || static_cast<float>(tick_ - last_tracker_tick_) * p_.dt > p_.tracker_timeout;
-  if (boot_ == Boot::kBalance && mode_ == Mode::kIdle && est_.valid()) {
-    if (fabsf(s.alpha) < p_.arm_tilt_limit) {
+  if (boot_ == Boot::kBalance && mode_ == Mode::kIdle && valid_) {
+    if (fabsf(s_.alpha) < p_.arm_tilt_limit) {
       Arm();
       boot_ = Boot::kIdle;  // once
     }
   }
   const bool armed = mode_ == Mode::kBalancing || mode_ == Mode::kSetpoint;
-  if (armed && fabsf(s.alpha) > p_.fall_tilt_limit) {
+  if (armed && fabsf(s_.alpha) > p_.fall_tilt_limit) {
     mode_ = Mode::kFallen;
     ++counters_.falls;
   }
   if (mode_ == Mode::kSetpoint && have_tracker_ &&
       static_cast<float>(tick_ - last_tracker_tick_) * p_.dt > p_.dead_reckoning_limit) {
     HoldHere();  // tracker gone too long: stop where dead reckoning says we are
-  }
-  if (mode_ == Mode::kBalancing && fabsf(s.v_d) < p_.rest_speed && fabsf(s.v_alpha) < p_.rest_rate) {
-    est_.LearnBalancePoint();
   }
   // 6. Guidance, governor, controller, friction compensation.
   Control();
@@ -89,6 +99,110 @@ void Firmware::Step() {
   // 8. Telemetry.
   if (p_.telemetry_every > 0 && tick_ % p_.telemetry_every == 0) SendTelemetry();
   ++tick_;
+}
+
+void Firmware::Estimate() {
+  const int32_t k = static_cast<int32_t>(tick_);
+  const float f_x = static_cast<float>(imu_.acc[0]) * p_.acc_lsb;
+  const float f_z = static_cast<float>(imu_.acc[2]) * p_.acc_lsb;
+  const float heading_rate = static_cast<float>(imu_.gyro[0]) * p_.gyro_lsb;  // G_x: up the body
+  const float tilt_rate = static_cast<float>(imu_.gyro[1]) * p_.gyro_lsb;     // G_y: the axle
+  ert::LocalMeasurement y;
+  y.encoder_R = enc_.right;
+  y.encoder_L = enc_.left;
+  y.gyro_x = imu_.gyro[0];
+  y.gyro_y = imu_.gyro[1];
+  y.accel_z = imu_.acc[2];
+  const bool armed = mode_ == Mode::kBalancing || mode_ == Mode::kSetpoint;
+
+  // Clock parameter estimation (Algorithms 1, 2): this tick's tracker
+  // samples, then the gyro heading rate.
+  for (int i = 0; i < n_rx_tracker_; ++i) {
+    clock_.AddTrackerSample(k, rx_tracker_[i].T_k, rx_tracker_[i].theta);
+  }
+  if (p_.clock_estimation) {
+    clock_params_ = clock_.Step(k, heading_rate);
+  } else if (!clock_params_.valid && n_rx_tracker_ > 0) {
+    clock_params_ = ert::ClockFromFirstPacket(ert::ClockModel{}, rx_tracker_[0].T_k, k,
+                                              clock_.config().first_packet_delay);
+  }
+
+  if (!valid_) {
+    if (!AccelerometerLive(f_x, f_z)) {  // registers not yet written (power-up): wait
+      enc_prev_ = enc_;
+      n_rx_tracker_ = 0;
+      return;
+    }
+    ert::Estimate x0;
+    x0.l[0] = atan2f(f_z, f_x);
+    kf_.Reset(k, x0, y);
+    enc_prev_ = enc_;
+    valid_ = true;
+  } else {
+    const float u_prev[2] = {out_.u.u_R, out_.u.u_L};
+    kf_.Step(y, u_prev);  // (6.10)-(6.17)
+  }
+  if (!armed) {
+    // Not balancing (held, lying, motors off): the upright linear model does
+    // not apply; the lower state comes from the sensors directly: tilt from
+    // the accelerometer at rest, rates from the gyro, v_d from the encoders
+    // (3.29), (3.30), no current.
+    const float c = 1.0f / (p_.counts_per_rad * p_.dt);
+    const float w_R = static_cast<float>(static_cast<int16_t>(enc_.right - enc_prev_.right)) * c;
+    const float w_L = static_cast<float>(static_cast<int16_t>(enc_.left - enc_prev_.left)) * c;
+    const float l[ert::kLower] = {atan2f(f_z, f_x),
+                                  tilt_rate,
+                                  egen::kCqlkf.r_W * (0.5f * (w_R + w_L) + tilt_rate),
+                                  heading_rate,
+                                  0.0f,
+                                  0.0f};
+    kf_.SetLowerState(l);
+  }
+  enc_prev_ = enc_;
+
+  // Tracker packets of this tick: the first sets the pose (the tracker's
+  // frame), the rest go through the time conversion into the CQLKF.
+  for (int i = 0; i < n_rx_tracker_; ++i) {
+    ert::TrackerPacket pk = rx_tracker_[i];
+    // The marker sits at (marker_x, 0, marker_z) in B: its planar offset ahead of the axle.
+    const float ahead = p_.marker_x * cosf(s_.alpha) + p_.marker_z * sinf(s_.alpha);
+    pk.x -= ahead * cosf(pk.theta);
+    pk.y -= ahead * sinf(pk.theta);
+    if (!posed_) {
+      ert::Estimate x0 = kf_.estimate();
+      const float dx = pk.x - x0.x_B, dy = pk.y - x0.y_B;
+      const float dth = pk.theta - x0.theta;
+      x0.x_B = pk.x;
+      x0.y_B = pk.y;
+      x0.theta = pk.theta;
+      kf_.Reset(k, x0, y);
+      // A hold point taken before the pose was known moves with it.
+      const float c = cosf(dth), sn = sinf(dth);
+      const float hx = hold_x_ - (pk.x - dx), hy = hold_y_ - (pk.y - dy);
+      hold_x_ = pk.x + c * hx - sn * hy;
+      hold_y_ = pk.y + sn * hx + c * hy;
+      hold_theta_ += dth;
+      posed_ = true;
+      continue;
+    }
+    kf_.AddTrackerPacket(pk, clock_params_);  // (6.3), (6.20)-(6.24)
+  }
+  n_rx_tracker_ = 0;
+
+  const ert::Estimate& e = kf_.estimate();
+  const float r_W = egen::kCqlkf.r_W, d_W = egen::kCqlkf.d_W;
+  s_.alpha = e.alpha();
+  s_.v_alpha = e.v_alpha();
+  s_.v_d = e.v_d();
+  s_.v_theta = e.v_theta();
+  s_.i_R = e.l[4];
+  s_.i_L = e.l[5];
+  s_.x = e.x_B;
+  s_.y = e.y_B;
+  s_.theta = e.theta;
+  s_.d += p_.dt * s_.v_d;
+  s_.omega_delta_R = s_.v_d / r_W + d_W / r_W * s_.v_theta - s_.v_alpha;  // (3.29)
+  s_.omega_delta_L = s_.v_d / r_W - d_W / r_W * s_.v_theta - s_.v_alpha;  // (3.30)
 }
 
 void Firmware::HandlePacket(const Packet& pkt) {
@@ -108,7 +222,11 @@ void Firmware::HandlePacket(const Packet& pkt) {
       last_tracker_index_ = m.index;
       have_tracker_ = true;
       ++counters_.tracker_samples;
-      est_.Tracker(m);
+      if (n_rx_tracker_ == kTrackerPerTick) {
+        ++counters_.tracker_overflow;
+        return;
+      }
+      rx_tracker_[n_rx_tracker_++] = {m.index, m.x, m.y, m.theta};
       return;
     }
     case kPacketSetpoint: {
@@ -131,7 +249,7 @@ void Firmware::HandlePacket(const Packet& pkt) {
       if (pkt.payload[0] == kCommandDisarm) {
         mode_ = Mode::kIdle;
       } else if (pkt.payload[0] == kCommandBalance) {
-        if (mode_ == Mode::kIdle && est_.valid() && fabsf(est_.state().alpha) < p_.arm_tilt_limit) {
+        if (mode_ == Mode::kIdle && valid_ && fabsf(s_.alpha) < p_.arm_tilt_limit) {
           Arm();
         } else if (mode_ == Mode::kSetpoint) {
           HoldHere();
@@ -154,13 +272,14 @@ void Firmware::Arm() {
 }
 
 void Firmware::HoldHere() {
-  d_ref_ = est_.state().d;
-  theta_ref_ = est_.state().theta_odo;
+  hold_x_ = s_.x;
+  hold_y_ = s_.y;
+  hold_theta_ = s_.theta;
   mode_ = Mode::kBalancing;
 }
 
 void Firmware::Control() {
-  const StateEstimate& s = est_.state();
+  const StateEstimate& s = s_;
   if (mode_ != Mode::kBalancing && mode_ != Mode::kSetpoint) {
     out_.u = {0.0f, 0.0f};
     out_.saturated = false;
@@ -168,11 +287,10 @@ void Firmware::Control() {
     return;
   }
   float e[rt::kStates];
-  if (mode_ == Mode::kBalancing) {  // hold: errors of the encoder odometry
-    e[rt::kD] = d_ref_ - s.d;
-    e[rt::kTheta] = rt::WrapAngle(theta_ref_ - s.theta_odo);
-  } else {  // (5.9)-(5.15) on the fused pose
-    const rt::PlanarPose desired{setpoint_.x, setpoint_.y, setpoint_.theta};
+  {  // (5.9)-(5.15) on the estimated pose: to the set point, or the hold point
+    const rt::PlanarPose desired = mode_ == Mode::kBalancing
+                                       ? rt::PlanarPose{hold_x_, hold_y_, hold_theta_}
+                                       : rt::PlanarPose{setpoint_.x, setpoint_.y, setpoint_.theta};
     const rt::PlanarPose estimated{s.x, s.y, s.theta};
     const rt::GuidanceResult g = rt::Guidance(rt::GuidanceParams{}, desired, estimated, s.v_d);
     e[rt::kD] = g.e_d;
@@ -213,7 +331,7 @@ void Firmware::Outputs() {
 }
 
 uint8_t Firmware::Telemetry(uint8_t* b) const {
-  const StateEstimate& s = est_.state();
+  const StateEstimate& s = s_;
   uint8_t flags = 0;
   if (mode_ == Mode::kBalancing || mode_ == Mode::kSetpoint) flags |= kStatusArmed;
   if (mode_ == Mode::kFallen) flags |= kStatusFallen;

@@ -3,9 +3,11 @@
 //   1. local sensors: IMU registers, encoder counters (Hal)
 //   2. serial input: UART bytes -> frames (docs/protocol.md), each packet
 //      stamped with the tick R_k that parsed it (6.4)
-//   3. [clock parameter estimation and time conversion: estimator/, not in
-//      yet; tracker samples are taken with an assumed fixed delay]
-//   4. state estimation (interim: firmware/attitude_estimator.h)
+//   3. clock parameter estimation (Chapter 7, estimator/runtime/clock_estimator.h)
+//      and the time conversion (6.3) of each tracker packet to its local step
+//   4. state estimation: the CQLKF (6.3, estimator/runtime/cqlkf.h), local
+//      update every step, delayed update + re-prediction per tracker packet;
+//      baselines (a) at arrival and (b) constant delay by FirmwareParams
 //   5. set point / mode logic and the fall detector
 //   6. guidance (5.9)-(5.15), setpoint command governor (5.34)-(5.47),
 //      control law (5.19) and friction compensation (5.6) (controller/runtime)
@@ -17,7 +19,8 @@
 #include <stdint.h>
 
 #include "controller/runtime/command_governor.h"
-#include "firmware/attitude_estimator.h"
+#include "estimator/runtime/clock_estimator.h"
+#include "estimator/runtime/cqlkf.h"
 #include "firmware/hal.h"
 #include "firmware/params.h"
 #include "firmware/protocol.h"
@@ -36,6 +39,16 @@ enum class Boot : uint8_t {
   kBalance,  // arm at the first tick with a valid tilt within arm_tilt_limit (held upright)
 };
 
+// The state the controller needs (5.8), from the CQLKF.
+struct StateEstimate {
+  float alpha = 0, v_alpha = 0;   // [rad, rad/s] tilt, + forward
+  float d = 0, v_d = 0;           // [m, m/s] distance driven (integral of v_d), forward speed
+  float v_theta = 0;              // [rad/s]
+  float x = 0, y = 0, theta = 0;  // [m, m, rad] planar pose of the axle midpoint x_u (6.8)
+  float omega_delta_R = 0, omega_delta_L = 0;  // [rad/s] wheels relative to the body (3.29)
+  float i_R = 0, i_L = 0;         // [A]
+};
+
 // Counters of everything that was rejected or went wrong (telemetry).
 struct Counters {
   uint32_t packets = 0;           // good frames
@@ -49,7 +62,10 @@ struct Counters {
   uint32_t falls = 0;
   uint32_t saturated_ticks = 0;
   uint32_t tx_dropped = 0;        // telemetry bytes the UART did not take
+  uint32_t tracker_overflow = 0;  // more tracker packets in one tick than kTrackerPerTick
 };
+
+inline constexpr int kTrackerPerTick = 8;  // tracker packets taken per tick (4 ms of bytes each)
 
 // What one step decided (for telemetry and tests).
 struct StepOutput {
@@ -66,12 +82,17 @@ inline constexpr uint8_t kTelemetryPayload = 56;
 
 class Firmware {
  public:
+  Firmware();
   void Init(Hal* hal, const FirmwareParams& params, Boot boot);
   void Step();
 
   Mode mode() const { return mode_; }
   uint32_t tick() const { return tick_; }  // R_k of the next step
-  const StateEstimate& estimate() const { return est_.state(); }
+  const StateEstimate& estimate() const { return s_; }
+  bool estimate_valid() const { return valid_; }
+  const estimator::rt::Cqlkf& cqlkf() const { return kf_; }
+  const estimator::rt::ClockEstimator& clock_estimator() const { return clock_; }
+  const estimator::rt::ClockParams& clock() const { return clock_params_; }
   const Counters& counters() const { return counters_; }
   const StepOutput& output() const { return out_; }
   const Setpoint& setpoint() const { return setpoint_; }
@@ -80,6 +101,7 @@ class Firmware {
 
  private:
   void HandlePacket(const Packet& p);
+  void Estimate();
   void Arm();
   void HoldHere();
   void Control();
@@ -92,13 +114,20 @@ class Firmware {
   Mode mode_ = Mode::kIdle;
   uint32_t tick_ = 0;
   FrameParser parser_;
-  AttitudeEstimator est_;
+  estimator::rt::Cqlkf kf_;
+  estimator::rt::ClockEstimator clock_;
+  estimator::rt::ClockParams clock_params_;
+  StateEstimate s_;
+  bool valid_ = false;  // the accelerometer has given a first tilt
+  estimator::rt::TrackerPacket rx_tracker_[kTrackerPerTick];
+  int n_rx_tracker_ = 0;
+  bool posed_ = false;  // the pose has been taken from a first tracker packet
   Counters counters_;
   StepOutput out_;
   ImuRegisters imu_;
-  EncoderCounters enc_;
+  EncoderCounters enc_, enc_prev_;
   Setpoint setpoint_;
-  float d_ref_ = 0, theta_ref_ = 0;  // balancing: where it holds
+  float hold_x_ = 0, hold_y_ = 0, hold_theta_ = 0;  // balancing: where it holds
   uint32_t last_tracker_tick_ = 0;
   uint32_t last_tracker_index_ = 0;
   bool have_tracker_ = false;

@@ -5,6 +5,10 @@
 
 #include <stdint.h>
 
+namespace twip::estimator::rt {
+struct CqlkfParams;
+}
+
 namespace twip::firmware {
 
 struct FirmwareParams {
@@ -16,26 +20,19 @@ struct FirmwareParams {
   float gyro_lsb = 3.14159265f / 180.0f / 16.4f;  // [rad/s per LSB] ITG-3050 (3.2.2)
   float counts_per_rad = 3600.0f / (2.0f * 3.14159265f);  // [1/rad] 900 CPR x4 (2.3.2)
 
-  // Geometry and motor (Table A.1).
-  float r_W = 0.033f;      // [m] wheel radius
-  float d_W = 0.049f;      // [m] axle middle to contact point
-  float R_M = 1.5f;        // [Ohm] armature resistance
-  float k_E = 3.76e-3f;    // [V s/rad] back-EMF constant, motor side
-  float n_WM = 50.281f;    // [-] gear ratio (78/11)^2
+  // Power (Table A.1); geometry and the motor model are in the estimator's and
+  // controller's generated headers.
   float u_battery = 7.4f;  // [V] 2S LiPo, nominal; PWM full scale
 
-  // Interim estimator (firmware/attitude_estimator.h).
-  float tilt_time_constant = 0.5f;  // [s] complementary filter crossover (accelerometer below)
-  float balance_time_constant = 4.0f;  // [s] learning of the balance point (attitude_estimator.h),
-                                       // 17x the slowest closed-loop mode (0.9779 per 5 ms: 0.23 s)
-  float rest_speed = 0.02f;        // [m/s] |v_d| below it (and |v_alpha| below rest_rate) is at rest
-  float rest_rate = 0.1f;          // [rad/s]
-  float tracker_gain = 0.1f;        // [-] share of a tracker residual taken per packet
-  float tracker_delay = 0.064f;     // [s] assumed image -> tick delay (thesis 7.6.2 mean 64 ms)
-  float marker_x = 0.0f;            // [m] marker origin in body frame B, forward
-  float marker_z = 0.0f;            // [m] marker origin in body frame B, up the body
-  float l_S = 0.040f;               // [m] accelerometer above the axle (mjcf/twip.xml site imu)
-  float i_max = 3.0f;               // [A] DRV8835 current limit (2.3.5), clamps the estimate
+  // State estimation (estimator/runtime, thesis 6.3 and Chapter 7).
+  uint8_t delay_mode = 0;  // estimator::rt::DelayMode: 0 the CQLKF (time stamps), 1 baseline
+                           // (a) at arrival, 2 baseline (b) constant delay
+  uint8_t constant_delay_steps = 33;  // [ticks] baseline (b): 165 ms > the 161 ms max of 7.6.2
+  const estimator::rt::CqlkfParams* cqlkf = nullptr;  // null: the generated design
+                                                      // (estimator/generated/runtime_params.h)
+  bool clock_estimation = true;  // false: clock parameters fixed from the first packet (7.6.2)
+  float marker_x = 0.0f;  // [m] marker origin in body frame B, forward
+  float marker_z = 0.0f;  // [m] marker origin in body frame B, up the body
 
   // Safety.
   float arm_tilt_limit = 0.35f;   // [rad] 20 deg: arming only closer to upright than this

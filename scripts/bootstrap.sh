@@ -18,6 +18,7 @@ apt_packages=(
   python3 python3-venv
   libosmesa6-dev ffmpeg libpng-dev  # headless rendering, MP4 encoding, PNG frames (docs/rendering.md)
   gcc-arm-none-eabi libnewlib-arm-none-eabi libstdc++-arm-none-eabi-newlib  # Cortex-M4F size build of firmware/ (docs/firmware.md)
+  valgrind  # callgrind: instructions per firmware step (docs/firmware.md, docs/performance.md)
 )
 
 missing=()

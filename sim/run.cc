@@ -11,6 +11,9 @@
 
 #include <nlohmann/json.hpp>
 
+#include "estimator/codegen.h"
+#include "estimator/generated/runtime_params.h"
+#include "model/params.h"
 #include "plugins/encoder_sensor.h"
 #include "sim/firmware_hal.h"
 #include "sim/ideal_loop.h"
@@ -43,7 +46,7 @@ double Num(const std::string& file, const std::string& field, const json& v, dou
 // The run's own fields (docs/scenarios.md, "twip run"); the rest goes to
 // ParseScenario, which checks it and rejects unknown fields.
 constexpr const char* kRunFields[] = {"mode", "setpoints", "commands", "pushes", "settle_time",
-                                     "firmware"};
+                                     "firmware", "estimator_weights"};
 
 }  // namespace
 
@@ -145,21 +148,71 @@ RunScenario ParseRunScenario(const std::string& text, const std::string& path,
         r.params.fall_tilt_limit = static_cast<float>(Num(path, f, *it, 1, 90, "deg") * M_PI / 180);
       } else if (it.key() == "arm_tilt_deg") {
         r.params.arm_tilt_limit = static_cast<float>(Num(path, f, *it, 0, 90, "deg") * M_PI / 180);
-      } else if (it.key() == "tilt_time_constant") {
-        r.params.tilt_time_constant = static_cast<float>(Num(path, f, *it, 0.01, 100, "s"));
-      } else if (it.key() == "tracker_gain") {
-        r.params.tracker_gain = static_cast<float>(Num(path, f, *it, 0, 1, ""));
-      } else if (it.key() == "tracker_delay") {
-        r.params.tracker_delay = static_cast<float>(Num(path, f, *it, 0, 0.3, "s"));
+      } else if (it.key() == "estimator") {
+        const std::string v = it->is_string() ? it->get<std::string>() : it->dump();
+        if (v == "cqlkf") {
+          r.params.delay_mode = 0;
+        } else if (v == "at_arrival") {
+          r.params.delay_mode = 1;
+        } else if (v == "constant_delay") {
+          r.params.delay_mode = 2;
+        } else {
+          Fail(path, f, "must be \"cqlkf\" (time stamps, 6.3), \"at_arrival\" (baseline a) or "
+                        "\"constant_delay\" (baseline b) (got " + it->dump() + ")");
+        }
+      } else if (it.key() == "constant_delay_ms") {
+        const double ms = Num(path, f, *it, 0, 315, "ms, within the CQLKF's 320 ms buffer");
+        r.params.constant_delay_steps =
+            static_cast<uint8_t>(std::lround(ms / 1000.0 / r.params.dt));
+      } else if (it.key() == "clock") {
+        const std::string v = it->is_string() ? it->get<std::string>() : it->dump();
+        if (v == "estimated") {
+          r.params.clock_estimation = true;
+        } else if (v == "first_packet") {
+          r.params.clock_estimation = false;
+        } else {
+          Fail(path, f, "must be \"estimated\" (Chapter 7) or \"first_packet\" (fixed from the "
+                        "first packet) (got " + it->dump() + ")");
+        }
       } else if (it.key() == "telemetry_every") {
         const double n = Num(path, f, *it, 0, 1000, "ticks");
         if (n != std::floor(n)) Fail(path, f, "must be an integer number of ticks");
         r.params.telemetry_every = static_cast<uint16_t>(n);
       } else {
-        Fail(path, f, "is not known here (known: arm_tilt_deg, fall_tilt_deg, telemetry_every, "
-                      "tilt_time_constant, tracker_delay, tracker_gain)");
+        Fail(path, f, "is not known here (known: arm_tilt_deg, clock, constant_delay_ms, "
+                      "estimator, fall_tilt_deg, telemetry_every)");
       }
     }
+  }
+  if (own.contains("estimator_weights")) {
+    const json& w = own["estimator_weights"];
+    if (!w.is_object()) Fail(path, "estimator_weights", "must be a JSON object of Table C.2 weights");
+    estimator::EstimatorInputs in = estimator::TwinTunedInputs();
+    const std::pair<const char*, double*> known[] = {
+        {"q_alpha", &in.q_alpha}, {"q_valpha", &in.q_valpha}, {"q_omega", &in.q_omega},
+        {"q_i", &in.q_i},         {"r_Ed", &in.r_Ed},         {"r_Gx", &in.r_Gx},
+        {"r_Gy", &in.r_Gy},       {"r_Sz", &in.r_Sz},         {"q_xy", &in.q_xy},
+        {"q_vd", &in.q_vd},       {"r_xy", &in.r_xy},         {"q_theta", &in.q_theta},
+        {"r_theta", &in.r_theta}};
+    for (auto it = w.begin(); it != w.end(); ++it) {
+      double* dst = nullptr;
+      for (const auto& k : known) {
+        if (it.key() == k.first) dst = k.second;
+      }
+      if (!dst) {
+        Fail(path, "estimator_weights." + it.key(),
+             "is not a weight of Table C.2 (known: q_alpha, q_valpha, q_omega, q_i, r_Ed, r_Gx, "
+             "r_Gy, r_Sz, q_xy, q_vd, r_xy, q_theta, r_theta)");
+      }
+      *dst = Num(path, "estimator_weights." + it.key(), *it, 0, 1e300, "positive");
+    }
+    try {
+      r.cqlkf = std::make_shared<const estimator::rt::CqlkfParams>(
+          estimator::MakeRuntimeParams(estimator::DesignEstimator(in)));
+    } catch (const std::exception& e) {
+      Fail(path, "estimator_weights", std::string("give no estimator: ") + e.what());
+    }
+    r.params.cqlkf = r.cqlkf.get();
   }
   return r;
 }
@@ -242,7 +295,8 @@ RunSummary RunClosedLoop(const RunScenario& rs, const std::string& dir) {
     csv = Open(fs::path(dir) / "run.csv");
     tel = Open(fs::path(dir) / "telemetry.csv");
     csv << "tick,t_tick,t,x,y,theta,alpha,v_alpha,d,v_d,v_theta,i_R,i_L,u_R,u_L,duty_R,duty_L,"
-           "mode,governor,est_alpha,est_v_alpha,est_d,est_v_d,est_x,est_y,est_theta,est_v_theta\n";
+           "mode,governor,est_alpha,est_v_alpha,est_d,est_v_d,est_x,est_y,est_theta,est_v_theta,"
+           "est_i_R,est_i_L\n";
     tel << "tick,mode,flags,duty_R,duty_L,alpha,v_alpha,d,v_d,x,y,theta,v_theta,governor,falls,"
            "packets,crc_errors,rejected,seq_gaps,tracker_index\n";
   }
@@ -255,6 +309,10 @@ RunSummary RunClosedLoop(const RunScenario& rs, const std::string& dir) {
   size_t n_settled = 0;
   double est_a_sq = 0, est_d_sq = 0, est_v_sq = 0;
   size_t n_est = 0;
+  double sq_x = 0, sq_y = 0, sq_th = 0, sq_a = 0, sq_va = 0, sq_vd = 0, sq_vt = 0, sq_i = 0;
+  size_t n_est_settled = 0;
+  const estimator::rt::CqlkfParams& kp = rs.params.cqlkf ? *rs.params.cqlkf : estimator::gen::kCqlkf;
+  const double R_M = model::Params{}.R_M;
   double d_est_offset = 0;  // the estimate's d starts at its own zero
   bool have_d_offset = false;
   int64_t tick = 0;
@@ -301,6 +359,7 @@ RunSummary RunClosedLoop(const RunScenario& rs, const std::string& dir) {
         if (fw.mode() == firmware::Mode::kFallen && !sum.firmware_fall) {
           sum.firmware_fall = true;
           sum.t_fall = t_tick;
+          sum.alpha_at_fall = s.alpha;
         }
         if (std::abs(s.alpha) > fall_limit) sum.fell = true;
         if (armed) {
@@ -316,6 +375,24 @@ RunSummary RunClosedLoop(const RunScenario& rs, const std::string& dir) {
           const double ev = e.v_d - s.v_d;
           est_v_sq += ev * ev;
           ++n_est;
+          if (t_tick >= rs.settle_time) {
+            const double ex = e.x - s.x, ey = e.y - s.y;
+            const double eth = WrapAngle(e.theta - s.theta);
+            sq_x += ex * ex;
+            sq_y += ey * ey;
+            sq_th += eth * eth;
+            sq_a += ea * ea;
+            sq_va += (e.v_alpha - s.v_alpha) * (e.v_alpha - s.v_alpha);
+            sq_vd += ev * ev;
+            sq_vt += (e.v_theta - s.v_theta) * (e.v_theta - s.v_theta);
+            // The observer's currents are those of u_O = u - u_F (6.10): the
+            // friction compensation's share u_F / R_M is added back (3.67).
+            const double iR = e.i_R + kp.u_coulomb * std::tanh(kp.d_0 * e.omega_delta_R) / R_M;
+            const double iL = e.i_L + kp.u_coulomb * std::tanh(kp.d_0 * e.omega_delta_L) / R_M;
+            sq_i += 0.5 * ((iR - s.i_R) * (iR - s.i_R) + (iL - s.i_L) * (iL - s.i_L));
+            sum.est_pos_max_settled = std::max(sum.est_pos_max_settled, std::hypot(ex, ey));
+            ++n_est_settled;
+          }
         }
         if (t_tick >= rs.settle_time) {
           const double r = std::hypot(s.x - x0, s.y - y0);
@@ -331,7 +408,8 @@ RunSummary RunClosedLoop(const RunScenario& rs, const std::string& dir) {
               << s.v_theta << ',' << s.i_R << ',' << s.i_L << ',' << o.u.u_R << ',' << o.u.u_L
               << ',' << hal.duty_R() << ',' << hal.duty_L() << ',' << int(fw.mode()) << ','
               << int(o.governor) << ',' << e.alpha << ',' << e.v_alpha << ',' << e.d << ','
-              << e.v_d << ',' << e.x << ',' << e.y << ',' << e.theta << ',' << e.v_theta << '\n';
+              << e.v_d << ',' << e.x << ',' << e.y << ',' << e.theta << ',' << e.v_theta << ','
+              << e.i_R << ',' << e.i_L << '\n';
         }
         ++tick;
       }
@@ -382,6 +460,20 @@ RunSummary RunClosedLoop(const RunScenario& rs, const std::string& dir) {
     sum.est_d_rms = std::sqrt(est_d_sq / n_est);
     sum.est_v_d_rms = std::sqrt(est_v_sq / n_est);
   }
+  if (n_est_settled > 0) {
+    auto rms = [&](double q) { return std::sqrt(q / static_cast<double>(n_est_settled)); };
+    auto& r = sum.est_rms_settled;
+    r.x = rms(sq_x);
+    r.y = rms(sq_y);
+    r.pos = rms(sq_x + sq_y);
+    r.theta = rms(sq_th);
+    r.alpha = rms(sq_a);
+    r.v_alpha = rms(sq_va);
+    r.v_d = rms(sq_vd);
+    r.v_theta = rms(sq_vt);
+    r.i = rms(sq_i);
+  }
+  sum.cqlkf = fw.cqlkf().counters();
   if (!rs.setpoints.empty()) {
     const TimedSetpoint& s = rs.setpoints.back();
     sum.setpoint_error = std::hypot(d->qpos[L.x] - s.x, d->qpos[L.y] - s.y);
@@ -405,6 +497,7 @@ RunSummary RunClosedLoop(const RunScenario& rs, const std::string& dir) {
         {"fell", sum.fell},
         {"firmware_fall", sum.firmware_fall},
         {"t_fall_s", sum.t_fall},
+        {"alpha_at_fall_deg", sum.alpha_at_fall * deg},
         {"final_mode", static_cast<int>(sum.final_mode)},
         {"max_abs_alpha_deg", sum.max_abs_alpha * deg},
         {"settle_time_s", rs.settle_time},
@@ -413,7 +506,29 @@ RunSummary RunClosedLoop(const RunScenario& rs, const std::string& dir) {
                   {"alpha_rms_deg", sum.alpha_rms_settled * deg}}},
         {"estimation", {{"alpha_rms_deg", sum.est_alpha_rms * deg},
                         {"alpha_max_deg", sum.est_alpha_max * deg},
-                        {"d_rms_m", sum.est_d_rms}, {"v_d_rms_mps", sum.est_v_d_rms}}},
+                        {"d_rms_m", sum.est_d_rms}, {"v_d_rms_mps", sum.est_v_d_rms},
+                        {"settled_rms", {{"x_B_mm", sum.est_rms_settled.x * 1e3},
+                                         {"y_B_mm", sum.est_rms_settled.y * 1e3},
+                                         {"position_mm", sum.est_rms_settled.pos * 1e3},
+                                         {"theta_deg", sum.est_rms_settled.theta * deg},
+                                         {"alpha_deg", sum.est_rms_settled.alpha * deg},
+                                         {"v_alpha_dps", sum.est_rms_settled.v_alpha * deg},
+                                         {"v_d_mmps", sum.est_rms_settled.v_d * 1e3},
+                                         {"v_theta_dps", sum.est_rms_settled.v_theta * deg},
+                                         {"current_mA", sum.est_rms_settled.i * 1e3}}},
+                        {"settled_position_max_mm", sum.est_pos_max_settled * 1e3}}},
+        {"estimator", {{"delay_mode", int(rs.params.delay_mode)},
+                       {"clock_estimation", rs.params.clock_estimation},
+                       {"cqlkf_counters", {{"applied", sum.cqlkf.applied},
+                                           {"out_of_order", sum.cqlkf.out_of_order},
+                                           {"too_old", sum.cqlkf.too_old},
+                                           {"future", sum.cqlkf.future},
+                                           {"late", sum.cqlkf.late},
+                                           {"duplicates", sum.cqlkf.duplicates},
+                                           {"no_clock", sum.cqlkf.no_clock},
+                                           {"overflow", sum.cqlkf.overflow},
+                                           {"max_repredicted", sum.cqlkf.max_repredicted}}},
+                       {"clock_optimizations", fw.clock_estimator().status().optimizations}}},
         {"setpoint_final_error_m", sum.setpoint_error},
         {"telemetry_frames", sum.telemetry_frames},
         {"firmware_counters", {{"packets", c.packets}, {"crc_errors", c.crc_errors},
@@ -422,7 +537,8 @@ RunSummary RunClosedLoop(const RunScenario& rs, const std::string& dir) {
                                {"tracker_seq_gaps", c.tracker_seq_gaps},
                                {"setpoints", c.setpoints}, {"arm_rejected", c.arm_rejected},
                                {"falls", c.falls}, {"saturated_ticks", c.saturated_ticks},
-                               {"tx_dropped", c.tx_dropped}}},
+                               {"tx_dropped", c.tx_dropped},
+                               {"tracker_overflow", c.tracker_overflow}}},
         {"wall_time_s", sum.wall_time},
         {"real_time_factor", sum.real_time_factor},
     };

@@ -10,6 +10,7 @@
 #pragma once
 
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -41,6 +42,9 @@ struct RunScenario {
   std::vector<Push> pushes;
   double settle_time = 5.0;  // [s] metrics of holding start here
   firmware::FirmwareParams params;  // with the scenario's "firmware" overrides
+  // "estimator_weights": the CQLKF designed from these weights (Table C.2
+  // overridden) instead of the generated header; params.cqlkf points here.
+  std::shared_ptr<const estimator::rt::CqlkfParams> cqlkf;
 };
 
 // Reads `path`: the fields of sim/scenario.h plus mode, setpoints, commands,
@@ -56,12 +60,21 @@ struct RunSummary {
   bool fell = false;            // the true tilt passed the fall limit, or the firmware reported a fall
   bool firmware_fall = false;   // the firmware's fall detector fired
   double t_fall = -1;           // [s] first tick in mode kFallen
+  double alpha_at_fall = 0;     // [rad] true tilt at that tick
   firmware::Mode final_mode = firmware::Mode::kIdle;
   double max_abs_alpha = 0;           // [rad] true, whole run
   double hold_max = 0, hold_rms = 0;  // [m] axle distance from its start, t >= settle_time
   double alpha_max_settled = 0, alpha_rms_settled = 0;  // [rad] true tilt, t >= settle_time
   double est_alpha_rms = 0, est_alpha_max = 0;  // [rad] estimate - truth, armed ticks
   double est_d_rms = 0, est_v_d_rms = 0;        // [m, m/s]
+  // Estimate - truth over armed ticks at t >= settle_time (Tables 6.1, 6.2):
+  struct {
+    double x = 0, y = 0, pos = 0, theta = 0;  // [m, m, m (planar distance), rad]
+    double alpha = 0, v_alpha = 0, v_d = 0;   // [rad, rad/s, m/s]
+    double v_theta = 0, i = 0;                // [rad/s, A (both wheels)]
+  } est_rms_settled;
+  double est_pos_max_settled = 0;  // [m]
+  estimator::rt::CqlkfCounters cqlkf;  // the firmware's CQLKF counters at the end
   double setpoint_error = -1;  // [m] final distance to the last set point (if any)
   size_t telemetry_frames = 0;
   firmware::Counters counters;

@@ -117,6 +117,11 @@ void Cqlkf::StepLower(const float yl[kMeasurements], const float u_prev[2]) {
   if (mode_ == DelayMode::kConstantDelay) ReleasePending();
 }
 
+void Cqlkf::SetLowerState(const float l[kLower]) {
+  for (int r = 0; r < kLower; ++r) x_.l[r] = l[r];
+  At(k_).v_d = x_.l[2];
+}
+
 bool Cqlkf::Buffered(int32_t j, float out[4]) const {
   if (j < Oldest() || j > k_) return false;
   const Entry& e = At(j);

@@ -119,6 +119,10 @@ class Cqlkf {
   void StepLower(const float y_l[kMeasurements], const float u_prev[2]);
   // A packet received during the current step.
   void AddTrackerPacket(const TrackerPacket& p, const ClockParams& clock);
+  // Overwrites x_l+ of the current step (after Step()): for a robot that is
+  // not balancing (lying, held, motors off), where the upright linear model
+  // (6.11) does not hold and the caller forms the state from the sensors.
+  void SetLowerState(const float l[kLower]);
 
   const Estimate& estimate() const { return x_; }
   int32_t step() const { return k_; }

@@ -15,16 +15,20 @@ if(TWIP_CLANGXX AND _fuzz_rt)
   set(_fuzz ${CMAKE_CURRENT_BINARY_DIR}/fuzz_packet_parser)
   set(_src ${PROJECT_SOURCE_DIR})
   set(_gen ${PROJECT_BINARY_DIR}/controller/generated)
+  set(_egen ${PROJECT_BINARY_DIR}/estimator/generated)
   set(_sources ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_parser.cc ${_src}/firmware/protocol.cc
-      ${_src}/firmware/firmware.cc ${_src}/firmware/attitude_estimator.cc
-      ${_src}/controller/runtime/command_governor.cc ${_src}/controller/runtime/guidance.cc)
-  file(GLOB _headers ${_src}/firmware/*.h ${_src}/controller/runtime/*.h)
+      ${_src}/firmware/firmware.cc
+      ${_src}/controller/runtime/command_governor.cc ${_src}/controller/runtime/guidance.cc
+      ${_src}/estimator/runtime/cqlkf.cc ${_src}/estimator/runtime/clock_estimator.cc
+      ${_src}/estimator/runtime/nelder_mead.cc)
+  file(GLOB _headers ${_src}/firmware/*.h ${_src}/controller/runtime/*.h
+       ${_src}/estimator/runtime/*.h)
   add_custom_command(
     OUTPUT ${_fuzz}
     COMMAND ${TWIP_CLANGXX} -std=c++20 -O1 -g -fno-exceptions -fno-rtti
             -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined
-            -I${_src} -I${_gen} ${_sources} -o ${_fuzz}
-    DEPENDS ${_sources} ${_headers} twip_controller_params
+            -I${_src} -I${_gen} -I${_egen} ${_sources} -o ${_fuzz}
+    DEPENDS ${_sources} ${_headers} twip_controller_params twip_estimator_params
     COMMENT "Building the firmware packet fuzzer with clang (libFuzzer, ASan, UBSan)"
     VERBATIM)
   add_custom_target(firmware_parser_fuzz ALL DEPENDS ${_fuzz})
@@ -36,3 +40,7 @@ endif()
 # Closed loop through the firmware on the twin (sim/run.h).
 twip_add_gtest(firmware_closed_loop_test SOURCES closed_loop_test.cc LIBS twip_sim TIMEOUT 300)
 target_compile_definitions(firmware_closed_loop_test PRIVATE TWIP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+# The CQLKF's measurement matrix C_l against the twin's sensor plugins.
+twip_add_gtest(firmware_measurement_model_test SOURCES measurement_model_test.cc LIBS twip_sim
+               TIMEOUT 60)

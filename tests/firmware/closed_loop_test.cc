@@ -54,6 +54,11 @@ TEST(FirmwareClosedLoop, PushesAreRejectedOrDetectedAsFalls) {
   EXPECT_EQ(f.final_mode, firmware::Mode::kFallen);
   EXPECT_EQ(f.counters.falls, 1u);
   EXPECT_GT(f.t_fall, 3.0);
+  // The detector fired on the estimated tilt: the true tilt then is at the
+  // limit within the estimate's error while falling after a push the model
+  // does not know (measured 34 deg for the 40 deg limit, docs/firmware.md).
+  constexpr double kFallingTiltError = 8.0 * M_PI / 180.0;
+  EXPECT_NEAR(std::abs(f.alpha_at_fall), big.params.fall_tilt_limit, kFallingTiltError);
 
   RunScenario off = LoadRunScenario(kScenario, kScene, TWIP_MJCF_DIR);
   off.base.duration = 3.0;

@@ -7,6 +7,7 @@
 
 #include <gtest/gtest.h>
 
+#include "estimator/generated/runtime_params.h"
 #include "sim/serial_frame.h"
 #include "tests/firmware/fake_hal.h"
 
@@ -35,54 +36,54 @@ std::vector<uint8_t> TrackerFrame(uint32_t index, float x, float y, float th, ui
 }
 
 // A 16-bit counter driven at a constant speed across many wraps, forwards
-// and backwards: the unwrapped counts and the distance follow exactly.
+// and backwards, on a robot that is not armed (held, wheels turning): the
+// estimated speed follows exactly and the pose integrates it (6.14).
 TEST(FirmwareEstimator, EncoderCountersWrapAroundOverLongRuns) {
+  const double r_W = estimator::gen::kCqlkf.r_W;
   for (int step : {37, -41, 3000, -32767}) {
-    AttitudeEstimator est;
-    FirmwareParams p;
-    est.Init(p);
     FakeHal hal;
     hal.SetTilt(0.0);
     uint16_t reg = 65500;  // starts just below the wrap
-    const int ticks = 200000;  // 1000 s, the counter wraps 113 to 100000 times
-    int64_t expected = 0;
+    hal.enc = {reg, reg};
+    FirmwareParams p;
+    Firmware fw;
+    fw.Init(&hal, p, Boot::kIdle);
+    const int ticks = 20000;  // 100 s: the counter wraps 11 to 10000 times
+    const double v = r_W * step / p.counts_per_rad / p.dt;
     for (int k = 0; k < ticks; ++k) {
-      est.Update(hal.imu, {reg, static_cast<uint16_t>(reg - 1)}, 0.0f, 0.0f);
-      if (k > 0) expected += step;
-      ASSERT_EQ(est.counts_R(), expected) << "step " << step << " tick " << k;
-      ASSERT_EQ(est.counts_L(), expected);
+      fw.Step();
+      if (k > 0) {
+        ASSERT_NEAR(fw.estimate().v_d, v, 1e-5 * std::abs(v)) << "step " << step << " tick " << k;
+      }
       reg = static_cast<uint16_t>(reg + step);
-      if (std::abs(static_cast<double>(expected) + step) > 2.0e9) break;  // int32 range
+      hal.enc = {reg, reg};
     }
-    const double omega = step / p.counts_per_rad / p.dt;
-    EXPECT_NEAR(est.state().omega_delta_R, omega, 1e-4 * std::abs(omega));
+    EXPECT_EQ(fw.mode(), Mode::kIdle);
+    // x_B integrates v_d from the tick after the first (float sum of 20000 terms).
+    EXPECT_NEAR(fw.estimate().x, v * p.dt * (ticks - 2), 1e-3 * std::abs(v * p.dt * ticks));
+    EXPECT_NEAR(fw.estimate().y, 0.0, 1e-6);
   }
 }
 
-TEST(FirmwareEstimator, TiltFromAccelerometerAndGyro) {
-  AttitudeEstimator est;
-  FirmwareParams p;
-  est.Init(p);
+TEST(FirmwareEstimator, TiltFromTheAccelerometerUntilArmedThenTheCqlkfFollowsTheGyro) {
   FakeHal hal;
+  FirmwareParams p;
+  Firmware fw;
   hal.SetTilt(0.0);
   hal.imu.acc[0] = hal.imu.acc[2] = 0;  // power-up: registers not written yet
-  est.Update(hal.imu, hal.enc, 0, 0);
-  EXPECT_FALSE(est.valid());
+  fw.Init(&hal, p, Boot::kIdle);
+  fw.Step();
+  EXPECT_FALSE(fw.estimate_valid());
   hal.SetTilt(10 * kDeg);
-  est.Update(hal.imu, hal.enc, 0, 0);
-  ASSERT_TRUE(est.valid());
+  fw.Step();
+  ASSERT_TRUE(fw.estimate_valid());
   // Quantization of the registers: 1 LSB of 256 per g is 0.22 deg.
   constexpr double kRegisterTilt = 0.3 * kDeg;
-  EXPECT_NEAR(est.state().alpha, 10 * kDeg, kRegisterTilt);
-  // Turning at 0.5 rad/s for 0.2 s with consistent accelerometer readings.
-  const double w = 0.5;
-  for (int k = 1; k <= 40; ++k) {
-    hal.SetTilt(10 * kDeg + w * k * p.dt, w);
-    est.Update(hal.imu, hal.enc, 0, 0);
-  }
-  // The gyro register is quantized to 1/16.4 deg/s: 0.2 s of it is < 0.02 deg.
-  EXPECT_NEAR(est.state().alpha, 10 * kDeg + 0.1, kRegisterTilt);
-  EXPECT_NEAR(est.state().v_alpha, w, 1.0 / 16.4 * kDeg);
+  EXPECT_NEAR(fw.estimate().alpha, 10 * kDeg, kRegisterTilt);
+  hal.SetTilt(-25 * kDeg);  // held, lying: still the accelerometer's tilt
+  fw.Step();
+  EXPECT_NEAR(fw.estimate().alpha, -25 * kDeg, kRegisterTilt);
+  EXPECT_EQ(fw.mode(), Mode::kIdle);
 }
 
 class FirmwareModes : public ::testing::Test {
@@ -105,8 +106,9 @@ TEST_F(FirmwareModes, IdleUntilArmedThenBalancesAndDisarms) {
   EXPECT_EQ(fw.mode(), Mode::kIdle);
   EXPECT_EQ(hal.duty_R, 0);
   EXPECT_EQ(hal.status & kStatusArmed, 0);
+  hal.SetTilt(3 * kDeg);  // held leaning forward: the idle estimate is the accelerometer's
+  Run(1);
   hal.Send(CommandFrame(kCommandBalance));
-  hal.SetTilt(3 * kDeg);  // leaning forward: the controller drives forward
   Run(1);
   EXPECT_EQ(fw.mode(), Mode::kBalancing);
   EXPECT_NE(hal.status & kStatusArmed, 0);
@@ -131,7 +133,7 @@ TEST_F(FirmwareModes, BootBalancingArmsOnlyNearUpright) {
   EXPECT_EQ(fw.counters().arm_rejected, 1u);
   // Held upright: it arms by itself.
   hal.SetTilt(0.0);
-  Run(400);  // the complementary filter settles (tau 0.5 s)
+  Run(1);  // not armed, the tilt is the accelerometer's
   EXPECT_EQ(fw.mode(), Mode::kBalancing);
 }
 
@@ -139,12 +141,15 @@ TEST_F(FirmwareModes, FallDetectorCutsTheMotorsAndReportsIt) {
   Boot(Boot::kBalance);
   Run(2);
   ASSERT_EQ(fw.mode(), Mode::kBalancing);
-  // Falling forward at 3 rad/s.
+  // Falling forward at 3 rad/s about the wheels' contact (the wheels stay
+  // put: the counters see the body turn back over them, (3.115)).
   double alpha = 0;
   int ticks = 0;
   while (fw.mode() == Mode::kBalancing && ticks < 400) {
     alpha += 3.0 * params.dt;
     hal.SetTilt(alpha, 3.0);
+    const uint16_t c = static_cast<uint16_t>(std::lround(-alpha * params.counts_per_rad));
+    hal.enc = {c, c};
     fw.Step();
     ++ticks;
     if (fw.mode() == Mode::kBalancing) {
@@ -152,9 +157,12 @@ TEST_F(FirmwareModes, FallDetectorCutsTheMotorsAndReportsIt) {
     }
   }
   ASSERT_EQ(fw.mode(), Mode::kFallen);
-  // Detected within one tick of the estimate crossing the limit: at most
-  // the register quantization above it (0.3 deg) plus one tick of 3 rad/s.
-  EXPECT_NEAR(alpha, params.fall_tilt_limit, 0.3 * kDeg + 3.0 * params.dt);
+  // Never late: at most one tick of 3 rad/s and the register quantization
+  // (0.3 deg) after the tilt passed the limit. (This fake's fall at a
+  // constant rate with the motors pushing contradicts the model the CQLKF
+  // predicts with, so its estimate runs ahead and it may fire early; on the
+  // twin the firing tilt is checked in closed_loop_test.cc.)
+  EXPECT_LE(alpha, params.fall_tilt_limit + 0.3 * kDeg + 3.0 * params.dt);
   EXPECT_EQ(hal.duty_R, 0);
   EXPECT_EQ(hal.duty_L, 0);
   EXPECT_NE(hal.status & kStatusFallen, 0);
@@ -193,6 +201,11 @@ TEST_F(FirmwareModes, FallDetectorCutsTheMotorsAndReportsIt) {
 }
 
 TEST_F(FirmwareModes, SetpointModeAndTheDeadReckoningBound) {
+  // The fake robot cannot move while the controller drives: the CQLKF's
+  // model and the fixed registers disagree and its tilt estimate drifts over
+  // these 4 s. Only the mode logic is under test here, so the fall detector
+  // is set out of the way.
+  params.fall_tilt_limit = 1e30f;
   Boot(Boot::kBalance);
   Run(2);
   ASSERT_EQ(fw.mode(), Mode::kBalancing);
@@ -250,7 +263,7 @@ TEST_F(FirmwareModes, BadPacketsAreRejectedAndCounted) {
 
 TEST_F(FirmwareModes, TelemetryCarriesTheTickModeAndEstimate) {
   Boot(Boot::kBalance, 2 * kDeg);
-  Run(params.telemetry_every * 5);
+  Run(params.telemetry_every * 4 + 1);  // the last frame is of the last tick
   sim::FrameParser pc;
   for (uint8_t b : hal.tx) pc.Push(b);
   sim::Frame f;
@@ -264,7 +277,9 @@ TEST_F(FirmwareModes, TelemetryCarriesTheTickModeAndEstimate) {
   ASSERT_EQ(ticks.size(), 5u);
   for (size_t i = 0; i < ticks.size(); ++i) EXPECT_EQ(ticks[i], i * params.telemetry_every);
   EXPECT_EQ(f.payload[4], static_cast<uint8_t>(Mode::kBalancing));
-  EXPECT_NEAR(GetF32(f.payload.data() + 10), 2 * kDeg, 0.3 * kDeg);  // alpha
+  EXPECT_EQ(GetF32(f.payload.data() + 10), fw.estimate().alpha);
+  EXPECT_EQ(GetF32(f.payload.data() + 22), fw.estimate().v_d);
+  EXPECT_EQ(GetF32(f.payload.data() + 34), fw.estimate().theta);
 }
 
 }  // namespace
