@@ -69,6 +69,27 @@ TEST(FirmwareClosedLoop, PushesAreRejectedOrDetectedAsFalls) {
   EXPECT_EQ(o.final_mode, firmware::Mode::kIdle);
 }
 
+// Issue 6's evidence: driving a 2 m square of set points (up to 0.6 m/s)
+// through the firmware, the CQLKF's position error (estimate - truth, RMS)
+// is at least 3 times smaller than baseline (a)'s, which uses each tracker
+// packet at arrival (Fig. 6.1). The 40 s run of both: docs/estimator.md.
+TEST(FirmwareClosedLoop, CqlkfBeatsBaselineAtArrivalWhileDriving) {
+  const std::string square = std::string(TWIP_SOURCE_DIR) + "/scenarios/square_2m.json";
+  RunScenario rs = LoadRunScenario(square, kScene, TWIP_MJCF_DIR);
+  rs.base.duration = 16.0;  // the first two legs and a turn
+  ASSERT_EQ(rs.params.delay_mode, 0);
+  const RunSummary c = RunClosedLoop(rs, "");
+  rs.params.delay_mode = 1;  // baseline (a)
+  const RunSummary a = RunClosedLoop(rs, "");
+  ASSERT_FALSE(c.fell);
+  ASSERT_FALSE(a.fell);
+  EXPECT_GT(c.counters.tracker_samples, 700u);
+  EXPECT_GT(c.cqlkf.applied, 700u);
+  EXPECT_LT(3.0 * c.est_rms_settled.pos, a.est_rms_settled.pos)
+      << "CQLKF " << c.est_rms_settled.pos << " m, at arrival " << a.est_rms_settled.pos << " m";
+  EXPECT_LT(c.est_rms_settled.pos, 0.005);  // [m]
+}
+
 TEST(FirmwareClosedLoop, ScenarioErrorsNameTheFileAndField) {
   auto error = [](const std::string& text) {
     try {
@@ -93,17 +114,32 @@ TEST(FirmwareClosedLoop, ScenarioErrorsNameTheFileAndField) {
             std::string::npos);
   EXPECT_NE(error(R"({"duration": 1, "commands": [[0.1, "jump"]]})").find("field 'commands[0][1]'"),
             std::string::npos);
+  EXPECT_NE(error(R"({"duration": 1, "firmware": {"estimator": "kalman"}})").find("field 'firmware.estimator'"),
+            std::string::npos);
+  EXPECT_NE(error(R"({"duration": 1, "firmware": {"clock": 3}})").find("field 'firmware.clock'"),
+            std::string::npos);
+  EXPECT_NE(error(R"({"duration": 1, "estimator_weights": {"q_x": 1}})").find("field 'estimator_weights.q_x'"),
+            std::string::npos);
+  EXPECT_NE(error(R"({"duration": 1, "estimator_weights": {"r_Ed": -1}})").find("field 'estimator_weights.r_Ed'"),
+            std::string::npos);
   // The base fields are still checked by sim/scenario.
   EXPECT_NE(error(R"({"duration": 1, "trackr": {}})").find("field 'trackr'"), std::string::npos);
   const RunScenario ok = ParseRunScenario(
       R"({"duration": 2, "mode": "idle", "setpoints": [[1, 0.3, 0, 90]], "commands": [[0.5, "balance"]],
-          "firmware": {"fall_tilt_deg": 30, "telemetry_every": 4}})",
+          "firmware": {"fall_tilt_deg": 30, "telemetry_every": 4, "estimator": "constant_delay",
+                       "constant_delay_ms": 100, "clock": "first_packet"},
+          "estimator_weights": {"r_Sz": 1e5}})",
       "runs/x.json", kScene, TWIP_MJCF_DIR);
   EXPECT_EQ(ok.boot, firmware::Boot::kIdle);
   ASSERT_EQ(ok.setpoints.size(), 1u);
   EXPECT_NEAR(ok.setpoints[0].theta, M_PI / 2, 1e-12);
   EXPECT_NEAR(ok.params.fall_tilt_limit, 30 * M_PI / 180, 1e-6);
   EXPECT_EQ(ok.params.telemetry_every, 4);
+  EXPECT_EQ(ok.params.delay_mode, 2);
+  EXPECT_EQ(ok.params.constant_delay_steps, 20);
+  EXPECT_FALSE(ok.params.clock_estimation);
+  ASSERT_NE(ok.params.cqlkf, nullptr);
+  EXPECT_EQ(ok.params.cqlkf, ok.cqlkf.get());
 }
 
 }  // namespace
