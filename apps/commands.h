@@ -23,6 +23,7 @@ void AddSensorsCommand(CLI::App& app);  // twip sensors (cmd_sensors.cc)
 void AddDelaysCommand(CLI::App& app);   // twip delays (cmd_sensors.cc)
 void AddRunCommand(CLI::App& app);      // twip run (cmd_run.cc)
 void AddDesignCommand(CLI::App& app);   // twip design (cmd_design.cc)
-void AddRenderCommand(CLI::App& app);  // twip render, twip render-bench (cmd_render.cc)
+void AddRenderCommand(CLI::App& app);
+void AddDemoCommands(CLI::App& app);   // twip demo, twip bench-loop (cmd_demo.cc)  // twip render, twip render-bench (cmd_render.cc)
 
 }  // namespace twip::apps

@@ -19,6 +19,7 @@ int main(int argc, char** argv) {
   twip::apps::AddSensorsCommand(app);
   twip::apps::AddDelaysCommand(app);
   twip::apps::AddRunCommand(app);
+  twip::apps::AddDemoCommands(app);
   twip::apps::AddDesignCommand(app);
   twip::apps::AddRenderCommand(app);
   twip::apps::AddValidateCommand(app);

@@ -3,3 +3,8 @@
 add_executable(physics_bench physics_bench.cc)
 target_link_libraries(physics_bench PRIVATE twip_sim benchmark::benchmark twip_warnings)
 target_compile_definitions(physics_bench PRIVATE TWIP_MJCF_DIR="${TWIP_MJCF_DIR}")
+
+# Cost per firmware step under callgrind (docs/performance.md): the firmware on
+# a synthetic HAL, steps split by kind (plain, Nelder-Mead, post-outage clump).
+add_executable(firmware_step_cost firmware_step_cost.cc)
+target_link_libraries(firmware_step_cost PRIVATE twip_firmware twip_link twip_warnings)

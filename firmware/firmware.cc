@@ -61,13 +61,19 @@ void Firmware::Step() {
   // 1. Local sensors first.
   imu_ = hal_->ReadImu();
   enc_ = hal_->ReadEncoders();
-  // 2. Serial input, stamped with this tick.
-  for (int chunk = 0; chunk < kRxChunksPerTick; ++chunk) {
+  // 2. Serial input, stamped with this tick. At most kTrackerPerTick tracker
+  // packets per tick (a clump after a link outage is worked off over the
+  // next ticks): complete frames wait in the parser's window.
+  auto drain = [this]() {
+    Packet pkt;
+    while (n_rx_tracker_ < kTrackerPerTick && parser_.Pop(&pkt)) HandlePacket(pkt);
+  };
+  drain();
+  for (int chunk = 0; chunk < kRxChunksPerTick && n_rx_tracker_ < kTrackerPerTick; ++chunk) {
     const size_t n = hal_->ReadUart(rx_buf_, sizeof(rx_buf_));
     for (size_t i = 0; i < n; ++i) {
       parser_.Push(rx_buf_[i]);
-      Packet pkt;
-      while (parser_.Pop(&pkt)) HandlePacket(pkt);
+      drain();
     }
     if (n < sizeof(rx_buf_)) break;
   }
@@ -222,10 +228,6 @@ void Firmware::HandlePacket(const Packet& pkt) {
       last_tracker_index_ = m.index;
       have_tracker_ = true;
       ++counters_.tracker_samples;
-      if (n_rx_tracker_ == kTrackerPerTick) {
-        ++counters_.tracker_overflow;
-        return;
-      }
       rx_tracker_[n_rx_tracker_++] = {m.index, m.x, m.y, m.theta};
       return;
     }

@@ -62,10 +62,11 @@ struct Counters {
   uint32_t falls = 0;
   uint32_t saturated_ticks = 0;
   uint32_t tx_dropped = 0;        // telemetry bytes the UART did not take
-  uint32_t tracker_overflow = 0;  // more tracker packets in one tick than kTrackerPerTick
 };
 
-inline constexpr int kTrackerPerTick = 8;  // tracker packets taken per tick (4 ms of bytes each)
+// Tracker packets taken per tick; more wait in the parser for the next tick
+// (the ring holds 512 bytes, 22 tracker frames).
+inline constexpr int kTrackerPerTick = 8;
 
 // What one step decided (for telemetry and tests).
 struct StepOutput {

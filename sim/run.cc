@@ -8,6 +8,7 @@
 #include <iomanip>
 #include <map>
 #include <sstream>
+#include <thread>
 
 #include <nlohmann/json.hpp>
 
@@ -421,6 +422,11 @@ RunSummary RunClosedLoop(const RunScenario& rs, const std::string& dir) {
         fy += p.f_y;
       }
     }
+    if (rs.speed > 0) {  // hold the wall clock back to simulated time / speed
+      const auto due = wall0 + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                                   std::chrono::duration<double>(t / rs.speed));
+      std::this_thread::sleep_until(due);
+    }
     d->xfrc_applied[6 * L.body + 0] = fx;
     d->xfrc_applied[6 * L.body + 1] = fy;
     const Pose p0 = PoseOf(d, L);
@@ -537,8 +543,7 @@ RunSummary RunClosedLoop(const RunScenario& rs, const std::string& dir) {
                                {"tracker_seq_gaps", c.tracker_seq_gaps},
                                {"setpoints", c.setpoints}, {"arm_rejected", c.arm_rejected},
                                {"falls", c.falls}, {"saturated_ticks", c.saturated_ticks},
-                               {"tx_dropped", c.tx_dropped},
-                               {"tracker_overflow", c.tracker_overflow}}},
+                               {"tx_dropped", c.tx_dropped}}},
         {"wall_time_s", sum.wall_time},
         {"real_time_factor", sum.real_time_factor},
     };

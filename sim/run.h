@@ -41,6 +41,7 @@ struct RunScenario {
   std::vector<TimedCommand> commands;
   std::vector<Push> pushes;
   double settle_time = 5.0;  // [s] metrics of holding start here
+  double speed = 0.0;  // [-] simulated per wall second: 1 = real time (viewing); 0 = as fast as possible
   firmware::FirmwareParams params;  // with the scenario's "firmware" overrides
   // "estimator_weights": the CQLKF designed from these weights (Table C.2
   // overridden) instead of the generated header; params.cqlkf points here.

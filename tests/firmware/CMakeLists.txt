@@ -44,3 +44,8 @@ target_compile_definitions(firmware_closed_loop_test PRIVATE TWIP_SOURCE_DIR="${
 # The CQLKF's measurement matrix C_l against the twin's sensor plugins.
 twip_add_gtest(firmware_measurement_model_test SOURCES measurement_model_test.cc LIBS twip_sim
                TIMEOUT 60)
+
+# `twip demo` and `twip bench-loop`.
+twip_add_gtest(firmware_cli_test SOURCES cli_test.cc LIBS nlohmann_json::nlohmann_json TIMEOUT 120)
+target_compile_definitions(firmware_cli_test PRIVATE TWIP_EXE="$<TARGET_FILE:twip>")
+add_dependencies(firmware_cli_test twip)
