@@ -312,6 +312,8 @@ RunSummary RunClosedLoop(const RunScenario& rs, const std::string& dir) {
   size_t n_est = 0;
   double sq_x = 0, sq_y = 0, sq_th = 0, sq_a = 0, sq_va = 0, sq_vd = 0, sq_vt = 0, sq_i = 0;
   size_t n_est_settled = 0;
+  size_t clock_checked = 0, n_clock = 0;
+  double clock_sq = 0;
   const estimator::rt::CqlkfParams& kp = rs.params.cqlkf ? *rs.params.cqlkf : estimator::gen::kCqlkf;
   const double R_M = model::Params{}.R_M;
   double d_est_offset = 0;  // the estimate's d starts at its own zero
@@ -351,6 +353,20 @@ RunSummary RunClosedLoop(const RunScenario& rs, const std::string& dir) {
         for (const ByteArrival& b : bytes) hal.Receive(b.byte);
         fw.Step();
         decode_telemetry();
+        // The firmware's time conversion of the images taken so far.
+        for (; clock_checked < images.size(); ++clock_checked) {
+          const TrackerSample& im = images[clock_checked];
+          if (!fw.clock().valid || im.t < rs.settle_time) continue;
+          int32_t whole = 0;
+          const double rest = estimator::rt::TrackerSampleInRobotSteps(
+              estimator::rt::ClockModel{}, fw.clock(), im.index, &whole);
+          const double truth = (im.t - sc.clock.start) / sc.clock.true_period();
+          const double err = (static_cast<double>(whole) + rest - truth) * sc.clock.nominal_period;
+          clock_sq += err * err;
+          ++n_clock;
+          sum.clock_error_max = std::max(sum.clock_error_max, std::abs(err));
+          sum.clock_error_last = err;
+        }
         // Ground truth beside what the firmware has.
         const TrueState s = ReadTrueState(twin, d_true);
         const firmware::StateEstimate& e = fw.estimate();
@@ -480,6 +496,8 @@ RunSummary RunClosedLoop(const RunScenario& rs, const std::string& dir) {
     r.i = rms(sq_i);
   }
   sum.cqlkf = fw.cqlkf().counters();
+  sum.clock_optimizations = fw.clock_estimator().status().optimizations;
+  if (n_clock > 0) sum.clock_error_rms = std::sqrt(clock_sq / static_cast<double>(n_clock));
   if (!rs.setpoints.empty()) {
     const TimedSetpoint& s = rs.setpoints.back();
     sum.setpoint_error = std::hypot(d->qpos[L.x] - s.x, d->qpos[L.y] - s.y);
@@ -534,7 +552,10 @@ RunSummary RunClosedLoop(const RunScenario& rs, const std::string& dir) {
                                            {"no_clock", sum.cqlkf.no_clock},
                                            {"overflow", sum.cqlkf.overflow},
                                            {"max_repredicted", sum.cqlkf.max_repredicted}}},
-                       {"clock_optimizations", fw.clock_estimator().status().optimizations}}},
+                       {"clock_optimizations", sum.clock_optimizations},
+                       {"time_conversion_error_ms", {{"rms", sum.clock_error_rms * 1e3},
+                                                     {"max", sum.clock_error_max * 1e3},
+                                                     {"last", sum.clock_error_last * 1e3}}}}},
         {"setpoint_final_error_m", sum.setpoint_error},
         {"telemetry_frames", sum.telemetry_frames},
         {"firmware_counters", {{"packets", c.packets}, {"crc_errors", c.crc_errors},

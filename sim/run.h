@@ -76,6 +76,11 @@ struct RunSummary {
   } est_rms_settled;
   double est_pos_max_settled = 0;  // [m]
   estimator::rt::CqlkfCounters cqlkf;  // the firmware's CQLKF counters at the end
+  // Time conversion (6.3) with the firmware's clock parameters of the moment,
+  // for every image taken after settle_time: the robot time it gives the
+  // image minus the true robot time of the image [s].
+  double clock_error_rms = 0, clock_error_max = 0, clock_error_last = 0;
+  uint32_t clock_optimizations = 0;
   double setpoint_error = -1;  // [m] final distance to the last set point (if any)
   size_t telemetry_frames = 0;
   firmware::Counters counters;

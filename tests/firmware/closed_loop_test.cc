@@ -90,6 +90,28 @@ TEST(FirmwareClosedLoop, CqlkfBeatsBaselineAtArrivalWhileDriving) {
   EXPECT_LT(c.est_rms_settled.pos, 0.005);  // [m]
 }
 
+// Chapter 7 through the firmware: turning on the spot (set points 150 deg
+// apart every second, heading-rate variance ~16 (rad/s)^2) for 150 s with the
+// 25 ppm robot clock and T_m = 20.006 ms: the clock estimation optimizes, and
+// its time conversion (6.3) ends within the thesis's 10 ms, where the
+// parameters fixed from the first packet are off by tens of ms.
+TEST(FirmwareClosedLoop, ClockEstimationCorrectsTheTimeConversion) {
+  const std::string spin = std::string(TWIP_SOURCE_DIR) + "/scenarios/spin_clock.json";
+  RunScenario rs = LoadRunScenario(spin, kScene, TWIP_MJCF_DIR);
+  ASSERT_TRUE(rs.params.clock_estimation);
+  const RunSummary est = RunClosedLoop(rs, "");
+  rs.params.clock_estimation = false;
+  const RunSummary first = RunClosedLoop(rs, "");
+  ASSERT_FALSE(est.fell);
+  ASSERT_FALSE(first.fell);
+  EXPECT_GE(est.clock_optimizations, 1u);
+  EXPECT_EQ(first.clock_optimizations, 0u);
+  constexpr double kThesisTimeError = 0.010;  // [s] 7.6.1: below 10 ms after the first optimization
+  EXPECT_LT(std::abs(est.clock_error_last), kThesisTimeError);
+  EXPECT_GT(std::abs(first.clock_error_last), 2 * kThesisTimeError);
+  EXPECT_LT(est.est_rms_settled.pos, first.est_rms_settled.pos);
+}
+
 TEST(FirmwareClosedLoop, ScenarioErrorsNameTheFileAndField) {
   auto error = [](const std::string& text) {
     try {
