@@ -75,6 +75,36 @@ TEST(EstimatorDesign, GainFromTheDualDareStabilizesTheError) {
   EXPECT_NEAR(d.M_l(1, 2) * d.C_l(2, 1), 1.0, 1e-6);
 }
 
+// The firmware's weights (TwinTunedInputs, docs/decisions.md): the error of
+// the lower filter decays far faster than with Table C.2's, whose slowest
+// error pole is ~12 s (time constant 11.7 s; twin-tuned 1.6 s, so 15 % of an
+// initial error is left after 3 s: issue 6's "within 3 s" is not met in the
+// strict sense, docs/estimator.md), and the encoder corrects v_d (Table C.2: 3.6e-7 m/s
+// per count, 1 / C_l(0, 2) = 5.8e-3 would be a full correction).
+TEST(EstimatorDesign, TwinTunedWeightsDecaySevenTimesFasterThanTableC2) {
+  auto slowest_time_constant = [](const EstimatorDesign& d) {
+    const Eigen::MatrixXd I = Eigen::MatrixXd::Identity(6, 6);
+    const Eigen::MatrixXd F = (I - d.M_l * d.C_l) * d.lower.A;
+    const double lambda = F.eigenvalues().cwiseAbs().maxCoeff();
+    return -d.inputs.dt / std::log(lambda);  // [s]
+  };
+  const EstimatorDesign thesis = DesignEstimator();
+  const EstimatorDesign twin = DesignEstimator(TwinTunedInputs());
+  const double tau_thesis = slowest_time_constant(thesis), tau_twin = slowest_time_constant(twin);
+  std::printf("slowest error time constant: Table C.2 %.2f s, twin-tuned %.3f s\n", tau_thesis,
+              tau_twin);
+  EXPECT_GT(tau_thesis, 10.0);
+  EXPECT_LT(tau_twin, 2.0);
+  EXPECT_LT(7.0 * tau_twin, tau_thesis);
+  const double full = 1.0 / twin.C_l(0, 2);
+  EXPECT_LT(thesis.M_l(2, 0), 1e-3 * full);
+  EXPECT_GT(twin.M_l(2, 0), 1e-2 * full);
+  // The upper part stays Table C.2's.
+  EXPECT_EQ(twin.inputs.q_xy, thesis.inputs.q_xy);
+  EXPECT_EQ(twin.inputs.r_xy, thesis.inputs.r_xy);
+  EXPECT_EQ(twin.inputs.r_theta, thesis.inputs.r_theta);
+}
+
 TEST(EstimatorDesign, ScalarDareClosedFormAgainstIteration) {
   for (double q : {1.0, 1.0 + 1311.6, 37.0}) {
     for (double c : {1.0, 1000.0}) {
