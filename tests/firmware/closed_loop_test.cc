@@ -112,6 +112,18 @@ TEST(FirmwareClosedLoop, ClockEstimationCorrectsTheTimeConversion) {
   EXPECT_LT(est.est_rms_settled.pos, first.est_rms_settled.pos);
 }
 
+// The speed factor for viewing: simulated time never runs ahead of
+// speed x wall time (a lower bound on the wall time; no upper bound is
+// checked on this shared machine).
+TEST(FirmwareClosedLoop, SpeedFactorPacesTheLoop) {
+  RunScenario rs = LoadRunScenario(kScenario, kScene, TWIP_MJCF_DIR);
+  rs.base.duration = 0.5;
+  rs.speed = 2.0;
+  const RunSummary r = RunClosedLoop(rs, "");
+  EXPECT_GE(r.wall_time, 0.5 / 2.0 - 0.005);  // the last physics step may start just before
+  EXPECT_FALSE(r.fell);
+}
+
 TEST(FirmwareClosedLoop, ScenarioErrorsNameTheFileAndField) {
   auto error = [](const std::string& text) {
     try {
