@@ -51,6 +51,9 @@ void Firmware::Init(Hal* hal, const FirmwareParams& params, Boot boot) {
   counters_ = Counters();
   out_ = StepOutput();
   setpoint_ = Setpoint();
+  for (bool& h : traj_have_) h = false;
+  traj_started_ = false;
+  desired_ = TrajectoryPoint();
   have_tracker_ = false;
   tx_seq_ = 0;
   hal_->WritePwm(0, 0);
@@ -89,12 +92,14 @@ void Firmware::Step() {
       boot_ = Boot::kIdle;  // once
     }
   }
-  const bool armed = mode_ == Mode::kBalancing || mode_ == Mode::kSetpoint;
+  const bool armed =
+      mode_ == Mode::kBalancing || mode_ == Mode::kSetpoint || mode_ == Mode::kTrajectory;
   if (armed && fabsf(s_.alpha) > p_.fall_tilt_limit) {
     mode_ = Mode::kFallen;
     ++counters_.falls;
   }
-  if (mode_ == Mode::kSetpoint && have_tracker_ &&
+  if (mode_ == Mode::kTrajectory && !DesiredPoint()) HoldHere();  // the trajectory ended
+  if ((mode_ == Mode::kSetpoint || mode_ == Mode::kTrajectory) && have_tracker_ &&
       static_cast<float>(tick_ - last_tracker_tick_) * p_.dt > p_.dead_reckoning_limit) {
     HoldHere();  // tracker gone too long: stop where dead reckoning says we are
   }
@@ -119,7 +124,8 @@ void Firmware::Estimate() {
   y.gyro_x = imu_.gyro[0];
   y.gyro_y = imu_.gyro[1];
   y.accel_z = imu_.acc[2];
-  const bool armed = mode_ == Mode::kBalancing || mode_ == Mode::kSetpoint;
+  const bool armed =
+      mode_ == Mode::kBalancing || mode_ == Mode::kSetpoint || mode_ == Mode::kTrajectory;
 
   // Clock parameter estimation (Algorithms 1, 2): this tick's tracker
   // samples, then the gyro heading rate.
@@ -243,6 +249,27 @@ void Firmware::HandlePacket(const Packet& pkt) {
       if (mode_ == Mode::kBalancing || mode_ == Mode::kSetpoint) mode_ = Mode::kSetpoint;
       return;
     }
+    case kPacketTrajectory: {
+      TrajectoryPoint t;
+      bool ok = DecodeTrajectory(pkt, &t);
+      const float f[] = {t.x, t.y, t.theta, t.alpha, t.v_alpha, t.v_d, t.v_theta, t.i_R, t.i_L,
+                         t.u_R, t.u_L};
+      for (float v : f) ok = ok && isfinite(v);
+      if (!ok || (!traj_started_ && t.n != 0)) {
+        ++counters_.malformed;
+        return;
+      }
+      if (t.n == 0) {  // a new trajectory
+        for (bool& h : traj_have_) h = false;
+        traj_t0_ = tick_ + kTrajectoryLead;
+        traj_started_ = true;
+        if (mode_ == Mode::kBalancing || mode_ == Mode::kSetpoint) mode_ = Mode::kTrajectory;
+      }
+      traj_[t.n % kTrajectoryBuffer] = t;
+      traj_have_[t.n % kTrajectoryBuffer] = true;
+      ++counters_.trajectory_points;
+      return;
+    }
     case kPacketCommand: {
       if (pkt.len != kCommandPayload) {
         ++counters_.malformed;
@@ -253,7 +280,7 @@ void Firmware::HandlePacket(const Packet& pkt) {
       } else if (pkt.payload[0] == kCommandBalance) {
         if (mode_ == Mode::kIdle && valid_ && fabsf(s_.alpha) < p_.arm_tilt_limit) {
           Arm();
-        } else if (mode_ == Mode::kSetpoint) {
+        } else if (mode_ == Mode::kSetpoint || mode_ == Mode::kTrajectory) {
           HoldHere();
         } else if (mode_ != Mode::kBalancing) {
           ++counters_.arm_rejected;
@@ -280,12 +307,96 @@ void Firmware::HoldHere() {
   mode_ = Mode::kBalancing;
 }
 
+// The desired point of this tick: linear between the points n and n + 1
+// around it (before the start: point 0's pose without its feedforward). A point lost on the link is bridged
+// by its neighbour (counted in trajectory_gaps); false when no point at or
+// after n is left: the trajectory has ended.
+bool Firmware::DesiredPoint() {
+  const int32_t ticks = static_cast<int32_t>(tick_ - traj_t0_);
+  const uint32_t n = ticks < 0 ? 0u : static_cast<uint32_t>(ticks) / kTrajectoryTicks;
+  const uint32_t phase = ticks < 0 ? 0u : static_cast<uint32_t>(ticks) % kTrajectoryTicks;
+  auto have = [this](uint32_t i) {
+    return traj_have_[i % kTrajectoryBuffer] && traj_[i % kTrajectoryBuffer].n == i;
+  };
+  const bool ha = have(n), hb = have(n + 1);
+  if (ticks >= 0 && ha && hb) {
+    const TrajectoryPoint& a = traj_[n % kTrajectoryBuffer];
+    const TrajectoryPoint& b = traj_[(n + 1) % kTrajectoryBuffer];
+    const float w = static_cast<float>(phase) / static_cast<float>(kTrajectoryTicks);
+    auto mix = [w](float p, float q) { return p + w * (q - p); };
+    desired_ = {n,
+                mix(a.x, b.x),
+                mix(a.y, b.y),
+                mix(a.theta, b.theta),
+                mix(a.alpha, b.alpha),
+                mix(a.v_alpha, b.v_alpha),
+                mix(a.v_d, b.v_d),
+                mix(a.v_theta, b.v_theta),
+                mix(a.i_R, b.i_R),
+                mix(a.i_L, b.i_L),
+                mix(a.u_R, b.u_R),
+                mix(a.u_L, b.u_L)};
+    return true;
+  }
+  bool later = false;  // any point after n still to come
+  for (int i = 0; i < kTrajectoryBuffer; ++i) {
+    if (traj_have_[i] && traj_[i].n > n) later = true;
+  }
+  if (ticks < 0) {  // before the start: hold at point 0's pose, no feedforward
+    if (!ha) return false;
+    desired_ = traj_[0];
+    desired_.u_R = desired_.u_L = 0.0f;
+    return true;
+  }
+  if (ha && (phase == 0 || !later)) {
+    desired_ = traj_[n % kTrajectoryBuffer];
+    return phase == 0 || later;
+  }
+  if (!later) return false;
+  ++counters_.trajectory_gaps;
+  if (ha) desired_ = traj_[n % kTrajectoryBuffer];
+  if (hb) desired_ = traj_[(n + 1) % kTrajectoryBuffer];
+  return true;  // otherwise the last desired point is kept
+}
+
 void Firmware::Control() {
   const StateEstimate& s = s_;
-  if (mode_ != Mode::kBalancing && mode_ != Mode::kSetpoint) {
+  if (mode_ != Mode::kBalancing && mode_ != Mode::kSetpoint && mode_ != Mode::kTrajectory) {
     out_.u = {0.0f, 0.0f};
     out_.saturated = false;
     out_.governor = rt::GovernorStatus::kInactive;
+    return;
+  }
+  if (mode_ == Mode::kTrajectory) {
+    // Tracking error of (5.8) against the desired state: position along the
+    // desired heading, heading, and the rest of the state.
+    const TrajectoryPoint& d = desired_;
+    const float ex = d.x - s.x, ey = d.y - s.y;
+    float e[rt::kStates];
+    e[rt::kD] = cosf(d.theta) * ex + sinf(d.theta) * ey;
+    e[rt::kTheta] = rt::WrapAngle(d.theta - s.theta);
+    e[rt::kAlpha] = d.alpha - s.alpha;
+    e[rt::kVAlpha] = d.v_alpha - s.v_alpha;
+    e[rt::kVD] = d.v_d - s.v_d;
+    e[rt::kVTheta] = d.v_theta - s.v_theta;
+    e[rt::kIR] = d.i_R - s.i_R;
+    e[rt::kIL] = d.i_L - s.i_L;
+    out_.e_d = e[rt::kD];
+    out_.e_theta = e[rt::kTheta];
+    const rt::WheelVoltages u_ff{d.u_R, d.u_L};
+    const rt::TrajectoryGovernorResult gov = rt::GovernTrajectory(
+        gen::kDoaTrajectoryStatic, gen::kDoaTrajectoryDynamic, e, u_ff, d.alpha, d.i_R, d.i_L);
+    out_.governor = gov.selected.status;
+    const rt::WheelVoltages u_C = rt::ControlLaw(gen::kK, gov.selected.e_C);
+    const float r_W = egen::kCqlkf.r_W, d_W = egen::kCqlkf.d_W;
+    const rt::WheelVoltages u_F = rt::FrictionCompensationTrajectory(  // (5.72)
+        gen::kFriction, s.omega_delta_R, s.omega_delta_L,
+        rt::OmegaDeltaR(r_W, d_W, d.v_alpha, d.v_d, d.v_theta),
+        rt::OmegaDeltaL(r_W, d_W, d.v_alpha, d.v_d, d.v_theta));
+    const rt::PlantInput in = rt::PlantInputSaturated(u_C, u_F, u_ff, p_.u_battery);
+    out_.u = in.u;
+    out_.saturated = in.saturated;
+    if (in.saturated) ++counters_.saturated_ticks;
     return;
   }
   float e[rt::kStates];
@@ -325,7 +436,9 @@ void Firmware::Outputs() {
             static_cast<float>(out_.duty_L) * p_.u_battery / kPwmFull};
   hal_->WritePwm(out_.duty_R, out_.duty_L);
   uint8_t status = 0;
-  if (mode_ == Mode::kBalancing || mode_ == Mode::kSetpoint) status |= kStatusArmed;
+  if (mode_ == Mode::kBalancing || mode_ == Mode::kSetpoint || mode_ == Mode::kTrajectory) {
+    status |= kStatusArmed;
+  }
   if (mode_ == Mode::kFallen) status |= kStatusFallen;
   if (!out_.dead_reckoning) status |= kStatusTrackerOk;
   if (out_.saturated) status |= kStatusSaturated;
@@ -335,7 +448,9 @@ void Firmware::Outputs() {
 uint8_t Firmware::Telemetry(uint8_t* b) const {
   const StateEstimate& s = s_;
   uint8_t flags = 0;
-  if (mode_ == Mode::kBalancing || mode_ == Mode::kSetpoint) flags |= kStatusArmed;
+  if (mode_ == Mode::kBalancing || mode_ == Mode::kSetpoint || mode_ == Mode::kTrajectory) {
+    flags |= kStatusArmed;
+  }
   if (mode_ == Mode::kFallen) flags |= kStatusFallen;
   if (!out_.dead_reckoning) flags |= kStatusTrackerOk;
   if (out_.saturated) flags |= kStatusSaturated;

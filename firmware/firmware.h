@@ -32,7 +32,11 @@ enum class Mode : uint8_t {
   kBalancing = 1,  // holds d and heading where it was armed
   kSetpoint = 2,   // drives to the last set point (guidance + governor)
   kFallen = 3,     // tilt beyond fall_tilt_limit: motors cut until a disarm command
+  kTrajectory = 4, // tracks the trajectory points of the PC (0x02), then holds at its end
 };
+
+// Trajectory points kept (32 x 20 ms = 640 ms ahead of the robot).
+inline constexpr int kTrajectoryBuffer = 32;
 
 enum class Boot : uint8_t {
   kIdle,     // wait for a balance command (0x04)
@@ -58,6 +62,8 @@ struct Counters {
   uint32_t tracker_samples = 0;
   uint32_t tracker_seq_gaps = 0;  // tracker packets missing by sequence number
   uint32_t setpoints = 0;
+  uint32_t trajectory_points = 0;
+  uint32_t trajectory_gaps = 0;   // ticks in trajectory mode without the next point
   uint32_t arm_rejected = 0;      // balance command while too far from upright
   uint32_t falls = 0;
   uint32_t saturated_ticks = 0;
@@ -97,6 +103,8 @@ class Firmware {
   const Counters& counters() const { return counters_; }
   const StepOutput& output() const { return out_; }
   const Setpoint& setpoint() const { return setpoint_; }
+  // The desired point of this tick (interpolated) in trajectory mode.
+  const TrajectoryPoint& desired() const { return desired_; }
   // Fills the 0x81 payload of the current state; returns its length.
   uint8_t Telemetry(uint8_t* payload) const;
 
@@ -105,6 +113,7 @@ class Firmware {
   void Estimate();
   void Arm();
   void HoldHere();
+  bool DesiredPoint();
   void Control();
   void Outputs();
   void SendTelemetry();
@@ -128,6 +137,11 @@ class Firmware {
   ImuRegisters imu_;
   EncoderCounters enc_, enc_prev_;
   Setpoint setpoint_;
+  TrajectoryPoint traj_[kTrajectoryBuffer];  // point n at n % kTrajectoryBuffer
+  bool traj_have_[kTrajectoryBuffer] = {};
+  uint32_t traj_t0_ = 0;  // tick of point 0
+  bool traj_started_ = false;
+  TrajectoryPoint desired_;
   float hold_x_ = 0, hold_y_ = 0, hold_theta_ = 0;  // balancing: where it holds
   uint32_t last_tracker_tick_ = 0;
   uint32_t last_tracker_index_ = 0;

@@ -124,4 +124,21 @@ size_t EncodeSetpoint(const Setpoint& s, uint8_t* out) {
   return kSetpointPayload;
 }
 
+bool DecodeTrajectory(const Packet& p, TrajectoryPoint* out) {
+  if (p.type != kPacketTrajectory || p.len != kTrajectoryPayload) return false;
+  out->n = GetU32(p.payload);
+  float* f[] = {&out->x,   &out->y,   &out->theta, &out->alpha, &out->v_alpha, &out->v_d,
+                &out->v_theta, &out->i_R, &out->i_L,   &out->u_R,     &out->u_L};
+  for (int i = 0; i < 11; ++i) *f[i] = GetF32(p.payload + 4 + 4 * i);
+  return true;
+}
+
+size_t EncodeTrajectory(const TrajectoryPoint& t, uint8_t* out) {
+  PutU32(out, t.n);
+  const float f[] = {t.x, t.y, t.theta, t.alpha, t.v_alpha, t.v_d, t.v_theta, t.i_R, t.i_L,
+                     t.u_R, t.u_L};
+  for (int i = 0; i < 11; ++i) PutF32(out + 4 + 4 * i, f[i]);
+  return kTrajectoryPayload;
+}
+
 }  // namespace twip::firmware

@@ -18,7 +18,7 @@ inline constexpr size_t kMaxFrame = kMaxPayload + kFrameOverhead;
 // Packet types (docs/protocol.md).
 enum PacketType : uint8_t {
   kPacketTracker = 0x01,    // tracker sample D_T (2.5), 16 bytes
-  kPacketTrajectory = 0x02, // reserved (not parsed yet; counted as unknown)
+  kPacketTrajectory = 0x02, // trajectory point, 48 bytes
   kPacketSetpoint = 0x03,   // desired pose x, y, theta, 12 bytes
   kPacketCommand = 0x04,    // mode command, 1 byte
   kPacketTelemetry = 0x81,  // robot -> PC
@@ -104,6 +104,23 @@ struct Setpoint {
 inline constexpr size_t kSetpointPayload = 12;
 bool DecodeSetpoint(const Packet& p, Setpoint* out);
 size_t EncodeSetpoint(const Setpoint& s, uint8_t* out);
+
+// 0x02 trajectory point n: the desired state of the c-d-model and the
+// feedforward input at robot tick t0 + kTrajectoryTicks n, t0 the tick the
+// firmware received point 0 in plus kTrajectoryLead (docs/protocol.md).
+struct TrajectoryPoint {
+  uint32_t n = 0;                  // point index, 0 starts a trajectory
+  float x = 0, y = 0, theta = 0;   // [m, m, rad] desired pose of the axle midpoint
+  float alpha = 0, v_alpha = 0;    // [rad, rad/s]
+  float v_d = 0, v_theta = 0;      // [m/s, rad/s]
+  float i_R = 0, i_L = 0;          // [A]
+  float u_R = 0, u_L = 0;          // [V] feedforward, with the desired motion's friction (5.72)
+};
+inline constexpr size_t kTrajectoryPayload = 48;
+inline constexpr uint32_t kTrajectoryTicks = 4;   // 20 ms between points
+inline constexpr uint32_t kTrajectoryLead = 40;   // [ticks] 200 ms: points arrive ahead
+bool DecodeTrajectory(const Packet& p, TrajectoryPoint* out);
+size_t EncodeTrajectory(const TrajectoryPoint& t, uint8_t* out);
 
 // 0x04 command.
 enum Command : uint8_t {

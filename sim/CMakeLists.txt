@@ -11,5 +11,5 @@ target_link_libraries(twip_sim PUBLIC twip_link nlohmann_json::nlohmann_json)
 # Closed loop with ideal state feedback (controller tests before the firmware exists).
 target_sources(twip_sim PRIVATE ideal_loop.cc)
 # Issue 7: the firmware's host HAL and the closed-loop run (`twip run`).
-target_sources(twip_sim PRIVATE firmware_hal.cc run.cc)
+target_sources(twip_sim PRIVATE firmware_hal.cc run.cc trajectory_ref.cc)
 target_link_libraries(twip_sim PUBLIC twip_firmware twip_estimator_design)

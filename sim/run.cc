@@ -46,8 +46,8 @@ double Num(const std::string& file, const std::string& field, const json& v, dou
 
 // The run's own fields (docs/scenarios.md, "twip run"); the rest goes to
 // ParseScenario, which checks it and rejects unknown fields.
-constexpr const char* kRunFields[] = {"mode", "setpoints", "commands", "pushes", "settle_time",
-                                     "firmware", "estimator_weights"};
+constexpr const char* kRunFields[] = {"mode",     "setpoints", "commands",          "pushes",
+                                     "settle_time", "firmware", "estimator_weights", "trajectory"};
 
 }  // namespace
 
@@ -185,6 +185,32 @@ RunScenario ParseRunScenario(const std::string& text, const std::string& path,
       }
     }
   }
+  if (own.contains("trajectory")) {
+    const json& tj = own["trajectory"];
+    if (!tj.is_object()) {
+      Fail(path, "trajectory", "must be an object {\"t\", \"a\", \"omega\", \"laps\", \"tau\", \"settle\"}");
+    }
+    FigureEightSpec& f = r.trajectory;
+    for (auto it = tj.begin(); it != tj.end(); ++it) {
+      const std::string k = it.key(), fk = "trajectory." + k;
+      if (k == "t") {
+        f.t = Num(path, fk, *it, 0, T, "s, within the duration");
+      } else if (k == "a") {
+        f.a = Num(path, fk, *it, 0.05, 20, "m");
+      } else if (k == "omega") {
+        f.omega = Num(path, fk, *it, 0.01, 2, "rad/s");
+      } else if (k == "laps") {
+        f.laps = Num(path, fk, *it, 0.1, 100, "");
+      } else if (k == "tau") {
+        f.tau = Num(path, fk, *it, 0.01, 20, "s");
+      } else if (k == "settle") {
+        f.settle = Num(path, fk, *it, 0, 60, "s");
+      } else {
+        Fail(path, fk, "is not known here (known: t, a, omega, laps, tau, settle)");
+      }
+    }
+    r.has_trajectory = true;
+  }
   if (own.contains("estimator_weights")) {
     const json& w = own["estimator_weights"];
     if (!w.is_object()) Fail(path, "estimator_weights", "must be a JSON object of Table C.2 weights");
@@ -289,6 +315,18 @@ RunSummary RunClosedLoop(const RunScenario& rs, const std::string& dir) {
   for (const TimedCommand& c : rs.commands) {
     pending.emplace(c.t, EncodeFrame(firmware::kPacketCommand, pc_seq++, {c.command}));
   }
+  if (rs.has_trajectory) {  // point n handed to the link at t + 20 ms n
+    const std::vector<firmware::TrajectoryPoint> pts =
+        FigureEight(rs.trajectory, d->qpos[L.x], d->qpos[L.y], d->qpos[L.theta]);
+    const double period = firmware::kTrajectoryTicks * sc.clock.nominal_period;
+    for (const firmware::TrajectoryPoint& p : pts) {
+      uint8_t b[firmware::kTrajectoryPayload];
+      firmware::EncodeTrajectory(p, b);
+      pending.emplace(rs.trajectory.t + period * p.n,
+                      EncodeFrame(firmware::kPacketTrajectory, pc_seq++,
+                                  std::vector<uint8_t>(b, b + sizeof(b))));
+    }
+  }
 
   std::ofstream csv, tel;
   if (!dir.empty()) {
@@ -297,7 +335,7 @@ RunSummary RunClosedLoop(const RunScenario& rs, const std::string& dir) {
     tel = Open(fs::path(dir) / "telemetry.csv");
     csv << "tick,t_tick,t,x,y,theta,alpha,v_alpha,d,v_d,v_theta,i_R,i_L,u_R,u_L,duty_R,duty_L,"
            "mode,governor,est_alpha,est_v_alpha,est_d,est_v_d,est_x,est_y,est_theta,est_v_theta,"
-           "est_i_R,est_i_L\n";
+           "est_i_R,est_i_L,des_x,des_y,des_theta,des_alpha\n";
     tel << "tick,mode,flags,duty_R,duty_L,alpha,v_alpha,d,v_d,x,y,theta,v_theta,governor,falls,"
            "packets,crc_errors,rejected,seq_gaps,tracker_index\n";
   }
@@ -371,7 +409,9 @@ RunSummary RunClosedLoop(const RunScenario& rs, const std::string& dir) {
         const TrueState s = ReadTrueState(twin, d_true);
         const firmware::StateEstimate& e = fw.estimate();
         const firmware::StepOutput& o = fw.output();
-        const bool armed = fw.mode() == firmware::Mode::kBalancing || fw.mode() == firmware::Mode::kSetpoint;
+        const bool armed = fw.mode() == firmware::Mode::kBalancing ||
+                           fw.mode() == firmware::Mode::kSetpoint ||
+                           fw.mode() == firmware::Mode::kTrajectory;
         sum.max_abs_alpha = std::max(sum.max_abs_alpha, std::abs(s.alpha));
         if (fw.mode() == firmware::Mode::kFallen && !sum.firmware_fall) {
           sum.firmware_fall = true;
@@ -419,6 +459,21 @@ RunSummary RunClosedLoop(const RunScenario& rs, const std::string& dir) {
           alpha_sq += s.alpha * s.alpha;
           ++n_settled;
         }
+        if (fw.mode() == firmware::Mode::kTrajectory) {
+          auto& tr = sum.tracking;
+          const firmware::TrajectoryPoint& dp = fw.desired();
+          const double ex = s.x - dp.x, ey = s.y - dp.y;
+          const double eth = WrapAngle(s.theta - dp.theta), eal = s.alpha - dp.alpha;
+          tr.x_max = std::max(tr.x_max, std::abs(ex));
+          tr.y_max = std::max(tr.y_max, std::abs(ey));
+          tr.theta_max = std::max(tr.theta_max, std::abs(eth));
+          tr.alpha_max = std::max(tr.alpha_max, std::abs(eal));
+          tr.x_rms += ex * ex;
+          tr.y_rms += ey * ey;
+          tr.theta_rms += eth * eth;
+          tr.alpha_rms += eal * eal;
+          ++tr.ticks;
+        }
         if (csv.is_open()) {
           csv << tick << ',' << t_tick << ',' << t << ',' << s.x << ',' << s.y << ',' << s.theta
               << ',' << s.alpha << ',' << s.v_alpha << ',' << s.d << ',' << s.v_d << ','
@@ -426,7 +481,8 @@ RunSummary RunClosedLoop(const RunScenario& rs, const std::string& dir) {
               << ',' << hal.duty_R() << ',' << hal.duty_L() << ',' << int(fw.mode()) << ','
               << int(o.governor) << ',' << e.alpha << ',' << e.v_alpha << ',' << e.d << ','
               << e.v_d << ',' << e.x << ',' << e.y << ',' << e.theta << ',' << e.v_theta << ','
-              << e.i_R << ',' << e.i_L << '\n';
+              << e.i_R << ',' << e.i_L << ',' << fw.desired().x << ',' << fw.desired().y << ','
+              << fw.desired().theta << ',' << fw.desired().alpha << '\n';
         }
         ++tick;
       }
@@ -496,6 +552,14 @@ RunSummary RunClosedLoop(const RunScenario& rs, const std::string& dir) {
     r.i = rms(sq_i);
   }
   sum.cqlkf = fw.cqlkf().counters();
+  if (sum.tracking.ticks > 0) {
+    auto& tr = sum.tracking;
+    const double n = static_cast<double>(tr.ticks);
+    tr.x_rms = std::sqrt(tr.x_rms / n);
+    tr.y_rms = std::sqrt(tr.y_rms / n);
+    tr.theta_rms = std::sqrt(tr.theta_rms / n);
+    tr.alpha_rms = std::sqrt(tr.alpha_rms / n);
+  }
   sum.clock_optimizations = fw.clock_estimator().status().optimizations;
   if (n_clock > 0) sum.clock_error_rms = std::sqrt(clock_sq / static_cast<double>(n_clock));
   if (!rs.setpoints.empty()) {
@@ -557,12 +621,23 @@ RunSummary RunClosedLoop(const RunScenario& rs, const std::string& dir) {
                                                      {"max", sum.clock_error_max * 1e3},
                                                      {"last", sum.clock_error_last * 1e3}}}}},
         {"setpoint_final_error_m", sum.setpoint_error},
+        {"trajectory_tracking", {{"ticks", sum.tracking.ticks},
+                                 {"max", {{"x_mm", sum.tracking.x_max * 1e3},
+                                          {"y_mm", sum.tracking.y_max * 1e3},
+                                          {"theta_deg", sum.tracking.theta_max * deg},
+                                          {"alpha_deg", sum.tracking.alpha_max * deg}}},
+                                 {"rms", {{"x_mm", sum.tracking.x_rms * 1e3},
+                                          {"y_mm", sum.tracking.y_rms * 1e3},
+                                          {"theta_deg", sum.tracking.theta_rms * deg},
+                                          {"alpha_deg", sum.tracking.alpha_rms * deg}}}}},
         {"telemetry_frames", sum.telemetry_frames},
         {"firmware_counters", {{"packets", c.packets}, {"crc_errors", c.crc_errors},
                                {"malformed", c.malformed}, {"unknown", c.unknown},
                                {"tracker_samples", c.tracker_samples},
                                {"tracker_seq_gaps", c.tracker_seq_gaps},
                                {"setpoints", c.setpoints}, {"arm_rejected", c.arm_rejected},
+                               {"trajectory_points", c.trajectory_points},
+                               {"trajectory_gaps", c.trajectory_gaps},
                                {"falls", c.falls}, {"saturated_ticks", c.saturated_ticks},
                                {"tx_dropped", c.tx_dropped}}},
         {"wall_time_s", sum.wall_time},

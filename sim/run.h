@@ -16,6 +16,7 @@
 
 #include "firmware/firmware.h"
 #include "sim/scenario.h"
+#include "sim/trajectory_ref.h"
 
 namespace twip::sim {
 
@@ -41,6 +42,9 @@ struct RunScenario {
   std::vector<TimedCommand> commands;
   std::vector<Push> pushes;
   double settle_time = 5.0;  // [s] metrics of holding start here
+  // "trajectory": a figure eight the PC sends as 0x02 points (sim/trajectory_ref.h).
+  bool has_trajectory = false;
+  FigureEightSpec trajectory;
   double speed = 0.0;  // [-] simulated per wall second: 1 = real time (viewing); 0 = as fast as possible
   firmware::FirmwareParams params;  // with the scenario's "firmware" overrides
   // "estimator_weights": the CQLKF designed from these weights (Table C.2
@@ -80,6 +84,13 @@ struct RunSummary {
   // for every image taken after settle_time: the robot time it gives the
   // image minus the true robot time of the image [s].
   double clock_error_rms = 0, clock_error_max = 0, clock_error_last = 0;
+  // Trajectory tracking (true - the firmware's desired point), ticks in
+  // trajectory mode: Tables 5.1, 5.2.
+  struct {
+    double x_max = 0, y_max = 0, theta_max = 0, alpha_max = 0;  // [m, m, rad, rad]
+    double x_rms = 0, y_rms = 0, theta_rms = 0, alpha_rms = 0;
+    size_t ticks = 0;
+  } tracking;
   uint32_t clock_optimizations = 0;
   double setpoint_error = -1;  // [m] final distance to the last set point (if any)
   size_t telemetry_frames = 0;

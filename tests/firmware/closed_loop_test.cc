@@ -90,6 +90,36 @@ TEST(FirmwareClosedLoop, CqlkfBeatsBaselineAtArrivalWhileDriving) {
   EXPECT_LT(c.est_rms_settled.pos, 0.005);  // [m]
 }
 
+// Trajectory mode: a figure eight (a = 1 m, up to 0.6 m/s) of 0x02 points
+// from the PC, consistent with the c-model, tracked through the firmware with
+// the full sensor and link models. The CQLKF's position error is at least 3
+// times smaller than baseline (a)'s (issue 6), and the tracking errors stay
+// within bounds of this run (measured, docs/firmware.md: max 35 / 26 mm,
+// rms 15 / 12 mm in x / y; Tables 5.1/5.2 give 17 mm max and 7 mm rms).
+TEST(FirmwareClosedLoop, FigureEightTrajectoryThroughTheFirmware) {
+  const std::string f8 = std::string(TWIP_SOURCE_DIR) + "/scenarios/figure_eight.json";
+  RunScenario rs = LoadRunScenario(f8, kScene, TWIP_MJCF_DIR);
+  ASSERT_TRUE(rs.has_trajectory);
+  const RunSummary c = RunClosedLoop(rs, "");
+  rs.params.delay_mode = 1;  // baseline (a)
+  const RunSummary a = RunClosedLoop(rs, "");
+  ASSERT_FALSE(c.fell);
+  EXPECT_GT(c.tracking.ticks, 3500u);  // 18 s of the 25 s in trajectory mode
+  EXPECT_EQ(c.final_mode, firmware::Mode::kBalancing);  // held at the end
+  EXPECT_GT(c.counters.trajectory_points, 900u);
+  EXPECT_LT(3.0 * c.est_rms_settled.pos, a.est_rms_settled.pos)
+      << "CQLKF " << c.est_rms_settled.pos << " m, at arrival " << a.est_rms_settled.pos << " m";
+  constexpr double kTrackMax = 0.05, kTrackRms = 0.02;  // [m] this run: 35 mm, 15 mm
+  EXPECT_LT(c.tracking.x_max, kTrackMax);
+  EXPECT_LT(c.tracking.y_max, kTrackMax);
+  EXPECT_LT(c.tracking.x_rms, kTrackRms);
+  EXPECT_LT(c.tracking.y_rms, kTrackRms);
+  // Within Tables 5.1/5.2 for the angles: theta rms 2.1 deg, alpha max 2.3 and rms 0.62 deg.
+  EXPECT_LT(c.tracking.theta_rms, 2.1 * M_PI / 180);
+  EXPECT_LT(c.tracking.alpha_max, 2.3 * M_PI / 180);
+  EXPECT_LT(c.tracking.alpha_rms, 0.62 * M_PI / 180);
+}
+
 // Chapter 7 through the firmware: turning on the spot (set points 150 deg
 // apart every second, heading-rate variance ~16 (rad/s)^2) for 150 s with the
 // 25 ppm robot clock and T_m = 20.006 ms: the clock estimation optimizes, and
@@ -147,6 +177,10 @@ TEST(FirmwareClosedLoop, ScenarioErrorsNameTheFileAndField) {
   EXPECT_NE(error(R"({"duration": 1, "pushes": [[0.1, 0.1, 500, 0]]})").find("field 'pushes[0][2]'"),
             std::string::npos);
   EXPECT_NE(error(R"({"duration": 1, "commands": [[0.1, "jump"]]})").find("field 'commands[0][1]'"),
+            std::string::npos);
+  EXPECT_NE(error(R"({"duration": 1, "trajectory": {"a": 1, "speed": 2}})").find("field 'trajectory.speed'"),
+            std::string::npos);
+  EXPECT_NE(error(R"({"duration": 1, "trajectory": {"t": 5}})").find("field 'trajectory.t'"),
             std::string::npos);
   EXPECT_NE(error(R"({"duration": 1, "firmware": {"estimator": "kalman"}})").find("field 'firmware.estimator'"),
             std::string::npos);

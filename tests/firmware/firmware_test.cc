@@ -240,13 +240,75 @@ TEST_F(FirmwareModes, SetpointModeAndTheDeadReckoningBound) {
   EXPECT_EQ(fw.counters().tracker_seq_gaps, 3u);
 }
 
+std::vector<uint8_t> TrajectoryFrame(const TrajectoryPoint& t) {
+  uint8_t b[kTrajectoryPayload];
+  EncodeTrajectory(t, b);
+  return sim::EncodeFrame(kPacketTrajectory, 0, std::vector<uint8_t>(b, b + sizeof(b)));
+}
+
+// Trajectory points: point 0 arms the mode and fixes the timeline (its tick
+// + kTrajectoryLead); the desired point is linear between points, held
+// without feedforward before the start, bridged over a lost point, and the
+// robot holds when the points run out. Bad points are counted.
+TEST_F(FirmwareModes, TrajectoryPointsAreInterpolatedAndTheEndHolds) {
+  params.fall_tilt_limit = 1e30f;  // the fake cannot move (see the set-point test)
+  Boot(Boot::kBalance);
+  Run(2);
+  ASSERT_EQ(fw.mode(), Mode::kBalancing);
+  auto point = [](uint32_t n) {
+    TrajectoryPoint t;
+    t.n = n;
+    t.x = 0.01f * n;
+    t.theta = 0.1f * n;
+    t.v_d = 0.5f;
+    t.u_R = 1.0f + n;
+    t.u_L = 2.0f;
+    return t;
+  };
+  hal.Send(TrajectoryFrame(point(1)));  // no trajectory started: rejected
+  Run(1);
+  EXPECT_EQ(fw.counters().malformed, 1u);
+  const uint32_t t0 = fw.tick() + kTrajectoryLead;  // point 0 is parsed in the next tick
+  hal.Send(TrajectoryFrame(point(0)));
+  for (uint32_t n = 1; n < 6; ++n) {
+    if (n != 3) hal.Send(TrajectoryFrame(point(n)));  // point 3 lost
+  }
+  Run(1);
+  EXPECT_EQ(fw.mode(), Mode::kTrajectory);
+  EXPECT_EQ(fw.counters().trajectory_points, 5u);
+  EXPECT_EQ(fw.desired().u_R, 0.0f);  // before the start: no feedforward
+  EXPECT_EQ(fw.desired().x, 0.0f);
+  // Run until the last step was that of tick t0 + 4 + 2.
+  while (fw.tick() <= t0 + kTrajectoryTicks + 2) Run(1);
+  // Between points 1 and 2, half way.
+  EXPECT_FLOAT_EQ(fw.desired().x, 0.015f);
+  EXPECT_FLOAT_EQ(fw.desired().u_R, 2.5f);
+  EXPECT_FLOAT_EQ(fw.desired().v_d, 0.5f);
+  while (fw.tick() <= t0 + 3 * kTrajectoryTicks + 2) Run(1);  // point 3 is missing
+  EXPECT_EQ(fw.mode(), Mode::kTrajectory);
+  EXPECT_GT(fw.counters().trajectory_gaps, 0u);
+  EXPECT_FLOAT_EQ(fw.desired().x, 0.04f);  // bridged by point 4
+  while (fw.tick() <= t0 + 5 * kTrajectoryTicks) Run(1);  // the last point (5) is exact
+  EXPECT_EQ(fw.mode(), Mode::kTrajectory);
+  EXPECT_FLOAT_EQ(fw.desired().x, 0.05f);
+  Run(1);  // past the last point: it holds where it is
+  EXPECT_EQ(fw.mode(), Mode::kBalancing);
+  // A non-finite point is rejected.
+  TrajectoryPoint bad = point(0);
+  bad.alpha = NAN;
+  hal.Send(TrajectoryFrame(bad));
+  Run(1);
+  EXPECT_EQ(fw.counters().malformed, 2u);
+  EXPECT_EQ(fw.mode(), Mode::kBalancing);
+}
+
 TEST_F(FirmwareModes, BadPacketsAreRejectedAndCounted) {
   Boot(Boot::kBalance);
   Run(2);
   std::vector<uint8_t> short_tracker = sim::EncodeFrame(kPacketTracker, 0, std::vector<uint8_t>(15));
   std::vector<uint8_t> nan_setpoint = SetpointFrame(NAN, 0.0f, 0.0f);
   std::vector<uint8_t> bad_command = CommandFrame(7);
-  std::vector<uint8_t> unknown = sim::EncodeFrame(0x02, 0, {1, 2, 3});
+  std::vector<uint8_t> unknown = sim::EncodeFrame(0x05, 0, {1, 2, 3});
   std::vector<uint8_t> corrupt = CommandFrame(kCommandDisarm);
   corrupt[5] ^= 0x01;  // now it would read "balance" but the CRC fails
   for (const auto* f : {&short_tracker, &nan_setpoint, &bad_command, &unknown, &corrupt})

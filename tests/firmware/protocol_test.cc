@@ -87,6 +87,33 @@ TEST(FirmwareProtocol, TrackerPayloadDecodesTheReferenceEncoding) {
   EXPECT_FALSE(DecodeTracker(pkt, &s));
 }
 
+// 0x02: index little-endian first, then the 11 floats in the documented
+// order (docs/protocol.md), byte offsets checked against GetF32.
+TEST(FirmwareProtocol, TrajectoryPointRoundTripsWithTheDocumentedLayout) {
+  TrajectoryPoint t;
+  t.n = 0x01020304;
+  float* f[] = {&t.x, &t.y, &t.theta, &t.alpha, &t.v_alpha, &t.v_d, &t.v_theta, &t.i_R, &t.i_L,
+                &t.u_R, &t.u_L};
+  for (int i = 0; i < 11; ++i) *f[i] = 0.5f * static_cast<float>(i + 1) - 2.0f;
+  uint8_t b[kTrajectoryPayload];
+  ASSERT_EQ(EncodeTrajectory(t, b), kTrajectoryPayload);
+  EXPECT_EQ(b[0], 0x04);
+  EXPECT_EQ(b[3], 0x01);
+  for (int i = 0; i < 11; ++i) EXPECT_EQ(GetF32(b + 4 + 4 * i), *f[i]) << "float " << i;
+  FrameParser p;
+  for (uint8_t c : sim::EncodeFrame(kPacketTrajectory, 3, std::vector<uint8_t>(b, b + sizeof(b))))
+    p.Push(c);
+  Packet pkt;
+  ASSERT_TRUE(p.Pop(&pkt));
+  TrajectoryPoint u;
+  ASSERT_TRUE(DecodeTrajectory(pkt, &u));
+  EXPECT_EQ(u.n, t.n);
+  EXPECT_EQ(u.u_L, t.u_L);
+  EXPECT_EQ(u.theta, t.theta);
+  pkt.len = kTrajectoryPayload - 1;
+  EXPECT_FALSE(DecodeTrajectory(pkt, &u));
+}
+
 TEST(FirmwareProtocol, CorruptionIsRejectedAndTheParserResynchronizes) {
   sim::TrackerPayload tp;
   tp.index = 5;
