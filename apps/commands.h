@@ -34,6 +34,7 @@ void AddExperimentCommand(CLI::App& app);  // twip experiment (cmd_experiment.cc
 void AddRenderCommand(CLI::App& app);  // twip render, twip render-bench (cmd_render.cc)
 void AddReportCommand(CLI::App& app);  // twip report (cmd_report.cc)
 void AddMeshCommand(CLI::App& app);    // twip mesh (cmd_mesh.cc)
+void AddDemoCommands(CLI::App& app);   // twip demo, twip bench-loop (cmd_demo.cc)
 
 // `twip run --video` (cmd_render.cc): adds --video and the video options to
 // `cmd`; Start gives the live-video observer of a run into DIR (nullptr

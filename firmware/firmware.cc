@@ -7,11 +7,14 @@
 #include "controller/runtime/control_law.h"
 #include "controller/runtime/friction_compensation.h"
 #include "controller/runtime/guidance.h"
+#include "estimator/generated/runtime_params.h"
 
 namespace twip::firmware {
 
 namespace rt = controller::rt;
 namespace gen = controller::gen;
+namespace ert = estimator::rt;
+namespace egen = estimator::gen;
 
 namespace {
 // Upper bound of UART bytes taken per tick: 5 ms at 115200 baud is 58 bytes;
@@ -23,7 +26,12 @@ int16_t Duty(float u, float u_battery) {
   d = d > kPwmFull ? kPwmFull : (d < -kPwmFull ? -kPwmFull : d);
   return static_cast<int16_t>(lroundf(d));
 }
+// A live ADXL345 reads about 1 g; all-zero registers are a chip not yet written.
+bool AccelerometerLive(float f_x, float f_z) { return f_x * f_x + f_z * f_z > 0.25f * 9.81f * 9.81f; }
+
 }  // namespace
+
+Firmware::Firmware() : clock_(ert::ClockEstimatorConfig{}, egen::kSgSmooth, egen::kSgDerivative) {}
 
 void Firmware::Init(Hal* hal, const FirmwareParams& params, Boot boot) {
   hal_ = hal;
@@ -32,10 +40,20 @@ void Firmware::Init(Hal* hal, const FirmwareParams& params, Boot boot) {
   mode_ = Mode::kIdle;
   tick_ = 0;
   parser_ = FrameParser();
-  est_.Init(p_);
+  kf_.Configure(p_.cqlkf ? *p_.cqlkf : egen::kCqlkf, ert::ClockModel{}, static_cast<ert::DelayMode>(p_.delay_mode),
+                p_.constant_delay_steps);
+  clock_.Reset();
+  clock_params_ = ert::ClockParams{};
+  s_ = StateEstimate();
+  valid_ = false;
+  posed_ = false;
+  n_rx_tracker_ = 0;
   counters_ = Counters();
   out_ = StepOutput();
   setpoint_ = Setpoint();
+  for (bool& h : traj_have_) h = false;
+  traj_started_ = false;
+  desired_ = TrajectoryPoint();
   have_tracker_ = false;
   tx_seq_ = 0;
   hal_->WritePwm(0, 0);
@@ -46,41 +64,44 @@ void Firmware::Step() {
   // 1. Local sensors first.
   imu_ = hal_->ReadImu();
   enc_ = hal_->ReadEncoders();
-  // 2. Serial input, stamped with this tick.
-  for (int chunk = 0; chunk < kRxChunksPerTick; ++chunk) {
+  // 2. Serial input, stamped with this tick. At most kTrackerPerTick tracker
+  // packets per tick (a clump after a link outage is worked off over the
+  // next ticks): complete frames wait in the parser's window.
+  auto drain = [this]() {
+    Packet pkt;
+    while (n_rx_tracker_ < kTrackerPerTick && parser_.Pop(&pkt)) HandlePacket(pkt);
+  };
+  drain();
+  for (int chunk = 0; chunk < kRxChunksPerTick && n_rx_tracker_ < kTrackerPerTick; ++chunk) {
     const size_t n = hal_->ReadUart(rx_buf_, sizeof(rx_buf_));
     for (size_t i = 0; i < n; ++i) {
       parser_.Push(rx_buf_[i]);
-      Packet pkt;
-      while (parser_.Pop(&pkt)) HandlePacket(pkt);
+      drain();
     }
     if (n < sizeof(rx_buf_)) break;
   }
   counters_.crc_errors = parser_.crc_errors();
-  // 3. Clock estimation / time conversion: estimator/ (not in yet).
-  // 4. State estimation, with the voltages applied during the last tick.
-  est_.Update(imu_, enc_, out_.u.u_R, out_.u.u_L);
+  // 3. + 4. Clock parameters, time conversion, the CQLKF.
+  Estimate();
   // 5. Modes and safety.
-  const StateEstimate& s = est_.state();
   out_.dead_reckoning =
       !have_tracker_ || static_cast<float>(tick_ - last_tracker_tick_) * p_.dt > p_.tracker_timeout;
-  if (boot_ == Boot::kBalance && mode_ == Mode::kIdle && est_.valid()) {
-    if (fabsf(s.alpha) < p_.arm_tilt_limit) {
+  if (boot_ == Boot::kBalance && mode_ == Mode::kIdle && valid_) {
+    if (fabsf(s_.alpha) < p_.arm_tilt_limit) {
       Arm();
       boot_ = Boot::kIdle;  // once
     }
   }
-  const bool armed = mode_ == Mode::kBalancing || mode_ == Mode::kSetpoint;
-  if (armed && fabsf(s.alpha) > p_.fall_tilt_limit) {
+  const bool armed =
+      mode_ == Mode::kBalancing || mode_ == Mode::kSetpoint || mode_ == Mode::kTrajectory;
+  if (armed && fabsf(s_.alpha) > p_.fall_tilt_limit) {
     mode_ = Mode::kFallen;
     ++counters_.falls;
   }
-  if (mode_ == Mode::kSetpoint && have_tracker_ &&
+  if (mode_ == Mode::kTrajectory && !DesiredPoint()) HoldHere();  // the trajectory ended
+  if ((mode_ == Mode::kSetpoint || mode_ == Mode::kTrajectory) && have_tracker_ &&
       static_cast<float>(tick_ - last_tracker_tick_) * p_.dt > p_.dead_reckoning_limit) {
     HoldHere();  // tracker gone too long: stop where dead reckoning says we are
-  }
-  if (mode_ == Mode::kBalancing && fabsf(s.v_d) < p_.rest_speed && fabsf(s.v_alpha) < p_.rest_rate) {
-    est_.LearnBalancePoint();
   }
   // 6. Guidance, governor, controller, friction compensation.
   Control();
@@ -89,6 +110,111 @@ void Firmware::Step() {
   // 8. Telemetry.
   if (p_.telemetry_every > 0 && tick_ % p_.telemetry_every == 0) SendTelemetry();
   ++tick_;
+}
+
+void Firmware::Estimate() {
+  const int32_t k = static_cast<int32_t>(tick_);
+  const float f_x = static_cast<float>(imu_.acc[0]) * p_.acc_lsb;
+  const float f_z = static_cast<float>(imu_.acc[2]) * p_.acc_lsb;
+  const float heading_rate = static_cast<float>(imu_.gyro[0]) * p_.gyro_lsb;  // G_x: up the body
+  const float tilt_rate = static_cast<float>(imu_.gyro[1]) * p_.gyro_lsb;     // G_y: the axle
+  ert::LocalMeasurement y;
+  y.encoder_R = enc_.right;
+  y.encoder_L = enc_.left;
+  y.gyro_x = imu_.gyro[0];
+  y.gyro_y = imu_.gyro[1];
+  y.accel_z = imu_.acc[2];
+  const bool armed =
+      mode_ == Mode::kBalancing || mode_ == Mode::kSetpoint || mode_ == Mode::kTrajectory;
+
+  // Clock parameter estimation (Algorithms 1, 2): this tick's tracker
+  // samples, then the gyro heading rate.
+  for (int i = 0; i < n_rx_tracker_; ++i) {
+    clock_.AddTrackerSample(k, rx_tracker_[i].T_k, rx_tracker_[i].theta);
+  }
+  if (p_.clock_estimation) {
+    clock_params_ = clock_.Step(k, heading_rate);
+  } else if (!clock_params_.valid && n_rx_tracker_ > 0) {
+    clock_params_ = ert::ClockFromFirstPacket(ert::ClockModel{}, rx_tracker_[0].T_k, k,
+                                              clock_.config().first_packet_delay);
+  }
+
+  if (!valid_) {
+    if (!AccelerometerLive(f_x, f_z)) {  // registers not yet written (power-up): wait
+      enc_prev_ = enc_;
+      n_rx_tracker_ = 0;
+      return;
+    }
+    ert::Estimate x0;
+    x0.l[0] = atan2f(f_z, f_x);
+    kf_.Reset(k, x0, y);
+    enc_prev_ = enc_;
+    valid_ = true;
+  } else {
+    const float u_prev[2] = {out_.u.u_R, out_.u.u_L};
+    kf_.Step(y, u_prev);  // (6.10)-(6.17)
+  }
+  if (!armed) {
+    // Not balancing (held, lying, motors off): the upright linear model does
+    // not apply; the lower state comes from the sensors directly: tilt from
+    // the accelerometer at rest, rates from the gyro, v_d from the encoders
+    // (3.29), (3.30), no current.
+    const float c = 1.0f / (p_.counts_per_rad * p_.dt);
+    const float w_R = static_cast<float>(static_cast<int16_t>(enc_.right - enc_prev_.right)) * c;
+    const float w_L = static_cast<float>(static_cast<int16_t>(enc_.left - enc_prev_.left)) * c;
+    const float l[ert::kLower] = {atan2f(f_z, f_x),
+                                  tilt_rate,
+                                  egen::kCqlkf.r_W * (0.5f * (w_R + w_L) + tilt_rate),
+                                  heading_rate,
+                                  0.0f,
+                                  0.0f};
+    kf_.SetLowerState(l);
+  }
+  enc_prev_ = enc_;
+
+  // Tracker packets of this tick: the first sets the pose (the tracker's
+  // frame), the rest go through the time conversion into the CQLKF.
+  for (int i = 0; i < n_rx_tracker_; ++i) {
+    ert::TrackerPacket pk = rx_tracker_[i];
+    // The marker sits at (marker_x, 0, marker_z) in B: its planar offset ahead of the axle.
+    const float ahead = p_.marker_x * cosf(s_.alpha) + p_.marker_z * sinf(s_.alpha);
+    pk.x -= ahead * cosf(pk.theta);
+    pk.y -= ahead * sinf(pk.theta);
+    if (!posed_) {
+      ert::Estimate x0 = kf_.estimate();
+      const float dx = pk.x - x0.x_B, dy = pk.y - x0.y_B;
+      const float dth = pk.theta - x0.theta;
+      x0.x_B = pk.x;
+      x0.y_B = pk.y;
+      x0.theta = pk.theta;
+      kf_.Reset(k, x0, y);
+      // A hold point taken before the pose was known moves with it.
+      const float c = cosf(dth), sn = sinf(dth);
+      const float hx = hold_x_ - (pk.x - dx), hy = hold_y_ - (pk.y - dy);
+      hold_x_ = pk.x + c * hx - sn * hy;
+      hold_y_ = pk.y + sn * hx + c * hy;
+      hold_theta_ += dth;
+      posed_ = true;
+      continue;
+    }
+    kf_.AddTrackerPacket(pk, clock_params_);  // (6.3), (6.20)-(6.24)
+  }
+  n_rx_tracker_ = 0;
+
+  const ert::Estimate& e = kf_.estimate();
+  const float r_W = egen::kCqlkf.r_W, d_W = egen::kCqlkf.d_W;
+  s_.alpha = e.alpha();
+  s_.v_alpha = e.v_alpha();
+  s_.v_d = e.v_d();
+  s_.v_theta = e.v_theta();
+  s_.i_R = e.l[4];
+  s_.i_L = e.l[5];
+  s_.x = e.x_B;
+  s_.y = e.y_B;
+  s_.theta = e.theta;
+  s_.d += p_.dt * s_.v_d;
+  s_.omega_delta_R = s_.v_d / r_W + d_W / r_W * s_.v_theta - s_.v_alpha;  // (3.29)
+  s_.omega_delta_L = s_.v_d / r_W - d_W / r_W * s_.v_theta - s_.v_alpha;  // (3.30)
 }
 
 void Firmware::HandlePacket(const Packet& pkt) {
@@ -108,7 +234,7 @@ void Firmware::HandlePacket(const Packet& pkt) {
       last_tracker_index_ = m.index;
       have_tracker_ = true;
       ++counters_.tracker_samples;
-      est_.Tracker(m);
+      rx_tracker_[n_rx_tracker_++] = {m.index, m.x, m.y, m.theta};
       return;
     }
     case kPacketSetpoint: {
@@ -123,6 +249,27 @@ void Firmware::HandlePacket(const Packet& pkt) {
       if (mode_ == Mode::kBalancing || mode_ == Mode::kSetpoint) mode_ = Mode::kSetpoint;
       return;
     }
+    case kPacketTrajectory: {
+      TrajectoryPoint t;
+      bool ok = DecodeTrajectory(pkt, &t);
+      const float f[] = {t.x, t.y, t.theta, t.alpha, t.v_alpha, t.v_d, t.v_theta, t.i_R, t.i_L,
+                         t.u_R, t.u_L};
+      for (float v : f) ok = ok && isfinite(v);
+      if (!ok || (!traj_started_ && t.n != 0)) {
+        ++counters_.malformed;
+        return;
+      }
+      if (t.n == 0) {  // a new trajectory
+        for (bool& h : traj_have_) h = false;
+        traj_t0_ = tick_ + kTrajectoryLead;
+        traj_started_ = true;
+        if (mode_ == Mode::kBalancing || mode_ == Mode::kSetpoint) mode_ = Mode::kTrajectory;
+      }
+      traj_[t.n % kTrajectoryBuffer] = t;
+      traj_have_[t.n % kTrajectoryBuffer] = true;
+      ++counters_.trajectory_points;
+      return;
+    }
     case kPacketCommand: {
       if (pkt.len != kCommandPayload) {
         ++counters_.malformed;
@@ -131,9 +278,9 @@ void Firmware::HandlePacket(const Packet& pkt) {
       if (pkt.payload[0] == kCommandDisarm) {
         mode_ = Mode::kIdle;
       } else if (pkt.payload[0] == kCommandBalance) {
-        if (mode_ == Mode::kIdle && est_.valid() && fabsf(est_.state().alpha) < p_.arm_tilt_limit) {
+        if (mode_ == Mode::kIdle && valid_ && fabsf(s_.alpha) < p_.arm_tilt_limit) {
           Arm();
-        } else if (mode_ == Mode::kSetpoint) {
+        } else if (mode_ == Mode::kSetpoint || mode_ == Mode::kTrajectory) {
           HoldHere();
         } else if (mode_ != Mode::kBalancing) {
           ++counters_.arm_rejected;
@@ -154,26 +301,110 @@ void Firmware::Arm() {
 }
 
 void Firmware::HoldHere() {
-  d_ref_ = est_.state().d;
-  theta_ref_ = est_.state().theta_odo;
+  hold_x_ = s_.x;
+  hold_y_ = s_.y;
+  hold_theta_ = s_.theta;
   mode_ = Mode::kBalancing;
 }
 
+// The desired point of this tick: linear between the points n and n + 1
+// around it (before the start: point 0's pose without its feedforward). A point lost on the link is bridged
+// by its neighbour (counted in trajectory_gaps); false when no point at or
+// after n is left: the trajectory has ended.
+bool Firmware::DesiredPoint() {
+  const int32_t ticks = static_cast<int32_t>(tick_ - traj_t0_);
+  const uint32_t n = ticks < 0 ? 0u : static_cast<uint32_t>(ticks) / kTrajectoryTicks;
+  const uint32_t phase = ticks < 0 ? 0u : static_cast<uint32_t>(ticks) % kTrajectoryTicks;
+  auto have = [this](uint32_t i) {
+    return traj_have_[i % kTrajectoryBuffer] && traj_[i % kTrajectoryBuffer].n == i;
+  };
+  const bool ha = have(n), hb = have(n + 1);
+  if (ticks >= 0 && ha && hb) {
+    const TrajectoryPoint& a = traj_[n % kTrajectoryBuffer];
+    const TrajectoryPoint& b = traj_[(n + 1) % kTrajectoryBuffer];
+    const float w = static_cast<float>(phase) / static_cast<float>(kTrajectoryTicks);
+    auto mix = [w](float p, float q) { return p + w * (q - p); };
+    desired_ = {n,
+                mix(a.x, b.x),
+                mix(a.y, b.y),
+                mix(a.theta, b.theta),
+                mix(a.alpha, b.alpha),
+                mix(a.v_alpha, b.v_alpha),
+                mix(a.v_d, b.v_d),
+                mix(a.v_theta, b.v_theta),
+                mix(a.i_R, b.i_R),
+                mix(a.i_L, b.i_L),
+                mix(a.u_R, b.u_R),
+                mix(a.u_L, b.u_L)};
+    return true;
+  }
+  bool later = false;  // any point after n still to come
+  for (int i = 0; i < kTrajectoryBuffer; ++i) {
+    if (traj_have_[i] && traj_[i].n > n) later = true;
+  }
+  if (ticks < 0) {  // before the start: hold at point 0's pose, no feedforward
+    if (!ha) return false;
+    desired_ = traj_[0];
+    desired_.u_R = desired_.u_L = 0.0f;
+    return true;
+  }
+  if (ha && (phase == 0 || !later)) {
+    desired_ = traj_[n % kTrajectoryBuffer];
+    return phase == 0 || later;
+  }
+  if (!later) return false;
+  ++counters_.trajectory_gaps;
+  if (ha) desired_ = traj_[n % kTrajectoryBuffer];
+  if (hb) desired_ = traj_[(n + 1) % kTrajectoryBuffer];
+  return true;  // otherwise the last desired point is kept
+}
+
 void Firmware::Control() {
-  const StateEstimate& s = est_.state();
-  if (mode_ != Mode::kBalancing && mode_ != Mode::kSetpoint) {
+  const StateEstimate& s = s_;
+  if (mode_ != Mode::kBalancing && mode_ != Mode::kSetpoint && mode_ != Mode::kTrajectory) {
     out_.u = {0.0f, 0.0f};
     out_.saturated = false;
     out_.governor = rt::GovernorStatus::kInactive;
     out_.V_D = out_.V_T = out_.eta_L = out_.eta_S = 0.0f;
     return;
   }
+  if (mode_ == Mode::kTrajectory) {
+    // Tracking error of (5.8) against the desired state: position along the
+    // desired heading, heading, and the rest of the state.
+    const TrajectoryPoint& d = desired_;
+    const float ex = d.x - s.x, ey = d.y - s.y;
+    float e[rt::kStates];
+    e[rt::kD] = cosf(d.theta) * ex + sinf(d.theta) * ey;
+    e[rt::kTheta] = rt::WrapAngle(d.theta - s.theta);
+    e[rt::kAlpha] = d.alpha - s.alpha;
+    e[rt::kVAlpha] = d.v_alpha - s.v_alpha;
+    e[rt::kVD] = d.v_d - s.v_d;
+    e[rt::kVTheta] = d.v_theta - s.v_theta;
+    e[rt::kIR] = d.i_R - s.i_R;
+    e[rt::kIL] = d.i_L - s.i_L;
+    out_.e_d = e[rt::kD];
+    out_.e_theta = e[rt::kTheta];
+    const rt::WheelVoltages u_ff{d.u_R, d.u_L};
+    const rt::TrajectoryGovernorResult gov = rt::GovernTrajectory(
+        gen::kDoaTrajectoryStatic, gen::kDoaTrajectoryDynamic, e, u_ff, d.alpha, d.i_R, d.i_L);
+    out_.governor = gov.selected.status;
+    const rt::WheelVoltages u_C = rt::ControlLaw(gen::kK, gov.selected.e_C);
+    const float r_W = egen::kCqlkf.r_W, d_W = egen::kCqlkf.d_W;
+    const rt::WheelVoltages u_F = rt::FrictionCompensationTrajectory(  // (5.72)
+        gen::kFriction, s.omega_delta_R, s.omega_delta_L,
+        rt::OmegaDeltaR(r_W, d_W, d.v_alpha, d.v_d, d.v_theta),
+        rt::OmegaDeltaL(r_W, d_W, d.v_alpha, d.v_d, d.v_theta));
+    const rt::PlantInput in = rt::PlantInputSaturated(u_C, u_F, u_ff, p_.u_battery);
+    out_.u = in.u;
+    out_.saturated = in.saturated;
+    if (in.saturated) ++counters_.saturated_ticks;
+    return;
+  }
   float e[rt::kStates];
-  if (mode_ == Mode::kBalancing) {  // hold: errors of the encoder odometry
-    e[rt::kD] = d_ref_ - s.d;
-    e[rt::kTheta] = rt::WrapAngle(theta_ref_ - s.theta_odo);
-  } else {  // (5.9)-(5.15) on the fused pose
-    const rt::PlanarPose desired{setpoint_.x, setpoint_.y, setpoint_.theta};
+  {  // (5.9)-(5.15) on the estimated pose: to the set point, or the hold point
+    const rt::PlanarPose desired = mode_ == Mode::kBalancing
+                                       ? rt::PlanarPose{hold_x_, hold_y_, hold_theta_}
+                                       : rt::PlanarPose{setpoint_.x, setpoint_.y, setpoint_.theta};
     const rt::PlanarPose estimated{s.x, s.y, s.theta};
     const rt::GuidanceResult g = rt::Guidance(rt::GuidanceParams{}, desired, estimated, s.v_d);
     e[rt::kD] = g.e_d;
@@ -210,7 +441,9 @@ void Firmware::Outputs() {
             static_cast<float>(out_.duty_L) * p_.u_battery / kPwmFull};
   hal_->WritePwm(out_.duty_R, out_.duty_L);
   uint8_t status = 0;
-  if (mode_ == Mode::kBalancing || mode_ == Mode::kSetpoint) status |= kStatusArmed;
+  if (mode_ == Mode::kBalancing || mode_ == Mode::kSetpoint || mode_ == Mode::kTrajectory) {
+    status |= kStatusArmed;
+  }
   if (mode_ == Mode::kFallen) status |= kStatusFallen;
   if (!out_.dead_reckoning) status |= kStatusTrackerOk;
   if (out_.saturated) status |= kStatusSaturated;
@@ -218,9 +451,11 @@ void Firmware::Outputs() {
 }
 
 uint8_t Firmware::Telemetry(uint8_t* b) const {
-  const StateEstimate& s = est_.state();
+  const StateEstimate& s = s_;
   uint8_t flags = 0;
-  if (mode_ == Mode::kBalancing || mode_ == Mode::kSetpoint) flags |= kStatusArmed;
+  if (mode_ == Mode::kBalancing || mode_ == Mode::kSetpoint || mode_ == Mode::kTrajectory) {
+    flags |= kStatusArmed;
+  }
   if (mode_ == Mode::kFallen) flags |= kStatusFallen;
   if (!out_.dead_reckoning) flags |= kStatusTrackerOk;
   if (out_.saturated) flags |= kStatusSaturated;

@@ -20,6 +20,7 @@ apt_packages=(
   libosmesa6-dev ffmpeg libpng-dev  # headless rendering, MP4 encoding, PNG frames (docs/rendering.md)
   libassimp-dev  # mesh import (glTF, OBJ, PLY, STL, Collada) of the asset pipeline (docs/assets.md)
   gcc-arm-none-eabi libnewlib-arm-none-eabi libstdc++-arm-none-eabi-newlib  # Cortex-M4F size build of firmware/ (docs/firmware.md)
+  valgrind  # callgrind: instructions per firmware step (docs/firmware.md, docs/performance.md)
 )
 
 missing=()

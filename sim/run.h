@@ -10,6 +10,7 @@
 #pragma once
 
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -17,6 +18,7 @@
 #include "sim/load.h"
 #include "sim/run_observer.h"
 #include "sim/scenario.h"
+#include "sim/trajectory_ref.h"
 
 namespace twip::sim {
 
@@ -42,11 +44,18 @@ struct RunScenario {
   std::vector<TimedCommand> commands;
   std::vector<Push> pushes;
   double settle_time = 5.0;  // [s] metrics of holding start here
+  // "trajectory": a figure eight the PC sends as 0x02 points (sim/trajectory_ref.h).
+  bool has_trajectory = false;
+  FigureEightSpec trajectory;
+  double speed = 0.0;  // [-] simulated per wall second: 1 = real time (viewing); 0 = as fast as possible
   firmware::FirmwareParams params;  // with the scenario's "firmware" overrides
   // The robot's model is base.model with these attributes set (a perturbed
   // robot of `twip rollout`, sim/rollout.h); the firmware's parameters stay
   // nominal: the robot's program does not know how its robot differs.
   std::vector<MjcfAttribute> mjcf_attributes;
+  // "estimator_weights": the CQLKF designed from these weights (Table C.2
+  // overridden) instead of the generated header; params.cqlkf points here.
+  std::shared_ptr<const estimator::rt::CqlkfParams> cqlkf;
 };
 
 // Reads `path`: the fields of sim/scenario.h plus mode, setpoints, commands,
@@ -62,12 +71,33 @@ struct RunSummary {
   bool fell = false;            // the true tilt passed the fall limit, or the firmware reported a fall
   bool firmware_fall = false;   // the firmware's fall detector fired
   double t_fall = -1;           // [s] first tick in mode kFallen
+  double alpha_at_fall = 0;     // [rad] true tilt at that tick
   firmware::Mode final_mode = firmware::Mode::kIdle;
   double max_abs_alpha = 0;           // [rad] true, whole run
   double hold_max = 0, hold_rms = 0;  // [m] axle distance from its start, t >= settle_time
   double alpha_max_settled = 0, alpha_rms_settled = 0;  // [rad] true tilt, t >= settle_time
   double est_alpha_rms = 0, est_alpha_max = 0;  // [rad] estimate - truth, armed ticks
   double est_d_rms = 0, est_v_d_rms = 0;        // [m, m/s]
+  // Estimate - truth over armed ticks at t >= settle_time (Tables 6.1, 6.2):
+  struct {
+    double x = 0, y = 0, pos = 0, theta = 0;  // [m, m, m (planar distance), rad]
+    double alpha = 0, v_alpha = 0, v_d = 0;   // [rad, rad/s, m/s]
+    double v_theta = 0, i = 0;                // [rad/s, A (both wheels)]
+  } est_rms_settled;
+  double est_pos_max_settled = 0;  // [m]
+  estimator::rt::CqlkfCounters cqlkf;  // the firmware's CQLKF counters at the end
+  // Time conversion (6.3) with the firmware's clock parameters of the moment,
+  // for every image taken after settle_time: the robot time it gives the
+  // image minus the true robot time of the image [s].
+  double clock_error_rms = 0, clock_error_max = 0, clock_error_last = 0;
+  // Trajectory tracking (true - the firmware's desired point), ticks in
+  // trajectory mode: Tables 5.1, 5.2.
+  struct {
+    double x_max = 0, y_max = 0, theta_max = 0, alpha_max = 0;  // [m, m, rad, rad]
+    double x_rms = 0, y_rms = 0, theta_rms = 0, alpha_rms = 0;
+    size_t ticks = 0;
+  } tracking;
+  uint32_t clock_optimizations = 0;
   double setpoint_error = -1;  // [m] final distance to the last set point (if any)
   size_t telemetry_frames = 0;
   firmware::Counters counters;

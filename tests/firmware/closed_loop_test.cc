@@ -54,6 +54,11 @@ TEST(FirmwareClosedLoop, PushesAreRejectedOrDetectedAsFalls) {
   EXPECT_EQ(f.final_mode, firmware::Mode::kFallen);
   EXPECT_EQ(f.counters.falls, 1u);
   EXPECT_GT(f.t_fall, 3.0);
+  // The detector fired on the estimated tilt: the true tilt then is at the
+  // limit within the estimate's error while falling after a push the model
+  // does not know (measured 34 deg for the 40 deg limit, docs/firmware.md).
+  constexpr double kFallingTiltError = 8.0 * M_PI / 180.0;
+  EXPECT_NEAR(std::abs(f.alpha_at_fall), big.params.fall_tilt_limit, kFallingTiltError);
 
   RunScenario off = LoadRunScenario(kScenario, kScene, TWIP_MJCF_DIR);
   off.base.duration = 3.0;
@@ -62,6 +67,91 @@ TEST(FirmwareClosedLoop, PushesAreRejectedOrDetectedAsFalls) {
   EXPECT_FALSE(o.firmware_fall);
   EXPECT_GT(o.max_abs_alpha, 1.0);  // it lies on its casters
   EXPECT_EQ(o.final_mode, firmware::Mode::kIdle);
+}
+
+// Issue 6's evidence: driving a 2 m square of set points (up to 0.6 m/s)
+// through the firmware, the CQLKF's position error (estimate - truth, RMS)
+// is at least 3 times smaller than baseline (a)'s, which uses each tracker
+// packet at arrival (Fig. 6.1). The 40 s run of both: docs/estimator.md.
+TEST(FirmwareClosedLoop, CqlkfBeatsBaselineAtArrivalWhileDriving) {
+  const std::string square = std::string(TWIP_SOURCE_DIR) + "/scenarios/square_2m.json";
+  RunScenario rs = LoadRunScenario(square, kScene, TWIP_MJCF_DIR);
+  rs.base.duration = 16.0;  // the first two legs and a turn
+  ASSERT_EQ(rs.params.delay_mode, 0);
+  const RunSummary c = RunClosedLoop(rs, "");
+  rs.params.delay_mode = 1;  // baseline (a)
+  const RunSummary a = RunClosedLoop(rs, "");
+  ASSERT_FALSE(c.fell);
+  ASSERT_FALSE(a.fell);
+  EXPECT_GT(c.counters.tracker_samples, 700u);
+  EXPECT_GT(c.cqlkf.applied, 700u);
+  EXPECT_LT(3.0 * c.est_rms_settled.pos, a.est_rms_settled.pos)
+      << "CQLKF " << c.est_rms_settled.pos << " m, at arrival " << a.est_rms_settled.pos << " m";
+  EXPECT_LT(c.est_rms_settled.pos, 0.005);  // [m]
+}
+
+// Trajectory mode: a figure eight (a = 1 m, up to 0.6 m/s) of 0x02 points
+// from the PC, consistent with the c-model, tracked through the firmware with
+// the full sensor and link models. The CQLKF's position error is at least 3
+// times smaller than baseline (a)'s (issue 6), and the tracking errors stay
+// within bounds of this run (measured, docs/firmware.md: max 35 / 26 mm,
+// rms 15 / 12 mm in x / y; Tables 5.1/5.2 give 17 mm max and 7 mm rms).
+TEST(FirmwareClosedLoop, FigureEightTrajectoryThroughTheFirmware) {
+  const std::string f8 = std::string(TWIP_SOURCE_DIR) + "/scenarios/figure_eight.json";
+  RunScenario rs = LoadRunScenario(f8, kScene, TWIP_MJCF_DIR);
+  ASSERT_TRUE(rs.has_trajectory);
+  const RunSummary c = RunClosedLoop(rs, "");
+  rs.params.delay_mode = 1;  // baseline (a)
+  const RunSummary a = RunClosedLoop(rs, "");
+  ASSERT_FALSE(c.fell);
+  EXPECT_GT(c.tracking.ticks, 3500u);  // 18 s of the 25 s in trajectory mode
+  EXPECT_EQ(c.final_mode, firmware::Mode::kBalancing);  // held at the end
+  EXPECT_GT(c.counters.trajectory_points, 900u);
+  EXPECT_LT(3.0 * c.est_rms_settled.pos, a.est_rms_settled.pos)
+      << "CQLKF " << c.est_rms_settled.pos << " m, at arrival " << a.est_rms_settled.pos << " m";
+  constexpr double kTrackMax = 0.05, kTrackRms = 0.02;  // [m] this run: 35 mm, 15 mm
+  EXPECT_LT(c.tracking.x_max, kTrackMax);
+  EXPECT_LT(c.tracking.y_max, kTrackMax);
+  EXPECT_LT(c.tracking.x_rms, kTrackRms);
+  EXPECT_LT(c.tracking.y_rms, kTrackRms);
+  // Within Tables 5.1/5.2 for the angles: theta rms 2.1 deg, alpha max 2.3 and rms 0.62 deg.
+  EXPECT_LT(c.tracking.theta_rms, 2.1 * M_PI / 180);
+  EXPECT_LT(c.tracking.alpha_max, 2.3 * M_PI / 180);
+  EXPECT_LT(c.tracking.alpha_rms, 0.62 * M_PI / 180);
+}
+
+// Chapter 7 through the firmware: turning on the spot (set points 150 deg
+// apart every second, heading-rate variance ~16 (rad/s)^2) for 150 s with the
+// 25 ppm robot clock and T_m = 20.006 ms: the clock estimation optimizes, and
+// its time conversion (6.3) ends within the thesis's 10 ms, where the
+// parameters fixed from the first packet are off by tens of ms.
+TEST(FirmwareClosedLoop, ClockEstimationCorrectsTheTimeConversion) {
+  const std::string spin = std::string(TWIP_SOURCE_DIR) + "/scenarios/spin_clock.json";
+  RunScenario rs = LoadRunScenario(spin, kScene, TWIP_MJCF_DIR);
+  ASSERT_TRUE(rs.params.clock_estimation);
+  const RunSummary est = RunClosedLoop(rs, "");
+  rs.params.clock_estimation = false;
+  const RunSummary first = RunClosedLoop(rs, "");
+  ASSERT_FALSE(est.fell);
+  ASSERT_FALSE(first.fell);
+  EXPECT_GE(est.clock_optimizations, 1u);
+  EXPECT_EQ(first.clock_optimizations, 0u);
+  constexpr double kThesisTimeError = 0.010;  // [s] 7.6.1: below 10 ms after the first optimization
+  EXPECT_LT(std::abs(est.clock_error_last), kThesisTimeError);
+  EXPECT_GT(std::abs(first.clock_error_last), 2 * kThesisTimeError);
+  EXPECT_LT(est.est_rms_settled.pos, first.est_rms_settled.pos);
+}
+
+// The speed factor for viewing: simulated time never runs ahead of
+// speed x wall time (a lower bound on the wall time; no upper bound is
+// checked on this shared machine).
+TEST(FirmwareClosedLoop, SpeedFactorPacesTheLoop) {
+  RunScenario rs = LoadRunScenario(kScenario, kScene, TWIP_MJCF_DIR);
+  rs.base.duration = 0.5;
+  rs.speed = 2.0;
+  const RunSummary r = RunClosedLoop(rs, "");
+  EXPECT_GE(r.wall_time, 0.5 / 2.0 - 0.005);  // the last physics step may start just before
+  EXPECT_FALSE(r.fell);
 }
 
 TEST(FirmwareClosedLoop, ScenarioErrorsNameTheFileAndField) {
@@ -88,17 +178,36 @@ TEST(FirmwareClosedLoop, ScenarioErrorsNameTheFileAndField) {
             std::string::npos);
   EXPECT_NE(error(R"({"duration": 1, "commands": [[0.1, "jump"]]})").find("field 'commands[0][1]'"),
             std::string::npos);
+  EXPECT_NE(error(R"({"duration": 1, "trajectory": {"a": 1, "speed": 2}})").find("field 'trajectory.speed'"),
+            std::string::npos);
+  EXPECT_NE(error(R"({"duration": 1, "trajectory": {"t": 5}})").find("field 'trajectory.t'"),
+            std::string::npos);
+  EXPECT_NE(error(R"({"duration": 1, "firmware": {"estimator": "kalman"}})").find("field 'firmware.estimator'"),
+            std::string::npos);
+  EXPECT_NE(error(R"({"duration": 1, "firmware": {"clock": 3}})").find("field 'firmware.clock'"),
+            std::string::npos);
+  EXPECT_NE(error(R"({"duration": 1, "estimator_weights": {"q_x": 1}})").find("field 'estimator_weights.q_x'"),
+            std::string::npos);
+  EXPECT_NE(error(R"({"duration": 1, "estimator_weights": {"r_Ed": -1}})").find("field 'estimator_weights.r_Ed'"),
+            std::string::npos);
   // The base fields are still checked by sim/scenario.
   EXPECT_NE(error(R"({"duration": 1, "trackr": {}})").find("field 'trackr'"), std::string::npos);
   const RunScenario ok = ParseRunScenario(
       R"({"duration": 2, "mode": "idle", "setpoints": [[1, 0.3, 0, 90]], "commands": [[0.5, "balance"]],
-          "firmware": {"fall_tilt_deg": 30, "telemetry_every": 4}})",
+          "firmware": {"fall_tilt_deg": 30, "telemetry_every": 4, "estimator": "constant_delay",
+                       "constant_delay_ms": 100, "clock": "first_packet"},
+          "estimator_weights": {"r_Sz": 1e5}})",
       "runs/x.json", kScene, TWIP_MJCF_DIR);
   EXPECT_EQ(ok.boot, firmware::Boot::kIdle);
   ASSERT_EQ(ok.setpoints.size(), 1u);
   EXPECT_NEAR(ok.setpoints[0].theta, M_PI / 2, 1e-12);
   EXPECT_NEAR(ok.params.fall_tilt_limit, 30 * M_PI / 180, 1e-6);
   EXPECT_EQ(ok.params.telemetry_every, 4);
+  EXPECT_EQ(ok.params.delay_mode, 2);
+  EXPECT_EQ(ok.params.constant_delay_steps, 20);
+  EXPECT_FALSE(ok.params.clock_estimation);
+  ASSERT_NE(ok.params.cqlkf, nullptr);
+  EXPECT_EQ(ok.params.cqlkf, ok.cqlkf.get());
 }
 
 }  // namespace
