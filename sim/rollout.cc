@@ -292,6 +292,18 @@ const Metric kMetrics[] = {
     {"falls", "-", T::kInt, [](const RunSummary& s) { return double(s.counters.falls); }},
     {"saturated_ticks", "-", T::kInt, [](const RunSummary& s) { return double(s.counters.saturated_ticks); }},
     {"arm_rejected", "-", T::kInt, [](const RunSummary& s) { return double(s.counters.arm_rejected); }},
+    // The CQLKF against the truth after settle_time (Tables 6.1, 6.2) and the
+    // clock parameters' time-conversion error (Chapter 7).
+    {"est_pos_rms_settled_m", "m", T::kDouble, [](const RunSummary& s) { return s.est_rms_settled.pos; }},
+    {"est_theta_rms_settled_deg", "deg", T::kDouble,
+     [](const RunSummary& s) { return s.est_rms_settled.theta / kDeg; }},
+    {"est_alpha_rms_settled_deg", "deg", T::kDouble,
+     [](const RunSummary& s) { return s.est_rms_settled.alpha / kDeg; }},
+    {"est_v_d_rms_settled_mps", "m/s", T::kDouble, [](const RunSummary& s) { return s.est_rms_settled.v_d; }},
+    {"est_i_rms_settled_A", "A", T::kDouble, [](const RunSummary& s) { return s.est_rms_settled.i; }},
+    {"clock_error_rms_s", "s", T::kDouble, [](const RunSummary& s) { return s.clock_error_rms; }},
+    {"clock_optimizations", "-", T::kInt, [](const RunSummary& s) { return double(s.clock_optimizations); }},
+    {"cqlkf_applied", "-", T::kInt, [](const RunSummary& s) { return double(s.cqlkf.applied); }},
 };
 
 // ---------------------------------------------------------------------------

@@ -207,8 +207,9 @@ TEST(Rollout, PerturbationChangesTheMuJoCoModelNotTheFirmware) {
   using firmware::FirmwareParams;
   EXPECT_EQ(std::memcmp(&r.scenario.params, &s.nominal.params,
                         offsetof(FirmwareParams, telemetry_every) + sizeof(uint16_t)), 0);
-  EXPECT_EQ(r.scenario.params.r_W, 0.033f);
-  EXPECT_EQ(r.scenario.params.R_M, 1.5f);
+  // Its model (r_W, d_W, ... of Table A.1) is the generated design, shared by every run.
+  EXPECT_EQ(r.scenario.params.cqlkf, s.nominal.params.cqlkf);
+  EXPECT_EQ(r.scenario.cqlkf, s.nominal.cqlkf);
   EXPECT_NE(v("wheel.radius"), 0.033);
 }
 
@@ -269,11 +270,11 @@ TEST(Rollout, ResultsAreBitIdenticalForOneAndTwoThreads) {
   EXPECT_NE(one.rows[0].cells[col], one.rows[1].cells[col]);
   // A library user changes the nominal scenario (as a tuner would): the runs change with it.
   RolloutSpec t = s;
-  t.nominal.params.tilt_time_constant = 0.3f;
+  t.nominal.params.delay_mode = 1;  // baseline (a): tracker packets used at arrival
   o.count = 1;
   const BatchResult tuned = RunBatch(t, o);
-  const size_t est = col + 5;  // est_alpha_rms_deg: the filter's time constant shows there
-  ASSERT_EQ(one.columns[est].name, "est_alpha_rms_deg");
+  const size_t est = col + 7;  // est_d_rms_m: the ignored delays show there
+  ASSERT_EQ(one.columns[est].name, "est_d_rms_m");
   EXPECT_NE(tuned.rows[0].cells[est], one.rows[0].cells[est]);
   EXPECT_EQ(tuned.rows[0].cells[3], one.rows[0].cells[3]);  // the same robot (p_body_mass)
 }
