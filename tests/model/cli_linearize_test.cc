@@ -1,5 +1,7 @@
 // The `twip linearize` contract of DESIGN.md, run through the real binary.
 #include <gtest/gtest.h>
+
+#include "../support/shell.h"
 #include <sys/wait.h>
 
 #include <array>
@@ -12,20 +14,13 @@
 
 namespace {
 
-// Runs `twip <args>` and returns (exit code, stdout).
-std::pair<int, std::string> RunTwip(const std::string& args) {
-  const std::string cmd = std::string(TWIP_EXE) + " " + args + " 2>/dev/null";
-  std::unique_ptr<FILE, int (*)(FILE*)> pipe(popen(cmd.c_str(), "r"), pclose);
-  std::string out;
-  std::array<char, 4096> buf{};
-  size_t n = 0;
-  while ((n = fread(buf.data(), 1, buf.size(), pipe.get())) > 0) out.append(buf.data(), n);
-  const int status = pclose(pipe.release());
-  return {WEXITSTATUS(status), out};
+// `twip <args>`: its exit code and stdout (stderr discarded).
+twip::testing::CommandResult Twip(const std::string& args) {
+  return twip::testing::RunTwip(args, twip::testing::Stderr::kDiscard);
 }
 
 nlohmann::json Linearize(const std::string& args) {
-  const auto [rc, out] = RunTwip("linearize " + args + " --json");
+  const auto [out, rc] = Twip("linearize " + args + " --json");
   EXPECT_EQ(rc, 0) << args;
   return nlohmann::json::parse(out);
 }
@@ -91,9 +86,9 @@ TEST(CliLinearizeTest, DiscreteGivesZeroOrderHoldEigenvalues) {
 }
 
 TEST(CliLinearizeTest, BadArgumentsFail) {
-  EXPECT_NE(RunTwip("linearize --model x --json").first, 0);
-  EXPECT_NE(RunTwip("linearize --model c --discrete -1 --json").first, 0);
-  EXPECT_NE(RunTwip("linearize --source nonexistent --json").first, 0);
+  EXPECT_NE(Twip("linearize --model x --json").status, 0);
+  EXPECT_NE(Twip("linearize --model c --discrete -1 --json").status, 0);
+  EXPECT_NE(Twip("linearize --source nonexistent --json").status, 0);
 }
 
 }  // namespace

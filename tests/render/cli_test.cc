@@ -6,6 +6,8 @@
 #include <fstream>
 
 #include <gtest/gtest.h>
+
+#include "../support/shell.h"
 #include <nlohmann/json.hpp>
 
 #include "render/image.h"
@@ -14,16 +16,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
-std::pair<std::string, int> Shell(const std::string& cmd) {
-  std::string out;
-  FILE* p = popen((cmd + " 2>&1").c_str(), "r");
-  if (!p) return {"popen failed", -1};
-  char buf[4096];
-  size_t n;
-  while ((n = fread(buf, 1, sizeof buf, p)) > 0) out.append(buf, n);
-  const int status = pclose(p);
-  return {out, WIFEXITED(status) ? WEXITSTATUS(status) : -1};
-}
+using twip::testing::Shell;
 
 class RenderCliTest : public ::testing::Test {
  protected:

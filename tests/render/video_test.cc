@@ -7,6 +7,8 @@
 #include <sstream>
 
 #include <gtest/gtest.h>
+
+#include "../support/shell.h"
 #include <nlohmann/json.hpp>
 
 #include "render/image.h"
@@ -20,17 +22,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
-// Output of a shell command and its exit status.
-std::pair<std::string, int> Shell(const std::string& cmd) {
-  std::string out;
-  FILE* p = popen((cmd + " 2>&1").c_str(), "r");
-  if (!p) return {"popen failed", -1};
-  char buf[4096];
-  size_t n;
-  while ((n = fread(buf, 1, sizeof buf, p)) > 0) out.append(buf, n);
-  const int status = pclose(p);
-  return {out, WIFEXITED(status) ? WEXITSTATUS(status) : -1};
-}
+using twip::testing::Shell;
 
 fs::path TempDir(const std::string& name) {
   fs::path dir = fs::temp_directory_path() / ("twip_render_test_" + std::to_string(::getpid())) / name;

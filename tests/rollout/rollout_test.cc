@@ -26,6 +26,8 @@
 
 #include <gtest/gtest.h>
 
+#include "../support/shell.h"
+
 #include "sim/twin.h"
 
 namespace twip::sim {
@@ -288,20 +290,8 @@ TEST(Rollout, PercentilesInterpolateBetweenClosestRanks) {
 
 // --- the command line -------------------------------------------------------
 
-struct Cli {
-  int status;
-  std::string output;
-};
-Cli Twip(const std::string& args) {
-  const std::string cmd = std::string(TWIP_EXE) + " " + args + " 2>&1";
-  FILE* p = popen(cmd.c_str(), "r");
-  std::string out;
-  char buf[4096];
-  size_t n;
-  while ((n = fread(buf, 1, sizeof(buf), p)) > 0) out.append(buf, n);
-  const int rc = pclose(p);
-  return {WIFEXITED(rc) ? WEXITSTATUS(rc) : -1, out};
-}
+using Cli = twip::testing::CommandResult;
+Cli Twip(const std::string& args) { return twip::testing::RunTwip(args); }
 std::string Read(const fs::path& p) {
   std::ifstream in(p, std::ios::binary);
   std::stringstream s;

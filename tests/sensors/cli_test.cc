@@ -7,24 +7,14 @@
 #include <string>
 
 #include <gtest/gtest.h>
+
+#include "../support/shell.h"
 #include <nlohmann/json.hpp>
 
 namespace {
 
-struct Result {
-  int status;
-  std::string output;
-};
-
-Result RunTwip(const std::string& args) {
-  const std::string cmd = std::string(TWIP_EXE) + " " + args + " 2>&1";
-  FILE* p = popen(cmd.c_str(), "r");
-  std::string out;
-  char buf[4096];
-  while (size_t n = fread(buf, 1, sizeof(buf), p)) out.append(buf, n);
-  const int status = pclose(p);
-  return {WEXITSTATUS(status), out};
-}
+using Result = twip::testing::CommandResult;
+using twip::testing::RunTwip;
 
 std::string Dir(const std::string& name) { return ::testing::TempDir() + "twip_sensors_" + name; }
 std::string Read(const std::string& path) {
