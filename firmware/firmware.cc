@@ -55,6 +55,9 @@ void Firmware::Init(Hal* hal, const FirmwareParams& params, Boot boot) {
   traj_started_ = false;
   desired_ = TrajectoryPoint();
   have_tracker_ = false;
+  have_control_ = false;
+  control_seq_ = 0;
+  traj_last_n_ = 0;
   tx_seq_ = 0;
   hal_->WritePwm(0, 0);
   hal_->WriteStatus(0);
@@ -244,6 +247,7 @@ void Firmware::HandlePacket(const Packet& pkt) {
         ++counters_.malformed;
         return;
       }
+      if (!NewControl(pkt)) return;  // a re-sent copy: already applied
       setpoint_ = sp;
       ++counters_.setpoints;
       if (mode_ == Mode::kBalancing || mode_ == Mode::kSetpoint) mode_ = Mode::kSetpoint;
@@ -255,16 +259,26 @@ void Firmware::HandlePacket(const Packet& pkt) {
       const float f[] = {t.x, t.y, t.theta, t.alpha, t.v_alpha, t.v_d, t.v_theta, t.i_R, t.i_L,
                          t.u_R, t.u_L};
       for (float v : f) ok = ok && isfinite(v);
-      if (!ok || (!traj_started_ && t.n != 0)) {
+      // Point 0 starts a trajectory; so does a point with an index below the
+      // buffer when none has started or its index is below the last one's
+      // (the link keeps the order: the first points of a new trajectory were
+      // lost). Point n of a trajectory is due kTrajectoryLead ticks after
+      // the tick its first received point was parsed in, less 4 ticks per
+      // point before it.
+      const bool start = t.n == 0 || (t.n < static_cast<uint32_t>(kTrajectoryBuffer) &&
+                                      (!traj_started_ || t.n < traj_last_n_));
+      if (!ok || (!traj_started_ && !start)) {
         ++counters_.malformed;
         return;
       }
-      if (t.n == 0) {  // a new trajectory
+      if (start) {  // a new trajectory
         for (bool& h : traj_have_) h = false;
-        traj_t0_ = tick_ + kTrajectoryLead;
+        traj_t0_ = tick_ + kTrajectoryLead - kTrajectoryTicks * t.n;
         traj_started_ = true;
+        traj_last_n_ = t.n;
         if (mode_ == Mode::kBalancing || mode_ == Mode::kSetpoint) mode_ = Mode::kTrajectory;
       }
+      if (t.n > traj_last_n_) traj_last_n_ = t.n;
       traj_[t.n % kTrajectoryBuffer] = t;
       traj_have_[t.n % kTrajectoryBuffer] = true;
       ++counters_.trajectory_points;
@@ -275,6 +289,11 @@ void Firmware::HandlePacket(const Packet& pkt) {
         ++counters_.malformed;
         return;
       }
+      if (pkt.payload[0] != kCommandDisarm && pkt.payload[0] != kCommandBalance) {
+        ++counters_.malformed;
+        return;
+      }
+      if (!NewControl(pkt)) return;  // a re-sent copy: already applied
       if (pkt.payload[0] == kCommandDisarm) {
         mode_ = Mode::kIdle;
       } else if (pkt.payload[0] == kCommandBalance) {
@@ -285,8 +304,6 @@ void Firmware::HandlePacket(const Packet& pkt) {
         } else if (mode_ != Mode::kBalancing) {
           ++counters_.arm_rejected;
         }
-      } else {
-        ++counters_.malformed;
       }
       return;
     }
@@ -294,6 +311,20 @@ void Firmware::HandlePacket(const Packet& pkt) {
       ++counters_.unknown;
       return;
   }
+}
+
+// The control channel's duplicate rule (docs/protocol.md, "Reliability"):
+// the PC numbers its set points and commands in one sequence and re-sends
+// each until the telemetry reports its seq; the link keeps the order, so a
+// copy of the last applied packet is recognised by its seq alone.
+bool Firmware::NewControl(const Packet& pkt) {
+  if (have_control_ && pkt.seq == control_seq_) {
+    ++counters_.control_duplicates;
+    return false;
+  }
+  control_seq_ = pkt.seq;
+  have_control_ = true;
+  return true;
 }
 
 void Firmware::Arm() {
@@ -307,24 +338,32 @@ void Firmware::HoldHere() {
   mode_ = Mode::kBalancing;
 }
 
-// The desired point of this tick: linear between the points n and n + 1
-// around it (before the start: point 0's pose without its feedforward). A point lost on the link is bridged
-// by its neighbour (counted in trajectory_gaps); false when no point at or
-// after n is left: the trajectory has ended.
+// The desired point of this tick: linear between the received points a and
+// b around it, a the last at or before the tick and b the first after it.
+// Points lost on the link are interpolated across (a and b not neighbours:
+// the tick counts in trajectory_gaps). Before the first point it has (before
+// the start, or the first points lost): that point's pose without
+// feedforward. False when no point after a is left: the trajectory ended.
 bool Firmware::DesiredPoint() {
   const int32_t ticks = static_cast<int32_t>(tick_ - traj_t0_);
-  const uint32_t n = ticks < 0 ? 0u : static_cast<uint32_t>(ticks) / kTrajectoryTicks;
-  const uint32_t phase = ticks < 0 ? 0u : static_cast<uint32_t>(ticks) % kTrajectoryTicks;
-  auto have = [this](uint32_t i) {
-    return traj_have_[i % kTrajectoryBuffer] && traj_[i % kTrajectoryBuffer].n == i;
-  };
-  const bool ha = have(n), hb = have(n + 1);
-  if (ticks >= 0 && ha && hb) {
-    const TrajectoryPoint& a = traj_[n % kTrajectoryBuffer];
-    const TrajectoryPoint& b = traj_[(n + 1) % kTrajectoryBuffer];
-    const float w = static_cast<float>(phase) / static_cast<float>(kTrajectoryTicks);
+  int ia = -1, ib = -1;  // buffer slots of a and b
+  for (int i = 0; i < kTrajectoryBuffer; ++i) {
+    if (!traj_have_[i]) continue;
+    const int32_t due = static_cast<int32_t>(kTrajectoryTicks * traj_[i].n);
+    if (due <= ticks) {
+      if (ia < 0 || traj_[i].n > traj_[ia].n) ia = i;
+    } else if (ib < 0 || traj_[i].n < traj_[ib].n) {
+      ib = i;
+    }
+  }
+  if (ia >= 0 && ib >= 0) {
+    const TrajectoryPoint& a = traj_[ia];
+    const TrajectoryPoint& b = traj_[ib];
+    if (b.n - a.n > 1) ++counters_.trajectory_gaps;
+    const float w = static_cast<float>(ticks - static_cast<int32_t>(kTrajectoryTicks * a.n)) /
+                    static_cast<float>(kTrajectoryTicks * (b.n - a.n));
     auto mix = [w](float p, float q) { return p + w * (q - p); };
-    desired_ = {n,
+    desired_ = {a.n,
                 mix(a.x, b.x),
                 mix(a.y, b.y),
                 mix(a.theta, b.theta),
@@ -338,25 +377,17 @@ bool Firmware::DesiredPoint() {
                 mix(a.u_L, b.u_L)};
     return true;
   }
-  bool later = false;  // any point after n still to come
-  for (int i = 0; i < kTrajectoryBuffer; ++i) {
-    if (traj_have_[i] && traj_[i].n > n) later = true;
-  }
-  if (ticks < 0) {  // before the start: hold at point 0's pose, no feedforward
-    if (!ha) return false;
-    desired_ = traj_[0];
+  if (ib >= 0) {  // before the first point it has
+    if (ticks >= 0) ++counters_.trajectory_gaps;
+    desired_ = traj_[ib];
     desired_.u_R = desired_.u_L = 0.0f;
     return true;
   }
-  if (ha && (phase == 0 || !later)) {
-    desired_ = traj_[n % kTrajectoryBuffer];
-    return phase == 0 || later;
+  if (ia >= 0 && static_cast<int32_t>(kTrajectoryTicks * traj_[ia].n) == ticks) {
+    desired_ = traj_[ia];  // exactly at the last point
+    return true;
   }
-  if (!later) return false;
-  ++counters_.trajectory_gaps;
-  if (ha) desired_ = traj_[n % kTrajectoryBuffer];
-  if (hb) desired_ = traj_[(n + 1) % kTrajectoryBuffer];
-  return true;  // otherwise the last desired point is kept
+  return false;
 }
 
 void Firmware::Control() {
@@ -459,6 +490,7 @@ uint8_t Firmware::Telemetry(uint8_t* b) const {
   if (mode_ == Mode::kFallen) flags |= kStatusFallen;
   if (!out_.dead_reckoning) flags |= kStatusTrackerOk;
   if (out_.saturated) flags |= kStatusSaturated;
+  if (have_control_) flags |= kTelemetryControlSeen;
   auto sat16 = [](uint32_t v) { return static_cast<uint16_t>(v > 0xFFFFu ? 0xFFFFu : v); };
   PutU32(b + 0, tick_);
   b[4] = static_cast<uint8_t>(mode_);
@@ -480,6 +512,8 @@ uint8_t Firmware::Telemetry(uint8_t* b) const {
   PutU16(b + 48, sat16(counters_.malformed + counters_.unknown));
   PutU16(b + 50, sat16(counters_.tracker_seq_gaps));
   PutU32(b + 52, last_tracker_index_);
+  b[56] = control_seq_;
+  b[57] = static_cast<uint8_t>(counters_.control_duplicates > 255 ? 255 : counters_.control_duplicates);
   return kTelemetryPayload;
 }
 

@@ -61,7 +61,8 @@ struct Counters {
   uint32_t unknown = 0;           // types the firmware does not handle
   uint32_t tracker_samples = 0;
   uint32_t tracker_seq_gaps = 0;  // tracker packets missing by sequence number
-  uint32_t setpoints = 0;
+  uint32_t setpoints = 0;         // set points applied (a re-sent copy is not counted here)
+  uint32_t control_duplicates = 0;  // set points / commands received again (same seq): not applied
   uint32_t trajectory_points = 0;
   uint32_t trajectory_gaps = 0;   // ticks in trajectory mode without the next point
   uint32_t arm_rejected = 0;      // balance command while too far from upright
@@ -88,7 +89,10 @@ struct StepOutput {
 };
 
 // Telemetry payload (0x81), docs/protocol.md.
-inline constexpr uint8_t kTelemetryPayload = 56;
+inline constexpr uint8_t kTelemetryPayload = 58;
+// Telemetry flag bit 4: byte 56 holds the seq of a control packet applied
+// since boot (the PC's acknowledgement, docs/protocol.md "Reliability").
+inline constexpr uint8_t kTelemetryControlSeen = 0x10;
 
 class Firmware {
  public:
@@ -113,6 +117,8 @@ class Firmware {
 
  private:
   void HandlePacket(const Packet& p);
+  // True if the control packet p is new (and takes its seq); false for a re-sent copy.
+  bool NewControl(const Packet& p);
   void Estimate();
   void Arm();
   void HoldHere();
@@ -150,6 +156,11 @@ class Firmware {
   uint32_t last_tracker_index_ = 0;
   bool have_tracker_ = false;
   uint8_t last_tracker_seq_ = 0;
+  // The control channel (0x03 set points, 0x04 commands): the seq of the last
+  // one applied; a packet with this seq again is a re-sent copy.
+  uint8_t control_seq_ = 0;
+  bool have_control_ = false;
+  uint32_t traj_last_n_ = 0;  // the highest point index received of the trajectory
   uint8_t tx_seq_ = 0;
   uint8_t rx_buf_[64] = {};
   uint8_t tx_buf_[kTelemetryPayload + kFrameOverhead] = {};

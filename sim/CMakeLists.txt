@@ -3,7 +3,7 @@ target_include_directories(twip_sim PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(twip_sim PUBLIC twip_plugins twip_model mujoco::mujoco PRIVATE twip_warnings)
 # Issue 4: tracker, PC link, robot clock, serial framing, delay statistics (pure C++),
 # and the sensor runs of `twip sensors` (scenario files).
-add_library(twip_link STATIC tracker.cc pc_link.cc serial_frame.cc delay_stats.cc link_study.cc)
+add_library(twip_link STATIC tracker.cc pc_link.cc serial_frame.cc control_sender.cc delay_stats.cc link_study.cc)
 target_include_directories(twip_link PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(twip_link PRIVATE twip_warnings)
 target_sources(twip_sim PRIVATE scenario.cc sensor_run.cc)

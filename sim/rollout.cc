@@ -289,6 +289,8 @@ const Metric kMetrics[] = {
     {"tracker_seq_gaps", "-", T::kInt, [](const RunSummary& s) { return double(s.counters.tracker_seq_gaps); }},
     {"crc_errors", "-", T::kInt, [](const RunSummary& s) { return double(s.counters.crc_errors); }},
     {"setpoints_received", "-", T::kInt, [](const RunSummary& s) { return double(s.counters.setpoints); }},
+    {"control_sends", "-", T::kInt, [](const RunSummary& s) { return double(s.control.sends); }},
+    {"control_given_up", "-", T::kInt, [](const RunSummary& s) { return double(s.control.given_up); }},
     {"falls", "-", T::kInt, [](const RunSummary& s) { return double(s.counters.falls); }},
     {"saturated_ticks", "-", T::kInt, [](const RunSummary& s) { return double(s.counters.saturated_ticks); }},
     {"arm_rejected", "-", T::kInt, [](const RunSummary& s) { return double(s.counters.arm_rejected); }},

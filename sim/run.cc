@@ -17,6 +17,7 @@
 #include "estimator/generated/runtime_params.h"
 #include "model/params.h"
 #include "plugins/encoder_sensor.h"
+#include "sim/control_sender.h"
 #include "sim/firmware_hal.h"
 #include "sim/ideal_loop.h"
 #include "sim/pc_link.h"
@@ -313,19 +314,29 @@ RunSummary RunClosedLoop(const RunScenario& rs, const std::string& dir,
   obs.insert(obs.end(), observers.begin(), observers.end());
   for (RunObserver* o : obs) o->OnStart(rs, twin, link);
 
-  // PC events in time order (set points, commands); tracker samples join as taken.
+  // PC packets in time order: trajectory points and tracker samples (as
+  // taken) once each, set points and commands through the control channel,
+  // which re-sends each until the telemetry acknowledges it.
   std::multimap<double, std::vector<uint8_t>> pending;
-  uint8_t pc_seq = 0;
-  for (const TimedSetpoint& s : rs.setpoints) {
-    uint8_t b[firmware::kSetpointPayload];
-    firmware::EncodeSetpoint({static_cast<float>(s.x), static_cast<float>(s.y),
-                              static_cast<float>(s.theta)}, b);
-    pending.emplace(s.t, EncodeFrame(static_cast<uint8_t>(PacketType::kSetpoint), pc_seq++,
-                                     std::vector<uint8_t>(b, b + sizeof(b))));
+  ControlSender control;
+  {
+    size_t is = 0, ic = 0;
+    while (is < rs.setpoints.size() || ic < rs.commands.size()) {
+      // At equal times the scenario's set point goes first.
+      if (ic == rs.commands.size() ||
+          (is < rs.setpoints.size() && rs.setpoints[is].t <= rs.commands[ic].t)) {
+        const TimedSetpoint& s = rs.setpoints[is++];
+        uint8_t b[firmware::kSetpointPayload];
+        firmware::EncodeSetpoint({static_cast<float>(s.x), static_cast<float>(s.y),
+                                  static_cast<float>(s.theta)}, b);
+        control.Add(s.t, firmware::kPacketSetpoint, std::vector<uint8_t>(b, b + sizeof(b)));
+      } else {
+        const TimedCommand& c = rs.commands[ic++];
+        control.Add(c.t, firmware::kPacketCommand, {c.command});
+      }
+    }
   }
-  for (const TimedCommand& c : rs.commands) {
-    pending.emplace(c.t, EncodeFrame(firmware::kPacketCommand, pc_seq++, {c.command}));
-  }
+  uint8_t traj_seq = 0;
   if (rs.has_trajectory) {  // point n handed to the link at t + 20 ms n
     const std::vector<firmware::TrajectoryPoint> pts =
         FigureEight(rs.trajectory, d->qpos[L.x], d->qpos[L.y], d->qpos[L.theta]);
@@ -334,7 +345,7 @@ RunSummary RunClosedLoop(const RunScenario& rs, const std::string& dir,
       uint8_t b[firmware::kTrajectoryPayload];
       firmware::EncodeTrajectory(p, b);
       pending.emplace(rs.trajectory.t + period * p.n,
-                      EncodeFrame(firmware::kPacketTrajectory, pc_seq++,
+                      EncodeFrame(firmware::kPacketTrajectory, traj_seq++,
                                   std::vector<uint8_t>(b, b + sizeof(b))));
     }
   }
@@ -348,7 +359,7 @@ RunSummary RunClosedLoop(const RunScenario& rs, const std::string& dir,
            "mode,governor,est_alpha,est_v_alpha,est_d,est_v_d,est_x,est_y,est_theta,est_v_theta,"
            "est_i_R,est_i_L,des_x,des_y,des_theta,des_alpha\n";
     tel << "tick,mode,flags,duty_R,duty_L,alpha,v_alpha,d,v_d,x,y,theta,v_theta,governor,falls,"
-           "packets,crc_errors,rejected,seq_gaps,tracker_index\n";
+           "packets,crc_errors,rejected,seq_gaps,tracker_index,control_seq,control_duplicates\n";
   }
 
   RunSummary sum;
@@ -371,14 +382,17 @@ RunSummary RunClosedLoop(const RunScenario& rs, const std::string& dir,
   std::vector<TrackerSample> images;
   size_t sent_images = 0;
   std::vector<ByteArrival> bytes;
+  std::vector<std::pair<double, std::vector<uint8_t>>> ctl_out;
   const double fall_limit = rs.params.fall_tilt_limit;
 
+  double t_decode = 0;  // [s] the tick whose telemetry is decoded
   auto decode_telemetry = [&]() {
     for (uint8_t b : hal.TakeTx()) pc_rx.Push(b);
     Frame f;
     while (pc_rx.Pop(&f)) {
       if (f.type != firmware::kPacketTelemetry || f.payload.size() != firmware::kTelemetryPayload) continue;
       ++sum.telemetry_frames;
+      control.OnTelemetry(t_decode, f.payload.data(), f.payload.size());
       if (!tel.is_open()) continue;
       const uint8_t* p = f.payload.data();
       tel << firmware::GetU32(p) << ',' << int(p[4]) << ',' << int(p[5]) << ','
@@ -387,7 +401,9 @@ RunSummary RunClosedLoop(const RunScenario& rs, const std::string& dir,
       for (int o = 10; o <= 38; o += 4) tel << ',' << firmware::GetF32(p + o);
       tel << ',' << int(p[42]) << ',' << int(p[43]) << ',' << firmware::GetU16(p + 44) << ','
           << firmware::GetU16(p + 46) << ',' << firmware::GetU16(p + 48) << ','
-          << firmware::GetU16(p + 50) << ',' << firmware::GetU32(p + 52) << '\n';
+          << firmware::GetU16(p + 50) << ',' << firmware::GetU32(p + 52) << ','
+          << ((p[5] & firmware::kTelemetryControlSeen) ? int(p[56]) : -1) << ',' << int(p[57])
+          << '\n';
     }
   };
 
@@ -401,6 +417,7 @@ RunSummary RunClosedLoop(const RunScenario& rs, const std::string& dir,
         link.Receive(t_tick, &bytes);
         for (const ByteArrival& b : bytes) hal.Receive(b.byte);
         fw.Step();
+        t_decode = t_tick;
         decode_telemetry();
         // The firmware's time conversion of the images taken so far.
         for (; clock_checked < images.size(); ++clock_checked) {
@@ -531,7 +548,11 @@ RunSummary RunClosedLoop(const RunScenario& rs, const std::string& dir,
                       EncodeFrame(static_cast<uint8_t>(PacketType::kTrackerSample),
                                   static_cast<uint8_t>(sent_images & 0xff), tp.Encode()));
     }
-    // Everything ready by now goes into the link, in time order.
+    // Set points and commands due (first copies and re-sends), then
+    // everything ready by now goes into the link, in time order.
+    ctl_out.clear();
+    control.Poll(t, p1.t, &ctl_out);
+    for (auto& [t_ready, frame] : ctl_out) pending.emplace(t_ready, std::move(frame));
     while (!pending.empty() && pending.begin()->first <= p1.t) {
       const uint64_t id = link.Send(pending.begin()->first, pending.begin()->second);
       for (RunObserver* ob : obs) ob->OnSend(id, pending.begin()->first, pending.begin()->second);
@@ -543,6 +564,12 @@ RunSummary RunClosedLoop(const RunScenario& rs, const std::string& dir,
   sum.ticks = static_cast<size_t>(tick);
   sum.final_mode = fw.mode();
   sum.counters = fw.counters();
+  sum.control.packets = control.records().size();
+  sum.control.sends = control.sends();
+  sum.control.acked = control.acked();
+  sum.control.given_up = control.given_up();
+  sum.control.unacknowledged = control.unacknowledged();
+  sum.control.max_ack_delay = control.max_ack_delay();
   if (sum.firmware_fall) sum.fell = true;
   if (n_settled > 0) {
     sum.hold_rms = std::sqrt(hold_sq / n_settled);
@@ -648,11 +675,21 @@ RunSummary RunClosedLoop(const RunScenario& rs, const std::string& dir,
                                           {"theta_deg", sum.tracking.theta_rms * deg},
                                           {"alpha_deg", sum.tracking.alpha_rms * deg}}}}},
         {"telemetry_frames", sum.telemetry_frames},
+        {"control_link", {{"resend_period_s", control.config().resend_period},
+                          {"max_sends", control.config().max_sends},
+                          {"packets", sum.control.packets},
+                          {"sends", sum.control.sends},
+                          {"acknowledged", sum.control.acked},
+                          {"given_up", sum.control.given_up},
+                          {"unacknowledged_at_end", sum.control.unacknowledged},
+                          {"ack_delay_max_s", sum.control.max_ack_delay},
+                          {"packets_detail", json::array()}}},
         {"firmware_counters", {{"packets", c.packets}, {"crc_errors", c.crc_errors},
                                {"malformed", c.malformed}, {"unknown", c.unknown},
                                {"tracker_samples", c.tracker_samples},
                                {"tracker_seq_gaps", c.tracker_seq_gaps},
                                {"setpoints", c.setpoints}, {"arm_rejected", c.arm_rejected},
+                               {"control_duplicates", c.control_duplicates},
                                {"trajectory_points", c.trajectory_points},
                                {"trajectory_gaps", c.trajectory_gaps},
                                {"falls", c.falls}, {"saturated_ticks", c.saturated_ticks},
@@ -660,6 +697,12 @@ RunSummary RunClosedLoop(const RunScenario& rs, const std::string& dir,
         {"wall_time_s", sum.wall_time},
         {"real_time_factor", sum.real_time_factor},
     };
+    for (const ControlRecord& r : control.records()) {
+      j["control_link"]["packets_detail"].push_back(
+          {{"t_s", r.t_due}, {"type", r.type == firmware::kPacketSetpoint ? "setpoint" : "command"},
+           {"seq", r.seq}, {"sends", r.sends}, {"t_first_send_s", r.t_first},
+           {"t_ack_s", r.t_ack}, {"given_up", r.given_up}});
+    }
     for (const MjcfAttribute& a : rs.mjcf_attributes) {
       j["model_perturbation"].push_back({{"anchor", a.anchor}, {"element", a.element},
                                          {"attribute", a.attribute}, {"value", a.value}});

@@ -4,7 +4,8 @@
 // the sensor registers of that instant and the UART bytes the PC link has
 // delivered, and its PWM duty drives the motors until the next tick. The PC
 // side (Fig. 2.8) sends tracker samples, set points and commands through the
-// link and decodes the telemetry. Ground truth is logged beside, never given
+// link (set points and commands re-sent until the telemetry acknowledges
+// them, sim/control_sender.h) and decodes the telemetry. Ground truth is logged beside, never given
 // to the firmware. Scenario fields and outputs: docs/scenarios.md,
 // docs/firmware.md.
 #pragma once
@@ -100,6 +101,13 @@ struct RunSummary {
   uint32_t clock_optimizations = 0;
   double setpoint_error = -1;  // [m] final distance to the last set point (if any)
   size_t telemetry_frames = 0;
+  // The PC's control channel (set points, commands; sim/control_sender.h).
+  struct {
+    size_t packets = 0, sends = 0, acked = 0;
+    size_t given_up = 0;        // re-sent max_sends times without an acknowledgement
+    size_t unacknowledged = 0;  // still waiting at the end of the run
+    double max_ack_delay = 0;   // [s] first copy -> acknowledgement
+  } control;
   firmware::Counters counters;
   double wall_time = 0, real_time_factor = 0;  // [s], simulated / wall
 };

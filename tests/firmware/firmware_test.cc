@@ -8,6 +8,7 @@
 #include <gtest/gtest.h>
 
 #include "estimator/generated/runtime_params.h"
+#include "sim/control_sender.h"
 #include "sim/serial_frame.h"
 #include "tests/firmware/fake_hal.h"
 
@@ -18,13 +19,20 @@ using testing::FakeHal;
 constexpr double kPi = 3.141592653589793;
 constexpr double kDeg = kPi / 180.0;
 
-std::vector<uint8_t> CommandFrame(uint8_t cmd, uint8_t seq = 0) {
-  return sim::EncodeFrame(kPacketCommand, seq, {cmd});
+// Set points and commands share one sequence (the control channel,
+// docs/protocol.md): without a seq given, each frame takes the next one.
+uint8_t NextControlSeq() {
+  static uint8_t seq = 0;
+  return seq++;
 }
-std::vector<uint8_t> SetpointFrame(float x, float y, float th) {
+std::vector<uint8_t> CommandFrame(uint8_t cmd, int seq = -1) {
+  return sim::EncodeFrame(kPacketCommand, static_cast<uint8_t>(seq < 0 ? NextControlSeq() : seq), {cmd});
+}
+std::vector<uint8_t> SetpointFrame(float x, float y, float th, int seq = -1) {
   uint8_t b[kSetpointPayload];
   EncodeSetpoint({x, y, th}, b);
-  return sim::EncodeFrame(kPacketSetpoint, 0, std::vector<uint8_t>(b, b + sizeof(b)));
+  return sim::EncodeFrame(kPacketSetpoint, static_cast<uint8_t>(seq < 0 ? NextControlSeq() : seq),
+                          std::vector<uint8_t>(b, b + sizeof(b)));
 }
 std::vector<uint8_t> TrackerFrame(uint32_t index, float x, float y, float th, uint8_t seq) {
   sim::TrackerPayload tp;
@@ -265,9 +273,10 @@ TEST_F(FirmwareModes, TrajectoryPointsAreInterpolatedAndTheEndHolds) {
     t.u_L = 2.0f;
     return t;
   };
-  hal.Send(TrajectoryFrame(point(1)));  // no trajectory started: rejected
+  hal.Send(TrajectoryFrame(point(kTrajectoryBuffer)));  // no trajectory started, too far in: rejected
   Run(1);
   EXPECT_EQ(fw.counters().malformed, 1u);
+  EXPECT_EQ(fw.mode(), Mode::kBalancing);
   const uint32_t t0 = fw.tick() + kTrajectoryLead;  // point 0 is parsed in the next tick
   hal.Send(TrajectoryFrame(point(0)));
   for (uint32_t n = 1; n < 6; ++n) {
@@ -287,7 +296,9 @@ TEST_F(FirmwareModes, TrajectoryPointsAreInterpolatedAndTheEndHolds) {
   while (fw.tick() <= t0 + 3 * kTrajectoryTicks + 2) Run(1);  // point 3 is missing
   EXPECT_EQ(fw.mode(), Mode::kTrajectory);
   EXPECT_GT(fw.counters().trajectory_gaps, 0u);
-  EXPECT_FLOAT_EQ(fw.desired().x, 0.04f);  // bridged by point 4
+  // Interpolated across the lost point, between points 2 and 4: 6 of 8 ticks.
+  EXPECT_FLOAT_EQ(fw.desired().x, 0.035f);
+  EXPECT_FLOAT_EQ(fw.desired().u_R, 4.5f);
   while (fw.tick() <= t0 + 5 * kTrajectoryTicks) Run(1);  // the last point (5) is exact
   EXPECT_EQ(fw.mode(), Mode::kTrajectory);
   EXPECT_FLOAT_EQ(fw.desired().x, 0.05f);
@@ -300,6 +311,164 @@ TEST_F(FirmwareModes, TrajectoryPointsAreInterpolatedAndTheEndHolds) {
   Run(1);
   EXPECT_EQ(fw.counters().malformed, 2u);
   EXPECT_EQ(fw.mode(), Mode::kBalancing);
+  // A new trajectory whose points 0 and 1 were lost: point 2 (an index below
+  // the last one's) starts it, due kTrajectoryLead ticks after it arrived;
+  // until then the robot holds at point 2's pose without feedforward.
+  const uint32_t t2 = fw.tick() + kTrajectoryLead;  // point 2 is due then
+  hal.Send(TrajectoryFrame(point(2)));
+  hal.Send(TrajectoryFrame(point(3)));
+  Run(1);
+  EXPECT_EQ(fw.mode(), Mode::kTrajectory);
+  EXPECT_FLOAT_EQ(fw.desired().x, 0.02f);
+  EXPECT_EQ(fw.desired().u_R, 0.0f);
+  while (fw.tick() <= t2) Run(1);
+  EXPECT_FLOAT_EQ(fw.desired().x, 0.02f);
+  EXPECT_FLOAT_EQ(fw.desired().u_R, 3.0f);  // exactly point 2, with its feedforward
+  Run(2);
+  EXPECT_FLOAT_EQ(fw.desired().x, 0.025f);  // half way to point 3
+}
+
+// The control channel (docs/protocol.md, "Reliability"): a copy of the set
+// point or command applied last (same seq) is counted and not applied again;
+// the telemetry reports the seq of the last one applied.
+TEST_F(FirmwareModes, ReSentSetpointsAndCommandsAreAppliedOnce) {
+  params.fall_tilt_limit = 1e30f;  // the fake cannot move (see the set-point test)
+  Boot(Boot::kBalance);
+  Run(2);
+  auto last_telemetry = [this]() {
+    sim::FrameParser pc;
+    for (uint8_t b : hal.tx) pc.Push(b);
+    sim::Frame f, last;
+    while (pc.Pop(&f)) last = f;
+    EXPECT_EQ(last.payload.size(), kTelemetryPayload);
+    return last.payload;
+  };
+  EXPECT_EQ(last_telemetry()[5] & kTelemetryControlSeen, 0);  // nothing applied yet
+  hal.Send(SetpointFrame(0.5f, 0.0f, 0.0f, 200));
+  hal.Send(SetpointFrame(0.5f, 0.0f, 0.0f, 200));  // re-sent copy in the same tick
+  Run(2);
+  EXPECT_EQ(fw.mode(), Mode::kSetpoint);
+  EXPECT_EQ(fw.counters().setpoints, 1u);
+  EXPECT_EQ(fw.counters().control_duplicates, 1u);
+  std::vector<uint8_t> t = last_telemetry();
+  EXPECT_NE(t[5] & kTelemetryControlSeen, 0);
+  EXPECT_EQ(t[56], 200);
+  EXPECT_EQ(t[57], 1);
+  // "Balance" in set-point mode stops there; a late copy of it, and one of a
+  // different set point with the same seq, change nothing.
+  hal.Send(CommandFrame(kCommandBalance, 201));
+  Run(1);
+  EXPECT_EQ(fw.mode(), Mode::kBalancing);
+  hal.Send(CommandFrame(kCommandBalance, 201));
+  hal.Send(SetpointFrame(0.9f, 0.0f, 0.0f, 201));
+  Run(2);
+  EXPECT_EQ(fw.mode(), Mode::kBalancing);
+  EXPECT_EQ(fw.setpoint().x, 0.5f);
+  EXPECT_EQ(fw.counters().control_duplicates, 3u);
+  EXPECT_EQ(last_telemetry()[56], 201);
+  // The same set point again under a new seq is a new one.
+  hal.Send(SetpointFrame(0.5f, 0.0f, 0.0f, 202));
+  Run(2);
+  EXPECT_EQ(fw.mode(), Mode::kSetpoint);
+  EXPECT_EQ(fw.counters().setpoints, 2u);
+  EXPECT_EQ(last_telemetry()[56], 202);
+  // Rejected packets are not acknowledged.
+  hal.Send(SetpointFrame(NAN, 0.0f, 0.0f, 203));
+  hal.Send(CommandFrame(9, 204));
+  Run(2);
+  EXPECT_EQ(last_telemetry()[56], 202);
+}
+
+// The PC's sender against the firmware over a FIFO channel with a fixed
+// delay that loses the copies the test chooses: the first k copies of the
+// set point lost, it still arrives (k re-sends later) and is applied once;
+// with a delay above the re-send period copies arrive twice and are
+// idempotent; a packet never delivered is given up after max_sends and the
+// next one goes through.
+struct LossyChannel {
+  double delay = 0.06;  // [s]
+  int drop_first = 0;   // copies lost, counted over all sends
+  int sent = 0;
+  std::vector<std::pair<double, std::vector<uint8_t>>> in_flight;
+};
+
+void RunWithSender(Firmware* fw, FakeHal* hal, sim::ControlSender* tx, LossyChannel* ch,
+                   int ticks) {
+  const double dt = 0.005;
+  sim::FrameParser pc;
+  std::vector<std::pair<double, std::vector<uint8_t>>> out;
+  for (int k = 0; k < ticks; ++k) {
+    const double t = k * dt;
+    out.clear();
+    tx->Poll(t - dt, t, &out);
+    for (auto& [ready, frame] : out) {
+      if (ch->sent++ >= ch->drop_first) ch->in_flight.push_back({ready + ch->delay, frame});
+    }
+    while (!ch->in_flight.empty() && ch->in_flight.front().first <= t) {
+      hal->Send(ch->in_flight.front().second);
+      ch->in_flight.erase(ch->in_flight.begin());
+    }
+    fw->Step();
+    for (uint8_t b : hal->tx) pc.Push(b);
+    hal->tx.clear();
+    sim::Frame f;
+    while (pc.Pop(&f)) tx->OnTelemetry(t, f.payload.data(), f.payload.size());
+  }
+}
+
+TEST_F(FirmwareModes, ControlSenderDeliversThroughLostAndDuplicatedCopies) {
+  params.fall_tilt_limit = 1e30f;
+  uint8_t b[kSetpointPayload];
+  EncodeSetpoint({0.3f, 0.0f, 0.0f}, b);
+  const std::vector<uint8_t> sp(b, b + sizeof(b));
+  for (int k : {0, 1, 3}) {  // the first k copies lost
+    Boot(Boot::kBalance);
+    sim::ControlSender tx;
+    LossyChannel ch;
+    ch.drop_first = k;
+    tx.Add(0.1, kPacketSetpoint, sp);
+    RunWithSender(&fw, &hal, &tx, &ch, 400);  // 2 s
+    EXPECT_EQ(fw.mode(), Mode::kSetpoint) << k;
+    EXPECT_EQ(fw.counters().setpoints, 1u) << k;
+    EXPECT_EQ(fw.counters().control_duplicates, 0u) << k;  // 60 ms < the re-send period
+    const sim::ControlRecord& r = tx.records()[0];
+    EXPECT_EQ(r.sends, k + 1) << k;
+    ASSERT_GE(r.t_ack, 0.0) << k;
+    // Sent at 0.1 s + 0.2 s per lost copy, arrives 60 ms later, the next
+    // telemetry (every 10 ms) acknowledges it.
+    EXPECT_NEAR(r.t_ack - r.t_first, 0.2 * k + 0.06, 0.0101) << k;
+    EXPECT_EQ(tx.unacknowledged(), 0u);
+  }
+  {  // a slow channel: every copy arrives, the robot applies the first only
+    Boot(Boot::kBalance);
+    sim::ControlSender tx;
+    LossyChannel ch;
+    ch.delay = 0.45;
+    tx.Add(0.1, kPacketSetpoint, sp);
+    tx.Add(0.1, kPacketCommand, {kCommandBalance});  // then stop: must stay stopped
+    RunWithSender(&fw, &hal, &tx, &ch, 600);
+    EXPECT_EQ(tx.records()[0].sends, 3);  // at 0.1, 0.3, 0.5 s; acknowledged at 0.55 s
+    EXPECT_EQ(fw.counters().setpoints, 1u);
+    EXPECT_EQ(fw.counters().control_duplicates, 4u);  // two copies of each
+    EXPECT_EQ(fw.mode(), Mode::kBalancing);
+    EXPECT_EQ(tx.acked(), 2u);
+  }
+  {  // nothing gets through for a while: given up after max_sends, then the next
+    Boot(Boot::kBalance);
+    sim::ControlSender tx(sim::ControlConfig{0.2, 4});
+    LossyChannel ch;
+    ch.drop_first = 4;
+    tx.Add(0.1, kPacketSetpoint, sp);
+    tx.Add(0.2, kPacketCommand, {kCommandDisarm});
+    RunWithSender(&fw, &hal, &tx, &ch, 400);
+    EXPECT_TRUE(tx.records()[0].given_up);
+    EXPECT_EQ(tx.records()[0].sends, 4);
+    EXPECT_EQ(tx.given_up(), 1u);
+    EXPECT_NEAR(tx.records()[1].t_first, 0.1 + 4 * 0.2, 1e-9);  // after the last copy's wait
+    EXPECT_GE(tx.records()[1].t_ack, 0.0);
+    EXPECT_EQ(fw.mode(), Mode::kIdle);
+    EXPECT_EQ(fw.counters().setpoints, 0u);
+  }
 }
 
 TEST_F(FirmwareModes, BadPacketsAreRejectedAndCounted) {
