@@ -37,6 +37,46 @@ TEST(FirmwareClosedLoop, BalancesFromFiveDegreesWithFullSensorAndLinkModels) {
 // A push of 1 N for 0.1 s is rejected; 3 N for 0.3 s makes it fall, and the
 // fall detector cuts the motors and reports it. Disarming lets it fall
 // without a fall being reported.
+// Which copies of the set point the link lost (from the packets' fates).
+class SetpointFates : public RunObserver {
+ public:
+  void OnSend(uint64_t id, double, const std::vector<uint8_t>& frame) override {
+    if (frame.size() > 2 && frame[2] == firmware::kPacketSetpoint) ids_.push_back(id);
+  }
+  void OnEnd(const Twin&, const PcLink& link) override {
+    for (uint64_t id : ids_) lost.push_back(link.fates()[id].dropped);
+  }
+  std::vector<bool> lost;  // per copy, in the order sent
+
+ private:
+  std::vector<uint64_t> ids_;
+};
+
+// The failure the 100-robot Monte Carlo found (docs/rollout.md): the link
+// loses the set point. With half the packets lost and a link seed whose
+// first two copies of the set point are lost, the PC's re-sends still get it
+// through, the robot drives once to it, and summary counts say so.
+TEST(FirmwareClosedLoop, SetpointArrivesAlthoughTheLinkLosesItsFirstCopies) {
+  RunScenario rs = LoadRunScenario(std::string(TWIP_SOURCE_DIR) + "/scenarios/setpoint_0p3m.json",
+                                   kScene, TWIP_MJCF_DIR);
+  rs.base.duration = 9.0;
+  rs.base.link.drop_probability = 0.5;
+  rs.base.link.seed = 15;  // loses the first copies (found by trying seeds 1-39)
+  SetpointFates fates;
+  const RunSummary r = RunClosedLoop(rs, "", {&fates});
+  ASSERT_GE(fates.lost.size(), 3u);
+  EXPECT_TRUE(fates.lost[0]);
+  EXPECT_TRUE(fates.lost[1]);
+  EXPECT_FALSE(fates.lost.back());  // the copy that was acknowledged
+  EXPECT_EQ(r.control.packets, 1u);
+  EXPECT_EQ(r.control.sends, fates.lost.size());
+  EXPECT_EQ(r.control.acked, 1u);
+  EXPECT_EQ(r.control.given_up, 0u);
+  EXPECT_EQ(r.counters.setpoints, 1u);
+  EXPECT_FALSE(r.fell);
+  EXPECT_LT(r.setpoint_error, 0.02);  // rollout's success criterion
+}
+
 TEST(FirmwareClosedLoop, PushesAreRejectedOrDetectedAsFalls) {
   RunScenario rs = LoadRunScenario(kScenario, kScene, TWIP_MJCF_DIR);
   rs.base.duration = 6.0;
