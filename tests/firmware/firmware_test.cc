@@ -366,11 +366,24 @@ TEST_F(FirmwareModes, ReSentSetpointsAndCommandsAreAppliedOnce) {
   EXPECT_EQ(fw.setpoint().x, 0.5f);
   EXPECT_EQ(fw.counters().control_duplicates, 3u);
   EXPECT_EQ(last_telemetry()[56], 201);
+  // A trajectory starts (its points do not wait for acknowledgements); a late
+  // copy of "balance" must not stop it.
+  TrajectoryPoint p0;
+  hal.Send(TrajectoryFrame(p0));
+  Run(1);
+  ASSERT_EQ(fw.mode(), Mode::kTrajectory);
+  hal.Send(CommandFrame(kCommandBalance, 201));
+  Run(1);
+  EXPECT_EQ(fw.mode(), Mode::kTrajectory);
+  hal.Send(CommandFrame(kCommandBalance, 210));  // a new "balance" stops it
+  Run(1);
+  EXPECT_EQ(fw.mode(), Mode::kBalancing);
   // The same set point again under a new seq is a new one.
   hal.Send(SetpointFrame(0.5f, 0.0f, 0.0f, 202));
   Run(2);
   EXPECT_EQ(fw.mode(), Mode::kSetpoint);
   EXPECT_EQ(fw.counters().setpoints, 2u);
+  EXPECT_EQ(fw.counters().control_duplicates, 4u);
   EXPECT_EQ(last_telemetry()[56], 202);
   // Rejected packets are not acknowledged.
   hal.Send(SetpointFrame(NAN, 0.0f, 0.0f, 203));
