@@ -17,6 +17,7 @@ target_compile_options(twip_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow
 
 list(APPEND CMAKE_MODULE_PATH ${PROJECT_SOURCE_DIR}/cmake)
 include(TwipMuJoCo)   # defines mujoco::mujoco
+include(TwipCasADi)   # casadi::casadi with IPOPT (trajectory/), if installed
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(GTest REQUIRED)
 find_package(benchmark REQUIRED)
@@ -32,7 +33,7 @@ find_package(CLI11 REQUIRED)
 find_package(nlohmann_json 3.11 REQUIRED)
 
 # Folders in dependency order (DESIGN.md); each appears when its code does.
-foreach(dir model controller estimator firmware plugins sim render apps tests bench)
+foreach(dir model controller estimator trajectory firmware plugins sim render apps tests bench)
   if(EXISTS ${PROJECT_SOURCE_DIR}/${dir}/CMakeLists.txt)
     add_subdirectory(${dir})
   endif()

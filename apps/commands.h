@@ -22,7 +22,8 @@ void AddBenchCommand(CLI::App& app);  // twip bench
 void AddSensorsCommand(CLI::App& app);  // twip sensors (cmd_sensors.cc)
 void AddDelaysCommand(CLI::App& app);   // twip delays (cmd_sensors.cc)
 void AddRunCommand(CLI::App& app);      // twip run (cmd_run.cc)
-void AddDesignCommand(CLI::App& app);   // twip design (cmd_design.cc)
+void AddDesignCommand(CLI::App& app);  // twip design (cmd_design.cc)
 void AddRenderCommand(CLI::App& app);  // twip render, twip render-bench (cmd_render.cc)
+void AddTrajoptCommand(CLI::App& app);  // twip trajopt, twip trajslice (cmd_trajopt.cc, with CasADi)
 
 }  // namespace twip::apps

@@ -21,6 +21,9 @@ int main(int argc, char** argv) {
   twip::apps::AddRunCommand(app);
   twip::apps::AddDesignCommand(app);
   twip::apps::AddRenderCommand(app);
+#ifdef TWIP_HAVE_TRAJOPT
+  twip::apps::AddTrajoptCommand(app);
+#endif
   twip::apps::AddValidateCommand(app);
   twip::apps::AddLinearizeCommand(app);
   twip::apps::RegisterMuJoCoLinearizeSource();

@@ -56,3 +56,6 @@ pin() {
 pin mujoco "$MUJOCO_VERSION"
 # matplotlib for the plots in scripts/ (plot_validation.py, plot_delays.py).
 pin matplotlib "$MATPLOTLIB_VERSION"
+# CasADi's C++ API with IPOPT and MUMPS (include/casadi, libcasadi.so, the
+# nlpsol plugins) ships in the wheel; cmake/TwipCasADi.cmake finds it (trajectory/).
+pin casadi "$CASADI_VERSION"

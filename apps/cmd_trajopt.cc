@@ -1,0 +1,168 @@
+// twip trajopt: energy-optimal trajectory (thesis Chapter 4, docs/trajectory.md).
+// twip trajslice: repeat or cut the section between two equality points.
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <iomanip>
+#include <iostream>
+#include <optional>
+
+#include <nlohmann/json.hpp>
+
+#include "apps/commands.h"
+#include "trajectory/optimizer.h"
+#include "trajectory/problem.h"
+#include "trajectory/trajectory_file.h"
+
+namespace twip::apps {
+
+namespace {
+
+// Every constraint of (4.4) must hold to this in the written trajectory (issue 9).
+constexpr double kConstraintTol = 1e-6;
+
+struct TrajoptArgs {
+  std::string problem, out, report, scheme, init = "g-model";
+  int substeps = 0;
+  int print_every = 1;
+  bool quiet = false;
+};
+
+void RunTrajopt(const TrajoptArgs& a) {
+  const auto t0 = std::chrono::steady_clock::now();
+  trajectory::Problem p = trajectory::LoadProblem(a.problem);
+  if (!a.scheme.empty()) {
+    nlohmann::json s = {{"method", a.scheme}};
+    if (a.substeps > 0) s["substeps"] = a.substeps;
+    // Same validation and defaults (10 or 7 substeps) as in a problem file.
+    nlohmann::json j = {{"duration", 1.0},
+                        {"initial", nlohmann::json::object()},
+                        {"final", nlohmann::json::object()},
+                        {"scheme", {{"c_model", s}}}};
+    p.c_scheme = trajectory::ParseProblem(j, "--scheme").c_scheme;
+  } else if (a.substeps > 0) {
+    p.c_scheme.substeps = a.substeps;
+  }
+  trajectory::SolveOptions o;
+  o.init = a.init == "zero" ? trajectory::Initialization::kZero
+                            : trajectory::Initialization::kGModel;
+  o.print_level = a.quiet ? 0 : 5;
+  o.print_frequency_iter = a.print_every;
+  o.log = &std::cout;
+  std::cout << "trajopt: " << p.source << ": " << p.steps << " steps of " << p.dt << " s ("
+            << p.duration() << " s), " << p.checkpoints.size() << " checkpoints, "
+            << p.equality.size() << " equality groups, c-model "
+            << trajectory::SchemeName(p.c_scheme.scheme) << "x" << p.c_scheme.substeps << "\n";
+  const trajectory::Solution s = trajectory::Solve(p, o);
+  const trajectory::Residuals r = trajectory::CheckSolution(p, s.X, s.U);
+  const trajectory::Trajectory traj = trajectory::MakeTrajectory(p, s.X, s.U);
+  trajectory::WriteTrajectoryCsv(traj, a.out);
+  const trajectory::PowerAnalysisResult power = trajectory::PowerAnalysis(traj);
+  const double total =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+
+  nlohmann::json rep;
+  rep["problem"] = {{"name", p.name}, {"file", p.source},       {"steps", p.steps},
+                    {"dt_s", p.dt},   {"duration_s", p.duration()}, {"checkpoints", p.checkpoints.size()},
+                    {"equality_groups", p.equality.size()}};
+  rep["c_scheme"] = trajectory::SchemeName(p.c_scheme.scheme) + "x" + std::to_string(p.c_scheme.substeps);
+  rep["stages"] = nlohmann::json::array();
+  for (const auto& st : s.stages) rep["stages"].push_back(st.ToJson());
+  rep["solver_options"] = s.solver_options;
+  rep["residuals"] = r.ToJson();
+  rep["power_analysis"] = power.ToJson();
+  rep["total_seconds"] = total;
+  rep["trajectory_file"] = a.out;
+  const bool ok = s.stages.back().success && r.Max() <= kConstraintTol;
+  rep["ok"] = ok;
+  const std::string report_path =
+      a.report.empty() ? std::filesystem::path(a.out).replace_extension(".json").string() : a.report;
+  std::ofstream(report_path) << std::setw(2) << rep << "\n";
+
+  std::cout << "trajopt: energy J = " << s.stages.back().objective << " J; largest constraint "
+            << "violation in the model " << r.Max() << "; total " << total << " s\n";
+  std::cout << "trajopt: power (RMS / max, W): ";
+  for (size_t i = 0; i < 5 && i < power.terms.size(); ++i) {
+    std::cout << (i ? ", " : "") << power.terms[i].term << " " << power.terms[i].rms << " / "
+              << power.terms[i].max;
+  }
+  std::cout << "\ntrajopt: wrote " << a.out << " and " << report_path << "\n";
+  if (!ok) {
+    std::cerr << "trajopt: not solved to the tolerances (status " << s.stages.back().status
+              << ", violation " << r.Max() << ")\n";
+    throw ExitStatus{3};
+  }
+}
+
+struct SliceArgs {
+  std::string in, out;
+  std::optional<double> from, to;
+  int repeat = 1;
+  bool section_only = false;
+  double tol = kConstraintTol;
+};
+
+void RunTrajslice(const SliceArgs& a) {
+  const trajectory::Trajectory t = trajectory::ReadTrajectoryCsv(a.in);
+  auto step = [&](double sec, const char* name) {
+    const double k = std::round(sec / t.dt);
+    if (std::abs(sec / t.dt - k) > 1e-6) {
+      throw std::invalid_argument(std::string("trajslice: --") + name + " is not a multiple of dt");
+    }
+    return static_cast<int>(k);
+  };
+  int k_begin, k_end;
+  if (a.from && a.to) {
+    k_begin = step(*a.from, "from");
+    k_end = step(*a.to, "to");
+  } else if (!a.from && !a.to && t.repeat) {
+    k_begin = t.repeat->k_begin;
+    k_end = t.repeat->k_end;
+  } else {
+    throw std::invalid_argument(
+        "trajslice: give --from and --to, or neither for the file's repeatable section (repeat_k)");
+  }
+  const trajectory::Trajectory out =
+      trajectory::RepeatSlice(t, k_begin, k_end, a.repeat, !a.section_only, a.tol);
+  trajectory::WriteTrajectoryCsv(out, a.out);
+  std::cout << "trajslice: steps " << k_begin << ".." << k_end << " (" << k_begin * t.dt << " s to "
+            << k_end * t.dt << " s) x" << a.repeat << (a.section_only ? " only" : " with the ends")
+            << ": " << out.rows() << " rows, " << (out.rows() - 1) * out.dt << " s, wrote " << a.out
+            << "\n";
+}
+
+}  // namespace
+
+void AddTrajoptCommand(CLI::App& app) {
+  auto args = std::make_shared<TrajoptArgs>();
+  CLI::App* c = app.add_subcommand(
+      "trajopt", "energy-optimal trajectory (4.4): g-model stage, then c-model (docs/trajectory.md)");
+  c->add_option("--problem", args->problem, "problem file (JSON)")->required()->check(CLI::ExistingFile);
+  c->add_option("--out", args->out, "trajectory file to write (CSV)")->required();
+  c->add_option("--report", args->report, "report (JSON); default: --out with .json");
+  c->add_option("--scheme", args->scheme, "override the c-model scheme")
+      ->check(CLI::IsMember({"rk1", "rk2", "rk4"}));
+  c->add_option("--substeps", args->substeps, "override the substeps per 5 ms")->check(CLI::Range(1, 1000));
+  c->add_option("--init", args->init, "c-model start: g-model (two-stage) or zero")
+      ->check(CLI::IsMember({"g-model", "zero"}));
+  c->add_option("--print-every", args->print_every, "IPOPT prints every N-th iteration")
+      ->check(CLI::Range(1, 100000));
+  c->add_flag("--quiet", args->quiet, "no IPOPT iteration lines");
+  c->callback([args] { RunTrajopt(*args); });
+
+  auto sargs = std::make_shared<SliceArgs>();
+  CLI::App* s = app.add_subcommand(
+      "trajslice", "repeat the section between two equality points of a trajectory file, or cut it out");
+  s->add_option("--in", sargs->in, "trajectory file (CSV)")->required()->check(CLI::ExistingFile);
+  s->add_option("--out", sargs->out, "trajectory file to write")->required();
+  s->add_option_function<double>("--from", [sargs](double v) { sargs->from = v; },
+                                 "section start [s] (default: the file's repeat_k)");
+  s->add_option_function<double>("--to", [sargs](double v) { sargs->to = v; }, "section end [s]");
+  s->add_option("--repeat", sargs->repeat, "copies of the section")->check(CLI::Range(1, 100000));
+  s->add_flag("--section-only", sargs->section_only, "only the copies (and the closing row), no start/end");
+  s->add_option("--tol", sargs->tol, "largest state difference at the section ends");
+  s->callback([sargs] { RunTrajslice(*sargs); });
+}
+
+}  // namespace twip::apps

@@ -1,0 +1,280 @@
+#include "trajectory/symbolic.h"
+
+#include <numbers>
+#include <stdexcept>
+
+#include "model/energy.h"  // gq:: indices of (3.46)
+#include "model/lagrange.h"  // kGroundCoords
+#include "trajectory/optimizer.h"
+#include "trajectory/problem.h"
+
+namespace twip::trajectory {
+
+namespace {
+
+using casadi::SX;
+namespace gq = model::gq;
+
+SX Friction(const model::Params& p, const SX& omega_delta, bool coulomb) {
+  SX tau = p.d_V * omega_delta;  // (3.37)
+  if (coulomb) tau += p.d_C * tanh(p.d_0 * omega_delta);
+  return tau;
+}
+
+// M(theta, alpha) of (3.2a), as model::MassMatrix.
+SX MassMatrix(const model::Params& p, const SX& theta, const SX& alpha) {
+  const SX ct = cos(theta), st = sin(theta), ca = cos(alpha), sa = sin(alpha);
+  const double mbl = p.m_B * p.l_B;
+  SX M(8, 8);
+  M(gq::kXB, gq::kXB) = M(gq::kYB, gq::kYB) = p.m_B + 2.0 * p.m_W;
+  M(gq::kXB, gq::kTheta) = M(gq::kTheta, gq::kXB) = -mbl * sa * st;
+  M(gq::kYB, gq::kTheta) = M(gq::kTheta, gq::kYB) = mbl * sa * ct;
+  M(gq::kXB, gq::kAlpha) = M(gq::kAlpha, gq::kXB) = mbl * ca * ct;
+  M(gq::kYB, gq::kAlpha) = M(gq::kAlpha, gq::kYB) = mbl * ca * st;
+  M(gq::kTheta, gq::kTheta) = (p.m_B * p.l_B * p.l_B + p.I_Bxx) * sa * sa + p.I_Bzz * ca * ca +
+                              2.0 * p.m_W * p.l_W * p.l_W + 2.0 * p.I_Wxx;
+  const double rotor_gear_aa =
+      p.I_M * (1.0 - p.n_WM) * (1.0 - p.n_WM) + p.I_G * (1.0 + p.n_WG) * (1.0 + p.n_WG);
+  M(gq::kAlpha, gq::kAlpha) =
+      p.m_B * p.l_B * p.l_B + p.I_Byy + 2.0 * rotor_gear_aa - 2.0 * (p.I_M + p.I_G);  // (3.33)
+  const double rotor_gear_ap = p.I_M * p.n_WM * (1.0 - p.n_WM) - p.I_G * p.n_WG * (1.0 + p.n_WG);
+  M(gq::kAlpha, gq::kPhiR) = M(gq::kPhiR, gq::kAlpha) = rotor_gear_ap;
+  M(gq::kAlpha, gq::kPhiL) = M(gq::kPhiL, gq::kAlpha) = rotor_gear_ap;
+  const double wheel_pp = p.I_Wyy + p.I_M * p.n_WM * p.n_WM + p.I_G * p.n_WG * p.n_WG;
+  M(gq::kPhiR, gq::kPhiR) = M(gq::kPhiL, gq::kPhiL) = wheel_pp;
+  M(gq::kQR, gq::kQR) = M(gq::kQL, gq::kQL) = p.L_M;  // (3.35)
+  return M;
+}
+
+SX MassMatrixDTheta(const model::Params& p, const SX& theta, const SX& alpha) {
+  const SX ct = cos(theta), st = sin(theta), ca = cos(alpha), sa = sin(alpha);
+  const double mbl = p.m_B * p.l_B;
+  SX D(8, 8);
+  D(gq::kXB, gq::kTheta) = D(gq::kTheta, gq::kXB) = -mbl * sa * ct;
+  D(gq::kYB, gq::kTheta) = D(gq::kTheta, gq::kYB) = -mbl * sa * st;
+  D(gq::kXB, gq::kAlpha) = D(gq::kAlpha, gq::kXB) = -mbl * ca * st;
+  D(gq::kYB, gq::kAlpha) = D(gq::kAlpha, gq::kYB) = mbl * ca * ct;
+  return D;
+}
+
+SX MassMatrixDAlpha(const model::Params& p, const SX& theta, const SX& alpha) {
+  const SX ct = cos(theta), st = sin(theta), ca = cos(alpha), sa = sin(alpha);
+  const double mbl = p.m_B * p.l_B;
+  SX D(8, 8);
+  D(gq::kXB, gq::kTheta) = D(gq::kTheta, gq::kXB) = -mbl * ca * st;
+  D(gq::kYB, gq::kTheta) = D(gq::kTheta, gq::kYB) = mbl * ca * ct;
+  D(gq::kXB, gq::kAlpha) = D(gq::kAlpha, gq::kXB) = -mbl * sa * ct;
+  D(gq::kYB, gq::kAlpha) = D(gq::kAlpha, gq::kYB) = -mbl * sa * st;
+  D(gq::kTheta, gq::kTheta) = 2.0 * (p.m_B * p.l_B * p.l_B + p.I_Bxx - p.I_Bzz) * sa * ca;
+  return D;
+}
+
+// K = Mdot qdot - dT/dq (3.2a), as model::KineticTerm.
+SX KineticTerm(const model::Params& p, const SX& theta, const SX& alpha, const SX& dq) {
+  const SX Dt = MassMatrixDTheta(p, theta, alpha);
+  const SX Da = MassMatrixDAlpha(p, theta, alpha);
+  const SX M_dot = Dt * dq(gq::kTheta) + Da * dq(gq::kAlpha);
+  SX K = mtimes(M_dot, dq);
+  K(gq::kTheta) -= 0.5 * dot(dq, mtimes(Dt, dq));
+  K(gq::kAlpha) -= 0.5 * dot(dq, mtimes(Da, dq));
+  return K;
+}
+
+// P of (3.2a) for V = V_B + V_M (3.34), (3.36), as model::PotentialTerm.
+SX PotentialTerm(const model::Params& p, const SX& alpha, const SX& dq) {
+  const double kn = p.k_E * p.n_WM;
+  const SX i_R = dq(gq::kQR), i_L = dq(gq::kQL);
+  const SX omega_delta_R = dq(gq::kPhiR) - dq(gq::kAlpha);  // (3.29)
+  const SX omega_delta_L = dq(gq::kPhiL) - dq(gq::kAlpha);  // (3.30)
+  SX P(8, 1);
+  P(gq::kAlpha) = -p.g * p.m_B * p.l_B * sin(alpha) + kn * (i_R + i_L);
+  P(gq::kPhiR) = -kn * i_R;
+  P(gq::kPhiL) = -kn * i_L;
+  P(gq::kQR) = kn * omega_delta_R;
+  P(gq::kQL) = kn * omega_delta_L;
+  return P;
+}
+
+// (3.50) + (3.51) u.
+SX ForceC(const model::Params& p, bool coulomb, const SX& dq, const SX& u) {
+  const SX tau_FR = Friction(p, dq(gq::kPhiR) - dq(gq::kAlpha), coulomb);
+  const SX tau_FL = Friction(p, dq(gq::kPhiL) - dq(gq::kAlpha), coulomb);
+  SX F(8, 1);
+  F(gq::kAlpha) = tau_FR + tau_FL;
+  F(gq::kPhiR) = -tau_FR;
+  F(gq::kPhiL) = -tau_FL;
+  F(gq::kQR) = -p.R_M * dq(gq::kQR) + u(0);
+  F(gq::kQL) = -p.R_M * dq(gq::kQL) + u(1);
+  return F;
+}
+
+// (3.55) S(theta), columns v_alpha, v_d, v_theta, i_R, i_L; and Sdot.
+SX SelectionMatrix(const model::Params& p, const SX& theta) {
+  SX S(8, 5);
+  S(gq::kXB, 1) = cos(theta);
+  S(gq::kYB, 1) = sin(theta);
+  S(gq::kTheta, 2) = 1.0;
+  S(gq::kAlpha, 0) = 1.0;
+  S(gq::kPhiR, 1) = 1.0 / p.r_W;
+  S(gq::kPhiR, 2) = p.d_W / p.r_W;
+  S(gq::kPhiL, 1) = 1.0 / p.r_W;
+  S(gq::kPhiL, 2) = -p.d_W / p.r_W;
+  S(gq::kQR, 3) = 1.0;
+  S(gq::kQL, 4) = 1.0;
+  return S;
+}
+
+SX SelectionMatrixDot(const SX& theta, const SX& v_theta) {
+  SX S_dot(8, 5);
+  S_dot(gq::kXB, 1) = -sin(theta) * v_theta;
+  S_dot(gq::kYB, 1) = cos(theta) * v_theta;
+  return S_dot;
+}
+
+// (3.5) nu_dot = -(S^T M S)^-1 S^T (M Sdot nu + K + P - F).
+SX ProjectedAcceleration(const SX& M, const SX& S, const SX& S_dot, const SX& nu, const SX& K,
+                         const SX& P, const SX& F) {
+  const SX M_nu = mtimes(S.T(), mtimes(M, S));
+  const SX rhs = mtimes(S.T(), mtimes(M, mtimes(S_dot, nu)) + K + P - F);
+  return -SX::solve(M_nu, rhs);
+}
+
+void RequireShape(const SX& x, int rows, const char* what) {
+  if (x.size1() != rows || x.size2() != 1) {
+    throw std::invalid_argument(std::string("twip::trajectory: ") + what + " must be " +
+                                std::to_string(rows) + " x 1");
+  }
+}
+
+}  // namespace
+
+SX CDerivativeSx(const model::Params& p, const model::ModelOptions& o, const SX& x, const SX& u) {
+  RequireShape(x, model::CModel::kStates, "c-model state");
+  RequireShape(u, 2, "input");
+  using M = model::CModel;
+  const SX theta = x(M::kTheta), alpha = x(M::kAlpha), v_d = x(M::kVD), v_theta = x(M::kVTheta);
+  const SX nu = x(casadi::Slice(M::kVAlpha, M::kStates));
+  const SX S = SelectionMatrix(p, theta);
+  const SX dq = mtimes(S, nu);  // (3.3)
+  const SX nu_dot =
+      ProjectedAcceleration(MassMatrix(p, theta, alpha), S, SelectionMatrixDot(theta, v_theta), nu,
+                            KineticTerm(p, theta, alpha, dq), PotentialTerm(p, alpha, dq),
+                            ForceC(p, o.coulomb_friction, dq, u));
+  return vertcat(std::vector<SX>{v_d * cos(theta), v_d * sin(theta), v_theta, x(M::kVAlpha),
+                                 nu_dot});  // (3.96)-(3.97)
+}
+
+SX GDerivativeSx(const model::Params& p, const model::ModelOptions& o, const SX& x, const SX& u) {
+  RequireShape(x, model::GModel::kStates, "g-model state");
+  RequireShape(u, 2, "input");
+  using G = model::GModel;
+  constexpr double kAlphaGround = std::numbers::pi / 2.0;  // lying on the ground (3.1.8)
+  const SX theta = x(G::kTheta), v_d = x(G::kVD), v_theta = x(G::kVTheta);
+  const SX nu = vertcat(v_d, v_theta);
+  // (3.87): S of (3.55) at the ground coordinates (x_B, y_B, theta, phi_R, phi_L), columns v_d, v_theta.
+  const std::vector<casadi_int> rows(model::kGroundCoords.begin(), model::kGroundCoords.end());
+  const std::vector<casadi_int> cols = {1, 2};
+  const SX S8 = SelectionMatrix(p, theta);
+  const SX S = S8(rows, cols);
+  const SX S_dot = SelectionMatrixDot(theta, v_theta)(rows, cols);
+  const SX M = MassMatrix(p, theta, SX(kAlphaGround))(rows, rows);
+  SX dq8(8, 1);
+  const SX dq5 = mtimes(S, nu);
+  for (int i = 0; i < 5; ++i) dq8(model::kGroundCoords[i]) = dq5(i);
+  const SX K = KineticTerm(p, theta, SX(kAlphaGround), dq8)(rows);
+  const SX P(5, 1);  // (3.82): the potential is constant
+  // (3.83)-(3.84): static motor torque on the wheels, omega_delta = phi_dot.
+  const double kn2r = p.k_E * p.k_M * p.n_WM * p.n_WM / p.R_M;
+  const double b = p.n_WM * p.k_M / p.R_M;
+  const SX tau_DR = Friction(p, dq8(gq::kPhiR), o.coulomb_friction) + kn2r * dq8(gq::kPhiR);
+  const SX tau_DL = Friction(p, dq8(gq::kPhiL), o.coulomb_friction) + kn2r * dq8(gq::kPhiL);
+  SX F(5, 1);
+  F(3) = -tau_DR + b * u(0);
+  F(4) = -tau_DL + b * u(1);
+  const SX nu_dot = ProjectedAcceleration(M, S, S_dot, nu, K, P, F);
+  return vertcat(std::vector<SX>{v_d * cos(theta), v_d * sin(theta), v_theta, nu_dot});
+}
+
+SX CInputPowerSx(const SX& x, const SX& u) {
+  return u(0) * x(model::CModel::kIR) + u(1) * x(model::CModel::kIL);  // (3.99)
+}
+
+SX GStaticCurrentsSx(const model::Params& p, const SX& x, const SX& u) {
+  using G = model::GModel;
+  const SX w_R = x(G::kVD) / p.r_W + p.d_W / p.r_W * x(G::kVTheta);  // (3.116), v_alpha = 0
+  const SX w_L = x(G::kVD) / p.r_W - p.d_W / p.r_W * x(G::kVTheta);
+  return vertcat((u(0) - p.k_E * p.n_WM * w_R) / p.R_M,
+                 (u(1) - p.k_E * p.n_WM * w_L) / p.R_M);  // (3.68)
+}
+
+SX GInputPowerSx(const model::Params& p, const SX& x, const SX& u) {
+  return dot(u, GStaticCurrentsSx(p, x, u));
+}
+
+casadi::Function MakeStepFunction(ModelKind kind, const model::Params& p,
+                                  const model::ModelOptions& o, model::RkScheme scheme,
+                                  int substeps, double dt) {
+  const int nx = kind == ModelKind::kC ? model::CModel::kStates : model::GModel::kStates;
+  const SX x = SX::sym("x", nx);
+  const SX u = SX::sym("u", 2);
+  // (4.2): the state augmented by the energy e; f_aug does not depend on e.
+  auto f_aug = [&](const SX& z, const SX& v) -> SX {
+    const SX xs = z(casadi::Slice(0, nx));
+    const SX dx = kind == ModelKind::kC ? CDerivativeSx(p, o, xs, v) : GDerivativeSx(p, o, xs, v);
+    const SX power = kind == ModelKind::kC ? CInputPowerSx(xs, v) : GInputPowerSx(p, xs, v);
+    return vertcat(dx, power);
+  };
+  const SX z0 = vertcat(x, SX(1, 1));
+  // The same Runge-Kutta code as the model's integrators ((4.3a)-(4.3f)).
+  const SX z1 = model::RkStep(scheme, f_aug, z0, u, dt, substeps);
+  const std::string name = std::string(kind == ModelKind::kC ? "c" : "g") + "_step_" +
+                           SchemeName(scheme) + "x" + std::to_string(substeps);
+  return casadi::Function(name, {x, u}, {z1(casadi::Slice(0, nx)), z1(nx)}, {"x", "u"},
+                          {"x_next", "e"});
+}
+
+namespace {
+Eigen::VectorXd Eval(const casadi::Function& f, const Eigen::VectorXd& x, const Eigen::Vector2d& u) {
+  const std::vector<casadi::DM> r = f(std::vector<casadi::DM>{
+      casadi::DM(std::vector<double>(x.data(), x.data() + x.size())),
+      casadi::DM(std::vector<double>{u(0), u(1)})});
+  std::vector<double> out;
+  for (const casadi::DM& d : r) {
+    const std::vector<double> v(d);
+    out.insert(out.end(), v.begin(), v.end());
+  }
+  return Eigen::Map<const Eigen::VectorXd>(out.data(), static_cast<Eigen::Index>(out.size()));
+}
+
+ModelKind KindOf(const Eigen::VectorXd& x) {
+  if (x.size() == model::CModel::kStates) return ModelKind::kC;
+  if (x.size() == model::GModel::kStates) return ModelKind::kG;
+  throw std::invalid_argument("twip::trajectory: a state has 9 (c-model) or 5 (g-model) entries");
+}
+}  // namespace
+
+Eigen::VectorXd EvalSymbolicDerivative(const Eigen::VectorXd& x, const Eigen::Vector2d& u,
+                                       const model::Params& p, const model::ModelOptions& o) {
+  const ModelKind kind = KindOf(x);
+  const SX xs = SX::sym("x", x.size()), us = SX::sym("u", 2);
+  const SX dx = kind == ModelKind::kC ? CDerivativeSx(p, o, xs, us) : GDerivativeSx(p, o, xs, us);
+  return Eval(casadi::Function("f", {xs, us}, {dx}), x, u);
+}
+
+Eigen::VectorXd EvalSymbolicStep(const Eigen::VectorXd& x, const Eigen::Vector2d& u,
+                                 const Discretization& d, double dt, const model::Params& p,
+                                 const model::ModelOptions& o) {
+  return Eval(MakeStepFunction(KindOf(x), p, o, d.scheme, d.substeps, dt), x, u);
+}
+
+bool LoadIpoptPlugin(std::string* why) {
+  try {
+    casadi::load_nlpsol("ipopt");
+    return casadi::has_nlpsol("ipopt");
+  } catch (const std::exception& e) {
+    if (why) *why = e.what();
+    return false;
+  }
+}
+
+}  // namespace twip::trajectory
