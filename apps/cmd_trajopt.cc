@@ -27,6 +27,8 @@ struct TrajoptArgs {
   int substeps = 0;
   int print_every = 1;
   bool quiet = false;
+  bool no_jit = false;
+  std::string jit_dir;
 };
 
 void RunTrajopt(const TrajoptArgs& a) {
@@ -49,6 +51,7 @@ void RunTrajopt(const TrajoptArgs& a) {
                             : trajectory::Initialization::kGModel;
   o.print_level = a.quiet ? 0 : 5;
   o.print_frequency_iter = a.print_every;
+  o.jit.dir = a.no_jit ? "" : (a.jit_dir.empty() ? trajectory::DefaultJitDir() : a.jit_dir);
   o.log = &std::cout;
   std::cout << "trajopt: " << p.source << ": " << p.steps << " steps of " << p.dt << " s ("
             << p.duration() << " s), " << p.checkpoints.size() << " checkpoints, "
@@ -149,6 +152,11 @@ void AddTrajoptCommand(CLI::App& app) {
   c->add_option("--print-every", args->print_every, "IPOPT prints every N-th iteration")
       ->check(CLI::Range(1, 100000));
   c->add_flag("--quiet", args->quiet, "no IPOPT iteration lines");
+  c->add_flag("--no-jit", args->no_jit,
+              "evaluate the per-step derivatives in CasADi's virtual machine (no C compiler)");
+  c->add_option("--jit-dir", args->jit_dir,
+                "cache of the compiled per-step derivatives (default $XDG_CACHE_HOME/twip/trajopt-jit "
+                "or ~/.cache/twip/trajopt-jit)");
   c->callback([args] { RunTrajopt(*args); });
 
   auto sargs = std::make_shared<SliceArgs>();

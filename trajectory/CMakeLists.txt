@@ -8,6 +8,7 @@ endif()
 # (heavy) headers.
 add_library(twip_trajectory STATIC
   check.cc
+  nlp.cc
   optimizer.cc
   problem.cc
   symbolic.cc

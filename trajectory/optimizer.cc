@@ -1,6 +1,7 @@
 #include "trajectory/optimizer.h"
 
 #include <chrono>
+#include <cstdlib>
 #include <cmath>
 #include <limits>
 #include <ostream>
@@ -9,6 +10,7 @@
 #include <casadi/casadi.hpp>
 #include <casadi/config.h>
 
+#include "trajectory/nlp.h"
 #include "trajectory/symbolic.h"
 
 namespace twip::trajectory {
@@ -16,30 +18,8 @@ namespace twip::trajectory {
 namespace {
 
 using casadi::DM;
-using casadi::MX;
-using casadi::Slice;
-
-constexpr double kInf = std::numeric_limits<double>::infinity();
-
 double Seconds(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
-
-// Index of x[k](i) and u[k](j) in w = (x[0], u[0], ..., x[N-1], u[N-1], x[N]).
-struct Layout {
-  int nx, nu, N;
-  int X(int k, int i) const { return k * (nx + nu) + i; }
-  int U(int k, int j) const { return k * (nx + nu) + nx + j; }
-  int size() const { return (nx + nu) * N + nx; }
-};
-
-void Fix(std::vector<double>& lb, std::vector<double>& ub, int idx, double value) {
-  lb[idx] = ub[idx] = value;
-}
-
-void Bound(std::vector<double>& lb, std::vector<double>& ub, int idx, double limit) {
-  lb[idx] = std::max(lb[idx], -limit);
-  ub[idx] = std::min(ub[idx], limit);
 }
 
 casadi::Dict IpoptOptions(const SolverSettings& s, const SolveOptions& o, nlohmann::json* record) {
@@ -54,7 +34,6 @@ casadi::Dict IpoptOptions(const SolverSettings& s, const SolveOptions& o, nlohma
   d["ipopt.print_frequency_iter"] = o.print_frequency_iter;
   d["ipopt.sb"] = std::string("yes");
   d["print_time"] = false;
-  d["expand"] = s.expand;
   if (record) {
     *record = nlohmann::json{{"solver", "ipopt (CasADi nlpsol)"},
                              {"casadi_version", CASADI_VERSION_STRING},
@@ -64,8 +43,9 @@ casadi::Dict IpoptOptions(const SolverSettings& s, const SolveOptions& o, nlohma
                              {"ipopt.fixed_variable_treatment", s.fixed_variable_treatment},
                              {"ipopt.linear_solver", s.linear_solver},
                              {"ipopt.hessian_approximation", "exact"},
-                             {"expand", s.expand},
-                             {"derivatives", "CasADi AD of the SX step function (exact, sparse)"}};
+                             {"derivatives",
+                              "exact: per-step SX Hessian and Jacobian blocks by CasADi AD, mapped "
+                              "over the steps (trajectory/nlp.h)"}};
   }
   return d;
 }
@@ -75,84 +55,10 @@ StageResult SolveStage(ModelKind kind, const Problem& pb, const SolveOptions& so
                        const std::string& init_name) {
   const auto t_setup = std::chrono::steady_clock::now();
   const bool c = kind == ModelKind::kC;
-  const Discretization& d = c ? pb.c_scheme : pb.g_scheme;
-  const Layout L{c ? model::CModel::kStates : model::GModel::kStates, 2, pb.steps};
+  bool compiled = false;
+  const StageNlp nlp = BuildStageNlp(kind, pb, so.params, so.model_options, so.jit, &compiled, so.log);
+  const Layout& L = nlp.layout;
   const int nx = L.nx, nu = L.nu, N = L.N;
-  const TrajectoryLimits& lim = pb.limits;
-  const model::Params& prm = so.params;
-
-  const casadi::Function step =
-      MakeStepFunction(kind, prm, so.model_options, d.scheme, d.substeps, pb.dt);
-  const casadi::Function steps = step.map(N, "serial");
-
-  const MX w = MX::sym("w", L.size());
-  const MX V = reshape(w(Slice(0, (nx + nu) * N)), nx + nu, N);
-  const MX Xk = V(Slice(0, nx), Slice());
-  const MX Uk = V(Slice(nx, nx + nu), Slice());
-  const MX xN = w(Slice((nx + nu) * N, L.size()));
-  const MX X_next = horzcat(Xk(Slice(), Slice(1, N)), xN);
-  const std::vector<MX> r = steps(std::vector<MX>{Xk, Uk});
-  const MX J = sum2(r[1]);  // (4.4): sum of e[k+1]
-
-  std::vector<MX> g;
-  std::vector<double> lbg, ubg;
-  auto add = [&](const MX& expr, double lo, double hi) {
-    g.push_back(vec(expr));
-    lbg.insert(lbg.end(), expr.numel(), lo);
-    ubg.insert(ubg.end(), expr.numel(), hi);
-  };
-  add(r[0] - X_next, 0.0, 0.0);  // discrete dynamics
-  // (c-ii): |u[k] - u[k-1]| <= du_max dt, with the rest input 0 V at both ends.
-  const double du = lim.du_max_per_s * pb.dt;
-  const MX zero_col = MX::zeros(nu, 1);
-  add(horzcat(Uk, zero_col) - horzcat(zero_col, Uk), -du, du);
-  for (const EqualityGroup& grp : pb.equality) {
-    auto state_at = [&](int k) { return k < N ? Xk(Slice(), k) : xN; };
-    for (size_t j = 1; j < grp.k.size(); ++j) add(state_at(grp.k[0]) - state_at(grp.k[j]), 0.0, 0.0);
-  }
-  if (!c) {
-    // (c-iii) with the static currents (3.68) of the g-model.
-    const casadi::SX xs = casadi::SX::sym("x", nx), us = casadi::SX::sym("u", nu);
-    const casadi::Function currents("g_currents", {xs, us}, {GStaticCurrentsSx(prm, xs, us)});
-    add(currents.map(N, "serial")(std::vector<MX>{Xk, Uk})[0], -lim.i_max, lim.i_max);
-  }
-
-  std::vector<double> lbw(L.size(), -kInf), ubw(L.size(), kInf);
-  for (int k = 0; k < N; ++k) {
-    Bound(lbw, ubw, L.U(k, 0), lim.u_max);  // (c-i)
-    Bound(lbw, ubw, L.U(k, 1), lim.u_max);
-  }
-  for (int k = 0; k <= N; ++k) {
-    if (c) {
-      Bound(lbw, ubw, L.X(k, model::CModel::kAlpha), lim.alpha_max);  // (c-iv)
-      Bound(lbw, ubw, L.X(k, model::CModel::kVTheta), lim.v_theta_max);  // (c-v)
-      Bound(lbw, ubw, L.X(k, model::CModel::kIR), lim.i_max);  // (c-iii)
-      Bound(lbw, ubw, L.X(k, model::CModel::kIL), lim.i_max);
-    } else {
-      Bound(lbw, ubw, L.X(k, model::GModel::kVTheta), lim.v_theta_max);
-    }
-  }
-  // Fixed initial and final states (the g-model takes the c-states' pose and speeds).
-  auto fix_state = [&](int k, const model::CModel::State& xc) {
-    if (c) {
-      for (int i = 0; i < nx; ++i) Fix(lbw, ubw, L.X(k, i), xc(i));
-    } else {
-      using C = model::CModel;
-      using G = model::GModel;
-      Fix(lbw, ubw, L.X(k, G::kXB), xc(C::kXB));
-      Fix(lbw, ubw, L.X(k, G::kYB), xc(C::kYB));
-      Fix(lbw, ubw, L.X(k, G::kTheta), xc(C::kTheta));
-      Fix(lbw, ubw, L.X(k, G::kVD), xc(C::kVD));
-      Fix(lbw, ubw, L.X(k, G::kVTheta), xc(C::kVTheta));
-    }
-  };
-  fix_state(0, pb.initial);
-  fix_state(N, pb.final);
-  for (const Checkpoint& cp : pb.checkpoints) {  // x_B, y_B, theta are entries 0..2 in both models
-    Fix(lbw, ubw, L.X(cp.k, 0), cp.x_B);
-    Fix(lbw, ubw, L.X(cp.k, 1), cp.y_B);
-    Fix(lbw, ubw, L.X(cp.k, 2), cp.theta);
-  }
 
   std::vector<double> w0(L.size(), 0.0);
   if (X0) {
@@ -167,22 +73,26 @@ StageResult SolveStage(ModelKind kind, const Problem& pb, const SolveOptions& so
   }
 
   StageResult out;
-  const casadi::Dict opts = IpoptOptions(pb.solver, so, &out.solver_options);
-  const MX G = vertcat(g);
-  const casadi::Function solver =
-      casadi::nlpsol(std::string(c ? "c" : "g") + "_stage", "ipopt", {{"x", w}, {"f", J}, {"g", G}},
-                     opts);
+  casadi::Dict opts = IpoptOptions(pb.solver, so, &out.solver_options);
+  // The per-step derivatives of trajectory/nlp.h instead of CasADi's
+  // derivatives of the whole graph.
+  opts["grad_f"] = nlp.grad_f;
+  opts["jac_g"] = nlp.jac_g;
+  opts["hess_lag"] = nlp.hess_lag;
+  const casadi::Function solver = casadi::nlpsol(
+      std::string(c ? "c" : "g") + "_stage", "ipopt", {{"x", nlp.w}, {"f", nlp.f}, {"g", nlp.g}}, opts);
   StageReport& rep = out.report;
   rep.model = c ? "c" : "g";
-  rep.scheme = SchemeName(d.scheme) + "x" + std::to_string(d.substeps);
+  rep.scheme = nlp.scheme;
+  rep.compiled = compiled;
   rep.initialization = init_name;
   rep.variables = L.size();
-  rep.constraints = static_cast<int>(lbg.size());
+  rep.constraints = static_cast<int>(nlp.lbg.size());
   rep.setup_seconds = Seconds(t_setup);
 
   const auto t_solve = std::chrono::steady_clock::now();
   const casadi::DMDict res = solver(casadi::DMDict{
-      {"x0", DM(w0)}, {"lbx", DM(lbw)}, {"ubx", DM(ubw)}, {"lbg", DM(lbg)}, {"ubg", DM(ubg)}});
+      {"x0", DM(w0)}, {"lbx", DM(nlp.lbw)}, {"ubx", DM(nlp.ubw)}, {"lbg", DM(nlp.lbg)}, {"ubg", DM(nlp.ubg)}});
   rep.solve_seconds = Seconds(t_solve);
 
   const casadi::Dict stats = solver.stats();
@@ -195,6 +105,17 @@ StageResult SolveStage(ModelKind kind, const Problem& pb, const SolveOptions& so
   if (!inf_pr.empty()) rep.primal_infeasibility = inf_pr.back();
   if (!inf_du.empty()) rep.dual_infeasibility = inf_du.back();
   rep.objective = static_cast<double>(res.at("f"));
+  // Wall time inside the derivative functions (CasADi's per-function timers).
+  auto t_wall = [&stats](const std::string& fn) {
+    const auto it = stats.find("t_wall_" + fn);
+    return it == stats.end() ? 0.0 : it->second.as_double();
+  };
+  rep.hessian_seconds = t_wall("nlp_hess_l");
+  rep.jacobian_seconds = t_wall("nlp_jac_g") + t_wall("nlp_grad_f");
+  rep.function_seconds = t_wall("nlp_f") + t_wall("nlp_g");
+  if (const auto it = stats.find("n_call_nlp_hess_l"); it != stats.end()) {
+    rep.hessian_evaluations = static_cast<int>(it->second.as_int());
+  }
 
   const std::vector<double> wopt = std::vector<double>(res.at("x"));
   out.X.resize(nx, N + 1);
@@ -209,13 +130,23 @@ StageResult SolveStage(ModelKind kind, const Problem& pb, const SolveOptions& so
             << rep.initialization << "): " << rep.status << ", " << rep.iterations
             << " iterations, J = " << rep.objective << " J, inf_pr = " << rep.primal_infeasibility
             << ", inf_du = " << rep.dual_infeasibility << ", setup " << rep.setup_seconds
-            << " s, solve " << rep.solve_seconds << " s (" << rep.variables << " variables, "
+            << " s, solve " << rep.solve_seconds << " s (Hessian " << rep.hessian_seconds
+            << " s, Jacobians " << rep.jacobian_seconds << " s, functions " << rep.function_seconds
+            << " s; " << rep.variables << " variables, "
             << rep.constraints << " constraints)\n";
   }
   return out;
 }
 
 }  // namespace
+
+std::string DefaultJitDir() {
+  if (const char* x = std::getenv("XDG_CACHE_HOME"); x && *x) {
+    return std::string(x) + "/twip/trajopt-jit";
+  }
+  if (const char* h = std::getenv("HOME"); h && *h) return std::string(h) + "/.cache/twip/trajopt-jit";
+  return "/tmp/twip-trajopt-jit";
+}
 
 nlohmann::json StageReport::ToJson() const {
   return {{"model", model},
@@ -230,7 +161,12 @@ nlohmann::json StageReport::ToJson() const {
           {"status", status},
           {"success", success},
           {"setup_seconds", setup_seconds},
-          {"solve_seconds", solve_seconds}};
+          {"solve_seconds", solve_seconds},
+          {"hessian_seconds", hessian_seconds},
+          {"jacobian_seconds", jacobian_seconds},
+          {"function_seconds", function_seconds},
+          {"hessian_evaluations", hessian_evaluations},
+          {"compiled", compiled}};
 }
 
 StageResult SolveGStage(const Problem& p, const SolveOptions& o) {

@@ -16,7 +16,8 @@
 // consecutive inputs, also against the rest input 0 V before k = 0 and after
 // k = N - 1 (the robot stands still before and after), and the equality
 // points x[k_0] = x[k_j]. Derivatives: exact and sparse, by CasADi's AD of
-// the SX step function (trajectory/symbolic.h); no finite differences.
+// the SX step function (trajectory/symbolic.h), one Hessian and Jacobian
+// block per step (trajectory/nlp.h); no finite differences.
 //
 // This header does not include CasADi.
 #pragma once
@@ -37,6 +38,15 @@ enum class Initialization {
   kZero,    // "the default initialization (zero vector)" the thesis compares against
 };
 
+// Compilation of the per-step derivative functions (trajectory/nlp.h).
+struct JitSettings {
+  std::string dir;              // cache of compiled libraries; empty: CasADi's virtual machine
+  std::string compiler = "cc";  // C compiler command
+  std::string flags = "-O1";    // its flags (no -ffast-math: results must stay identical)
+};
+// $XDG_CACHE_HOME/twip/trajopt-jit, else $HOME/.cache/twip/trajopt-jit.
+std::string DefaultJitDir();
+
 struct SolveOptions {
   Initialization init = Initialization::kGModel;
   int print_level = 0;           // IPOPT print_level (5: one line per iteration)
@@ -44,6 +54,7 @@ struct SolveOptions {
   std::ostream* log = nullptr;   // one summary line per stage, if set
   model::Params params{};
   model::ModelOptions model_options{};
+  JitSettings jit{};
 };
 
 struct StageReport {
@@ -59,6 +70,11 @@ struct StageReport {
   bool success = false;
   double setup_seconds = 0.0;  // building the NLP and its derivative functions
   double solve_seconds = 0.0;  // IPOPT, function evaluations included
+  // Parts of solve_seconds (wall): the Hessian of the Lagrangian, the
+  // constraint Jacobian and objective gradient, and f and g themselves.
+  double hessian_seconds = 0.0, jacobian_seconds = 0.0, function_seconds = 0.0;
+  int hessian_evaluations = 0;
+  bool compiled = false;       // per-step functions compiled (JitSettings) or in CasADi's VM
 
   nlohmann::json ToJson() const;
 };

@@ -272,12 +272,7 @@ Problem ParseProblem(const json& j, const std::string& source) {
   if (j.contains("solver")) {
     const json& s = j.at("solver");
     r.OnlyKeys(s, "solver",
-               {"max_iter", "tol", "constr_viol_tol", "fixed_variable_treatment", "linear_solver",
-                "expand"});
-    if (s.contains("expand")) {
-      if (!s.at("expand").is_boolean()) r.Fail("solver.expand", "must be true or false");
-      p.solver.expand = s.at("expand").get<bool>();
-    }
+               {"max_iter", "tol", "constr_viol_tol", "fixed_variable_treatment", "linear_solver"});
     if (s.contains("max_iter")) {
       if (!s.at("max_iter").is_number_integer() || s.at("max_iter").get<int>() < 1) {
         r.Fail("solver.max_iter", "must be a positive integer");

@@ -70,10 +70,6 @@ struct SolverSettings {
   // IPOPT `constr_viol_tol` [unscaled]: a tenth of the 1e-6 the trajectory
   // must meet (issue 9), so the independent check in double precision passes.
   double constr_viol_tol = 1e-7;
-  // CasADi `expand`: the NLP as one SX graph, so the Hessian of the
-  // Lagrangian is one symbolic expression evaluated once per iteration instead
-  // of colored AD sweeps through the mapped step function.
-  bool expand = true;
   // The thesis found `relax_bounds` faster than the default `make_parameter`
   // for the fixed variables (initial, final state, checkpoints), Section 4.3.
   std::string fixed_variable_treatment = "relax_bounds";

@@ -131,12 +131,42 @@ SX SelectionMatrixDot(const SX& theta, const SX& v_theta) {
   return S_dot;
 }
 
+// A x = b for a symmetric positive definite A by LDL^T elimination without
+// pivoting (stable for SPD matrices), skipping structural zeros. CasADi's
+// generic SX::solve uses a QR factorization (square roots and sign tests),
+// which makes the expression and its second derivatives several times longer.
+SX SolveSpd(const SX& A_in, const SX& b_in) {
+  const casadi_int n = A_in.size1();
+  SX A = densify(A_in), b = densify(b_in);
+  for (casadi_int j = 0; j < n; ++j) {  // forward elimination
+    for (casadi_int i = j + 1; i < n; ++i) {
+      const SX a_ij = A(i, j);
+      if (a_ij.is_zero()) continue;
+      const SX l = a_ij / A(j, j);
+      for (casadi_int c = j + 1; c < n; ++c) {
+        if (!A(j, c).is_zero()) A(i, c) = A(i, c) - l * A(j, c);
+      }
+      A(i, j) = 0;
+      b(i) = b(i) - l * b(j);
+    }
+  }
+  SX x(n, 1);
+  for (casadi_int i = n - 1; i >= 0; --i) {  // back substitution
+    SX r = b(i);
+    for (casadi_int c = i + 1; c < n; ++c) {
+      if (!A(i, c).is_zero()) r -= A(i, c) * x(c);
+    }
+    x(i) = r / A(i, i);
+  }
+  return x;
+}
+
 // (3.5) nu_dot = -(S^T M S)^-1 S^T (M Sdot nu + K + P - F).
 SX ProjectedAcceleration(const SX& M, const SX& S, const SX& S_dot, const SX& nu, const SX& K,
                          const SX& P, const SX& F) {
   const SX M_nu = mtimes(S.T(), mtimes(M, S));
   const SX rhs = mtimes(S.T(), mtimes(M, mtimes(S_dot, nu)) + K + P - F);
-  return -SX::solve(M_nu, rhs);
+  return -SolveSpd(M_nu, rhs);
 }
 
 void RequireShape(const SX& x, int rows, const char* what) {
@@ -154,11 +184,17 @@ SX CDerivativeSx(const model::Params& p, const model::ModelOptions& o, const SX&
   using M = model::CModel;
   const SX theta = x(M::kTheta), alpha = x(M::kAlpha), v_d = x(M::kVD), v_theta = x(M::kVTheta);
   const SX nu = x(casadi::Slice(M::kVAlpha, M::kStates));
-  const SX S = SelectionMatrix(p, theta);
+  // The accelerations do not depend on the heading theta (the floor is the
+  // same in every direction: rotating the robot about the vertical leaves
+  // (3.5) unchanged), so they are formed at theta = 0, where the rotation
+  // terms vanish from the expression; only the kinematics use theta. The
+  // tests hold this to model::CModel at random theta.
+  const SX theta0 = SX(0.0);
+  const SX S = SelectionMatrix(p, theta0);
   const SX dq = mtimes(S, nu);  // (3.3)
   const SX nu_dot =
-      ProjectedAcceleration(MassMatrix(p, theta, alpha), S, SelectionMatrixDot(theta, v_theta), nu,
-                            KineticTerm(p, theta, alpha, dq), PotentialTerm(p, alpha, dq),
+      ProjectedAcceleration(MassMatrix(p, theta0, alpha), S, SelectionMatrixDot(theta0, v_theta), nu,
+                            KineticTerm(p, theta0, alpha, dq), PotentialTerm(p, alpha, dq),
                             ForceC(p, o.coulomb_friction, dq, u));
   return vertcat(std::vector<SX>{v_d * cos(theta), v_d * sin(theta), v_theta, x(M::kVAlpha),
                                  nu_dot});  // (3.96)-(3.97)
@@ -174,14 +210,15 @@ SX GDerivativeSx(const model::Params& p, const model::ModelOptions& o, const SX&
   // (3.87): S of (3.55) at the ground coordinates (x_B, y_B, theta, phi_R, phi_L), columns v_d, v_theta.
   const std::vector<casadi_int> rows(model::kGroundCoords.begin(), model::kGroundCoords.end());
   const std::vector<casadi_int> cols = {1, 2};
-  const SX S8 = SelectionMatrix(p, theta);
+  const SX theta0 = SX(0.0);  // heading-invariant accelerations, as in CDerivativeSx
+  const SX S8 = SelectionMatrix(p, theta0);
   const SX S = S8(rows, cols);
-  const SX S_dot = SelectionMatrixDot(theta, v_theta)(rows, cols);
-  const SX M = MassMatrix(p, theta, SX(kAlphaGround))(rows, rows);
+  const SX S_dot = SelectionMatrixDot(theta0, v_theta)(rows, cols);
+  const SX M = MassMatrix(p, theta0, SX(kAlphaGround))(rows, rows);
   SX dq8(8, 1);
   const SX dq5 = mtimes(S, nu);
   for (int i = 0; i < 5; ++i) dq8(model::kGroundCoords[i]) = dq5(i);
-  const SX K = KineticTerm(p, theta, SX(kAlphaGround), dq8)(rows);
+  const SX K = KineticTerm(p, theta0, SX(kAlphaGround), dq8)(rows);
   const SX P(5, 1);  // (3.82): the potential is constant
   // (3.83)-(3.84): static motor torque on the wheels, omega_delta = phi_dot.
   const double kn2r = p.k_E * p.k_M * p.n_WM * p.n_WM / p.R_M;
