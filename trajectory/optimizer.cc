@@ -34,6 +34,15 @@ casadi::Dict IpoptOptions(const SolverSettings& s, const SolveOptions& o, nlohma
   d["ipopt.print_frequency_iter"] = o.print_frequency_iter;
   d["ipopt.sb"] = std::string("yes");
   d["print_time"] = false;
+  for (const auto& [key, value] : s.ipopt.items()) {
+    if (value.is_number_integer()) {
+      d["ipopt." + key] = value.get<int>();
+    } else if (value.is_number()) {
+      d["ipopt." + key] = value.get<double>();
+    } else {
+      d["ipopt." + key] = value.get<std::string>();
+    }
+  }
   if (record) {
     *record = nlohmann::json{{"solver", "ipopt (CasADi nlpsol)"},
                              {"casadi_version", CASADI_VERSION_STRING},
@@ -43,6 +52,7 @@ casadi::Dict IpoptOptions(const SolverSettings& s, const SolveOptions& o, nlohma
                              {"ipopt.fixed_variable_treatment", s.fixed_variable_treatment},
                              {"ipopt.linear_solver", s.linear_solver},
                              {"ipopt.hessian_approximation", "exact"},
+                             {"ipopt.other", s.ipopt},
                              {"derivatives",
                               "exact: per-step SX Hessian and Jacobian blocks by CasADi AD, mapped "
                               "over the steps (trajectory/nlp.h)"}};

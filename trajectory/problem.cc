@@ -272,7 +272,23 @@ Problem ParseProblem(const json& j, const std::string& source) {
   if (j.contains("solver")) {
     const json& s = j.at("solver");
     r.OnlyKeys(s, "solver",
-               {"max_iter", "tol", "constr_viol_tol", "fixed_variable_treatment", "linear_solver"});
+               {"max_iter", "tol", "constr_viol_tol", "fixed_variable_treatment", "linear_solver",
+                "ipopt"});
+    if (s.contains("ipopt")) {
+      const json& o = s.at("ipopt");
+      if (!o.is_object()) r.Fail("solver.ipopt", "must be an object of IPOPT option names and values");
+      for (const auto& [key, value] : o.items()) {
+        if (!value.is_number() && !value.is_string()) {
+          r.Fail("solver.ipopt." + key, "must be a number or a string");
+        }
+        if (key == "tol" || key == "constr_viol_tol" || key == "max_iter" ||
+            key == "fixed_variable_treatment" || key == "linear_solver" ||
+            key == "hessian_approximation") {
+          r.Fail("solver.ipopt." + key, "is set by solver." + key + " (or fixed), not here");
+        }
+      }
+      p.solver.ipopt = o;
+    }
     if (s.contains("max_iter")) {
       if (!s.at("max_iter").is_number_integer() || s.at("max_iter").get<int>() < 1) {
         r.Fail("solver.max_iter", "must be a positive integer");

@@ -74,6 +74,9 @@ struct SolverSettings {
   // for the fixed variables (initial, final state, checkpoints), Section 4.3.
   std::string fixed_variable_treatment = "relax_bounds";
   std::string linear_solver = "mumps";
+  // Further IPOPT options by name (numbers, integers or strings), passed as
+  // they are, e.g. {"mu_strategy": "adaptive", "print_timing_statistics": "yes"}.
+  nlohmann::json ipopt = nlohmann::json::object();
 };
 
 struct Problem {

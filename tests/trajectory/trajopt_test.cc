@@ -1,6 +1,6 @@
 // Tests of trajectory/: the symbolic dynamics against model/, problem files,
-// the two-stage solve of a small problem (4.4) and its checks, trajectory
-// files, repeat/slice and the power analysis.
+// the per-step derivatives and their compilation. The solve of the small
+// problem is in solve_test.cc (one ctest test, so the problem is solved once).
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -8,15 +8,18 @@
 #include <filesystem>
 #include <fstream>
 #include <random>
+#include <sstream>
 #include <string>
 #include <utility>
 #include <vector>
 
+#include <unistd.h>
+
 #include "model/integrators.h"
 #include "model/models.h"
+#include "trajectory/nlp.h"
 #include "trajectory/optimizer.h"
 #include "trajectory/problem.h"
-#include "trajectory/trajectory_file.h"
 
 namespace twip::trajectory {
 namespace {
@@ -42,11 +45,6 @@ void ExpectBlockwiseEqual(const Eigen::VectorXd& sym, const Eigen::VectorXd& ref
   }
 }
 const std::vector<std::pair<int, int>> kCBlocks = {{0, 7}, {7, 2}};
-// Every constraint of (4.4) must hold to this in the solution (issue 9).
-constexpr double kConstraintTol = 1e-6;
-// Pointwise power balance relative to the peak input power: docs/model.md
-// measures it to 1e-9 relative (model_dynamics_test).
-constexpr double kPowerBalanceTol = 1e-9;
 
 const std::string kSmallProblem = std::string(TWIP_SOURCE_DIR) + "/trajectory/problems/small.json";
 
@@ -187,140 +185,100 @@ TEST(TrajectoryProblemTest, ErrorsNameFileAndField) {
   EXPECT_THROW(LoadProblem("/nonexistent/problem.json"), ProblemError);
 }
 
-// One two-stage solve and one zero-start solve of the small problem, shared
-// by the tests below.
-class SmallSolveTest : public ::testing::Test {
- protected:
-  static void SetUpTestSuite() {
-    problem_ = new Problem(LoadProblem(kSmallProblem));
-    solution_ = new Solution(Solve(*problem_, SolveOptions{}));
-    SolveOptions zero;
-    zero.init = Initialization::kZero;
-    zero_ = new Solution(Solve(*problem_, zero));
-  }
-  static void TearDownTestSuite() {
-    delete problem_;
-    delete solution_;
-    delete zero_;
-  }
-  static Problem* problem_;
-  static Solution* solution_;
-  static Solution* zero_;
-};
-Problem* SmallSolveTest::problem_ = nullptr;
-Solution* SmallSolveTest::solution_ = nullptr;
-Solution* SmallSolveTest::zero_ = nullptr;
-
-TEST_F(SmallSolveTest, BothStagesSucceedAtAKktPoint) {
-  ASSERT_EQ(solution_->stages.size(), 2u);
-  for (const StageReport& s : solution_->stages) {
-    EXPECT_TRUE(s.success) << s.model << ": " << s.status;
-    EXPECT_EQ(s.status, "Solve_Succeeded") << s.model;
-    // IPOPT's inf_pr is the unscaled constraint violation, which success bounds.
-    EXPECT_LE(s.primal_infeasibility, problem_->solver.constr_viol_tol) << s.model;
-    EXPECT_GT(s.objective, 0.0) << s.model;  // friction and resistance cost energy
-  }
-  EXPECT_EQ(solution_->stages[0].model, "g");
-  EXPECT_EQ(solution_->stages[1].model, "c");
-  EXPECT_EQ(solution_->stages[1].initialization, "g-model");
-  EXPECT_EQ(solution_->solver_options.at("ipopt.fixed_variable_treatment"), "relax_bounds");
+// A problem of 10 steps with a checkpoint and an equality pair, for the
+// derivative checks (small enough for CasADi's derivatives of the whole graph).
+Problem TinyProblem() {
+  const nlohmann::json j = {
+      {"duration", 0.05},
+      {"initial", nlohmann::json::object()},
+      {"final", {{"x_B", 0.001}}},
+      {"checkpoints", {{{"t", 0.02}, {"x_B", 0.0005}, {"y_B", 0.0}, {"theta_deg", 0.1}}}},
+      {"equality_points", {{{"label", "A"}, {"t", {0.01, 0.04}}}}},
+      {"scheme", {{"c_model", {{"method", "rk2"}, {"substeps", 3}}}}}};
+  return ParseProblem(j, "tiny");
 }
 
-TEST_F(SmallSolveTest, AllConstraintsHoldInTheModel) {
-  const Residuals r = CheckSolution(*problem_, solution_->X, solution_->U);
-  EXPECT_LE(r.dynamics, kConstraintTol);
-  EXPECT_LE(r.input, kConstraintTol);
-  EXPECT_LE(r.input_rate, kConstraintTol);
-  EXPECT_LE(r.current, kConstraintTol);
-  EXPECT_LE(r.tilt, kConstraintTol);
-  EXPECT_LE(r.heading_rate, kConstraintTol);
-  EXPECT_LE(r.boundary, kConstraintTol);
-  EXPECT_LE(r.checkpoints, kConstraintTol);
-  EXPECT_LE(r.equality, kConstraintTol);
-  // The objective IPOPT reports is the energy the model integrates (4.3f).
-  EXPECT_NEAR(r.energy_J, solution_->stages[1].objective, kConstraintTol);
-}
-
-TEST_F(SmallSolveTest, CheckpointsAndEqualityPointsExplicitly) {
-  using C = model::CModel;
-  for (const Checkpoint& c : problem_->checkpoints) {
-    EXPECT_NEAR(solution_->X(C::kXB, c.k), c.x_B, kConstraintTol);
-    EXPECT_NEAR(solution_->X(C::kYB, c.k), c.y_B, kConstraintTol);
-    EXPECT_NEAR(solution_->X(C::kTheta, c.k), c.theta, kConstraintTol);
-  }
-  const EqualityGroup& g = problem_->equality.at(0);
-  for (int i = 0; i < C::kStates; ++i) {
-    EXPECT_NEAR(solution_->X(i, g.k[0]), solution_->X(i, g.k[1]), kConstraintTol) << i;
-  }
-  // Not trivially at rest: the robot moves through the section.
-  EXPECT_GT(solution_->X.row(C::kVD).cwiseAbs().maxCoeff(), 0.01);
-}
-
-TEST_F(SmallSolveTest, GModelInitializationReducesIterations) {
-  ASSERT_EQ(zero_->stages.size(), 1u);
-  const StageReport& from_g = solution_->stages[1];
-  const StageReport& from_zero = zero_->stages[0];
-  EXPECT_LT(from_g.iterations, from_zero.iterations)
-      << "g-model start " << from_g.iterations << ", zero start " << from_zero.iterations << " ("
-      << from_zero.status << ")";
-  if (from_zero.success) {
-    // The same local optimum from either start (the problem is smooth and small).
-    EXPECT_NEAR(from_zero.objective, from_g.objective, 1e-4 * from_g.objective);
+// The per-step blocks of trajectory/nlp.h against CasADi's own derivatives of
+// the NLP's f and g as whole expressions (an independent route), at a random
+// point with random multipliers: gradient, constraint Jacobian and the upper
+// triangle of the Hessian of the Lagrangian.
+TEST(TrajectoryNlpTest, PerStepDerivativesEqualWholeGraphDerivatives) {
+  const Problem p = TinyProblem();
+  for (ModelKind kind : {ModelKind::kG, ModelKind::kC}) {
+    const StageNlp nlp = BuildStageNlp(kind, p, {}, {});
+    const int nw = nlp.layout.size(), ng = static_cast<int>(nlp.lbg.size());
+    ASSERT_EQ(nlp.g.size1(), ng);
+    using casadi::DM;
+    using casadi::MX;
+    const MX lam_f = MX::sym("lam_f"), lam_g = MX::sym("lam_g", ng);
+    const casadi::Function ref(
+        "ref", {nlp.w, lam_f, lam_g},
+        {gradient(nlp.f, nlp.w), jacobian(nlp.g, nlp.w),
+         triu(hessian(lam_f * nlp.f + dot(lam_g, nlp.g), nlp.w))});
+    std::mt19937 rng(11);
+    std::uniform_real_distribution<double> U(-0.5, 0.5);
+    std::vector<double> w(nw), lg(ng);
+    for (double& v : w) v = U(rng);
+    for (double& v : lg) v = U(rng);
+    const DM W(w), LG(lg), P = DM(0, 1), LF = 0.7;
+    const std::vector<DM> r = ref(std::vector<DM>{W, LF, LG});
+    const DM grad = nlp.grad_f(std::vector<DM>{W, P})[1];
+    const DM jac = nlp.jac_g(std::vector<DM>{W, P})[1];
+    const DM hess = nlp.hess_lag(std::vector<DM>{W, P, LF, LG})[0];
+    const std::string what = kind == ModelKind::kC ? "c-model" : "g-model";
+    auto max_abs = [](const DM& m) { return static_cast<double>(norm_inf(m)); };
+    const double scale_g = std::max(1.0, max_abs(r[0]));
+    const double scale_j = std::max(1.0, max_abs(r[1]));
+    const double scale_h = std::max(1.0, max_abs(r[2]));
+    EXPECT_LE(max_abs(densify(grad) - densify(r[0])), 1e-12 * scale_g) << what;
+    EXPECT_LE(max_abs(densify(jac) - densify(r[1])), 1e-12 * scale_j) << what;
+    EXPECT_LE(max_abs(densify(hess) - densify(r[2])), 1e-12 * scale_h) << what;
+    // Upper triangle only (IPOPT takes one triangle of the symmetric matrix).
+    EXPECT_EQ(hess.sparsity(), triu(hess).sparsity()) << what;
+    EXPECT_GT(hess.nnz(), 0) << what;
   }
 }
 
-TEST_F(SmallSolveTest, TrajectoryFileRoundTripsAndRepeats) {
-  const Trajectory t = MakeTrajectory(*problem_, solution_->X, solution_->U);
-  const std::string path =
-      (std::filesystem::temp_directory_path() / "twip_trajopt_test.csv").string();
-  WriteTrajectoryCsv(t, path);
-  const Trajectory back = ReadTrajectoryCsv(path);
-  std::remove(path.c_str());
-  ASSERT_EQ(back.rows(), problem_->steps + 1);
-  EXPECT_EQ((back.X - t.X).cwiseAbs().maxCoeff(), 0.0);  // 17 digits: exact
-  EXPECT_EQ((back.U - t.U).cwiseAbs().maxCoeff(), 0.0);
-  ASSERT_TRUE(back.repeat.has_value());
-  const int kb = 300, ke = 900, len = ke - kb, tail = problem_->steps + 1 - ke;
-  EXPECT_EQ(back.repeat->k_begin, kb);
-  EXPECT_EQ(back.repeat->k_end, ke);
-  EXPECT_EQ(back.U.col(problem_->steps).norm(), 0.0);  // rest input after the end
-
-  const Trajectory rep = RepeatSlice(back, kb, ke, 3, /*keep_ends=*/true, kConstraintTol);
-  EXPECT_EQ(rep.rows(), kb + 3 * len + tail);
-  EXPECT_EQ((rep.X.col(kb + len) - back.X.col(kb)).norm(), 0.0);
-  EXPECT_EQ((rep.X.rightCols(tail) - back.X.rightCols(tail)).norm(), 0.0);
-  // At a join (last row of one copy, first of the next) the state changes by
-  // what one step of the original changes it at the section's end.
-  const double step_change = (back.X.col(ke) - back.X.col(ke - 1)).cwiseAbs().maxCoeff();
-  EXPECT_NEAR((rep.X.col(ke) - rep.X.col(ke - 1)).cwiseAbs().maxCoeff(), step_change,
-              kConstraintTol);
-  const Trajectory section = RepeatSlice(back, kb, ke, 2, /*keep_ends=*/false, kConstraintTol);
-  EXPECT_EQ(section.rows(), 2 * len + 1);
-  // A section whose ends are not equal states cannot repeat.
-  EXPECT_THROW(RepeatSlice(back, kb + 100, ke, 2, true, kConstraintTol), std::invalid_argument);
-}
-
-TEST_F(SmallSolveTest, PowerAnalysisBalances) {
-  const Trajectory t = MakeTrajectory(*problem_, solution_->X, solution_->U);
-  const PowerAnalysisResult a = PowerAnalysis(t);
-  const std::vector<PowerTerm>& terms = a.terms;
-  ASSERT_EQ(terms.size(), 14u);
-  EXPECT_EQ(terms[0].term, "P_in");
-  // Integral of P_in over the samples approximates the energy J (RK1: the
-  // same rectangle rule on the 0.5 ms substeps; at 5 ms within a few %).
-  double e_in = 0.0;
-  const model::CModel m;
-  for (int k = 0; k < problem_->steps; ++k) {
-    e_in += m.InputPower(t.X.col(k), t.U.col(k)) * problem_->dt;
+// The compiled per-step functions give bit-identical results to CasADi's
+// virtual machine; the second build finds the library in the cache; a
+// failing compiler is reported with its command.
+TEST(TrajectoryNlpTest, CompiledFunctionsAreIdenticalAndCached) {
+  const Problem p = TinyProblem();
+  const std::string dir =
+      (std::filesystem::temp_directory_path() / ("twip_jit_test_" + std::to_string(::getpid())))
+          .string();
+  JitSettings jit;
+  jit.dir = dir;
+  std::ostringstream log1, log2;
+  bool compiled = false;
+  const StageNlp vm = BuildStageNlp(ModelKind::kG, p, {}, {});
+  const StageNlp cc = BuildStageNlp(ModelKind::kG, p, {}, {}, jit, &compiled, &log1);
+  EXPECT_TRUE(compiled);
+  EXPECT_NE(log1.str().find("compiled"), std::string::npos) << log1.str();
+  BuildStageNlp(ModelKind::kG, p, {}, {}, jit, &compiled, &log2);
+  EXPECT_EQ(log2.str(), "") << "the cached library must be reused";
+  using casadi::DM;
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> U(-1.0, 1.0);
+  std::vector<double> w(vm.layout.size()), lg(vm.lbg.size());
+  for (double& v : w) v = U(rng);
+  for (double& v : lg) v = U(rng);
+  const DM W(w), LG(lg), P = DM(0, 1), LF = 1.3;
+  EXPECT_EQ(std::vector<double>(vm.jac_g(std::vector<DM>{W, P})[1]),
+            std::vector<double>(cc.jac_g(std::vector<DM>{W, P})[1]));
+  EXPECT_EQ(std::vector<double>(vm.grad_f(std::vector<DM>{W, P})[1]),
+            std::vector<double>(cc.grad_f(std::vector<DM>{W, P})[1]));
+  EXPECT_EQ(std::vector<double>(vm.hess_lag(std::vector<DM>{W, P, LF, LG})[0]),
+            std::vector<double>(cc.hess_lag(std::vector<DM>{W, P, LF, LG})[0]));
+  std::filesystem::remove_all(dir);
+  jit.compiler = "/nonexistent/cc";
+  try {
+    BuildStageNlp(ModelKind::kG, p, {}, {}, jit);
+    ADD_FAILURE() << "no error for a missing compiler";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("/nonexistent/cc"), std::string::npos) << e.what();
   }
-  EXPECT_NEAR(e_in, solution_->stages[1].objective, 0.05 * solution_->stages[1].objective);
-  for (const PowerTerm& p : terms) {
-    EXPECT_GE(p.max, p.rms) << p.term << " " << p.component;
-    EXPECT_TRUE(std::isfinite(p.rms));
-  }
-  // The power balance of docs/model.md at every sample: P_in - P_fric - P_res
-  // = d/dt(T + V_B), with the energy rates by dual numbers along x_dot.
-  EXPECT_LE(a.balance_residual, kPowerBalanceTol * terms[0].max);
+  std::filesystem::remove_all(dir);
 }
 
 }  // namespace

@@ -1,0 +1,180 @@
+// The two-stage solve of the small problem (4.4), once for the whole binary
+// (SetUpTestSuite; registered as one ctest test, tests/trajectory/CMakeLists.txt),
+// and its checks: solver status and KKT residuals, every constraint
+// recomputed with model/, checkpoints, equality points, the energy, the effect
+// of the g-model start, trajectory files, repeat/slice and the power analysis.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "model/models.h"
+#include "trajectory/optimizer.h"
+#include "trajectory/problem.h"
+#include "trajectory/trajectory_file.h"
+
+namespace twip::trajectory {
+namespace {
+
+// Every constraint of (4.4) must hold to this in the solution (issue 9).
+constexpr double kConstraintTol = 1e-6;
+// Pointwise power balance relative to the peak input power: docs/model.md
+// measures it to 1e-9 relative (model_dynamics_test).
+constexpr double kPowerBalanceTol = 1e-9;
+
+const std::string kSmallProblem = std::string(TWIP_SOURCE_DIR) + "/trajectory/problems/small.json";
+
+// One two-stage solve of the small problem, shared by the tests below, and
+// one c-stage from zero with the iteration budget the two-stage c-stage
+// needed. The per-step functions are compiled into the build tree's cache.
+class SmallSolveTest : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    problem_ = new Problem(LoadProblem(kSmallProblem));
+    SolveOptions o;
+    o.jit.dir = std::string(TWIP_BINARY_DIR) + "/trajopt-jit";
+    // -O0: the c-model functions compile in about 2 s instead of 16 s at
+    // -O1, and still run about 7x faster than CasADi's virtual machine.
+    o.jit.flags = "-O0";
+    solution_ = new Solution(Solve(*problem_, o));
+    Problem capped = *problem_;
+    capped.solver.max_iter = solution_->stages.back().iterations;
+    o.init = Initialization::kZero;
+    zero_ = new Solution(Solve(capped, o));
+  }
+  static void TearDownTestSuite() {
+    delete problem_;
+    delete solution_;
+    delete zero_;
+  }
+  static Problem* problem_;
+  static Solution* solution_;
+  static Solution* zero_;
+};
+Problem* SmallSolveTest::problem_ = nullptr;
+Solution* SmallSolveTest::solution_ = nullptr;
+Solution* SmallSolveTest::zero_ = nullptr;
+
+TEST_F(SmallSolveTest, BothStagesSucceedAtAKktPoint) {
+  ASSERT_EQ(solution_->stages.size(), 2u);
+  for (const StageReport& s : solution_->stages) {
+    EXPECT_TRUE(s.success) << s.model << ": " << s.status;
+    EXPECT_EQ(s.status, "Solve_Succeeded") << s.model;
+    // IPOPT's inf_pr is the unscaled constraint violation, which success bounds.
+    EXPECT_LE(s.primal_infeasibility, problem_->solver.constr_viol_tol) << s.model;
+    // KKT stationarity at the last iterate.
+    EXPECT_LE(s.dual_infeasibility, problem_->solver.tol) << s.model;
+    EXPECT_GT(s.objective, 0.0) << s.model;  // friction and resistance cost energy
+    EXPECT_TRUE(s.compiled) << s.model;
+  }
+  EXPECT_EQ(solution_->stages[0].model, "g");
+  EXPECT_EQ(solution_->stages[1].model, "c");
+  EXPECT_EQ(solution_->stages[1].initialization, "g-model");
+  EXPECT_EQ(solution_->solver_options.at("ipopt.fixed_variable_treatment"), "relax_bounds");
+}
+
+TEST_F(SmallSolveTest, AllConstraintsHoldInTheModel) {
+  const Residuals r = CheckSolution(*problem_, solution_->X, solution_->U);
+  EXPECT_LE(r.dynamics, kConstraintTol);
+  EXPECT_LE(r.input, kConstraintTol);
+  EXPECT_LE(r.input_rate, kConstraintTol);
+  EXPECT_LE(r.current, kConstraintTol);
+  EXPECT_LE(r.tilt, kConstraintTol);
+  EXPECT_LE(r.heading_rate, kConstraintTol);
+  EXPECT_LE(r.boundary, kConstraintTol);
+  EXPECT_LE(r.checkpoints, kConstraintTol);
+  EXPECT_LE(r.equality, kConstraintTol);
+  // The objective IPOPT reports is the energy the model integrates (4.3f),
+  // recomputed with model::CModel and model::RkStep.
+  EXPECT_NEAR(r.energy_J, solution_->stages[1].objective, kConstraintTol);
+}
+
+TEST_F(SmallSolveTest, CheckpointsAndEqualityPointsExplicitly) {
+  using C = model::CModel;
+  for (const Checkpoint& c : problem_->checkpoints) {
+    EXPECT_NEAR(solution_->X(C::kXB, c.k), c.x_B, kConstraintTol);
+    EXPECT_NEAR(solution_->X(C::kYB, c.k), c.y_B, kConstraintTol);
+    EXPECT_NEAR(solution_->X(C::kTheta, c.k), c.theta, kConstraintTol);
+  }
+  const EqualityGroup& g = problem_->equality.at(0);
+  for (int i = 0; i < C::kStates; ++i) {
+    EXPECT_NEAR(solution_->X(i, g.k[0]), solution_->X(i, g.k[1]), kConstraintTol) << i;
+  }
+  // Not trivially at rest: the robot moves through the section.
+  EXPECT_GT(solution_->X.row(C::kVD).cwiseAbs().maxCoeff(), 0.01);
+}
+
+// Section 4.2: from zero, the c-stage does not reach a solution within the
+// iterations that the g-model start needs to converge.
+TEST_F(SmallSolveTest, GModelInitializationReducesIterations) {
+  ASSERT_EQ(zero_->stages.size(), 1u);
+  const StageReport& from_g = solution_->stages[1];
+  const StageReport& from_zero = zero_->stages[0];
+  EXPECT_EQ(from_zero.initialization, "zero");
+  EXPECT_TRUE(from_g.success);
+  EXPECT_FALSE(from_zero.success)
+      << "zero start converged in " << from_zero.iterations << " iterations, g-model start took "
+      << from_g.iterations;
+  EXPECT_EQ(from_zero.status, "Maximum_Iterations_Exceeded");
+  EXPECT_GT(CheckSolution(*problem_, zero_->X, zero_->U).Max(), kConstraintTol);
+}
+
+TEST_F(SmallSolveTest, TrajectoryFileRoundTripsAndRepeats) {
+  const Trajectory t = MakeTrajectory(*problem_, solution_->X, solution_->U);
+  const std::string path =
+      (std::filesystem::temp_directory_path() / "twip_trajopt_test.csv").string();
+  WriteTrajectoryCsv(t, path);
+  const Trajectory back = ReadTrajectoryCsv(path);
+  std::remove(path.c_str());
+  ASSERT_EQ(back.rows(), problem_->steps + 1);
+  EXPECT_EQ((back.X - t.X).cwiseAbs().maxCoeff(), 0.0);  // 17 digits: exact
+  EXPECT_EQ((back.U - t.U).cwiseAbs().maxCoeff(), 0.0);
+  ASSERT_TRUE(back.repeat.has_value());
+  const int kb = 300, ke = 900, len = ke - kb, tail = problem_->steps + 1 - ke;
+  EXPECT_EQ(back.repeat->k_begin, kb);
+  EXPECT_EQ(back.repeat->k_end, ke);
+  EXPECT_EQ(back.U.col(problem_->steps).norm(), 0.0);  // rest input after the end
+
+  const Trajectory rep = RepeatSlice(back, kb, ke, 3, /*keep_ends=*/true, kConstraintTol);
+  EXPECT_EQ(rep.rows(), kb + 3 * len + tail);
+  EXPECT_EQ((rep.X.col(kb + len) - back.X.col(kb)).norm(), 0.0);
+  EXPECT_EQ((rep.X.rightCols(tail) - back.X.rightCols(tail)).norm(), 0.0);
+  // At a join (last row of one copy, first of the next) the state changes by
+  // what one step of the original changes it at the section's end.
+  const double step_change = (back.X.col(ke) - back.X.col(ke - 1)).cwiseAbs().maxCoeff();
+  EXPECT_NEAR((rep.X.col(ke) - rep.X.col(ke - 1)).cwiseAbs().maxCoeff(), step_change,
+              kConstraintTol);
+  const Trajectory section = RepeatSlice(back, kb, ke, 2, /*keep_ends=*/false, kConstraintTol);
+  EXPECT_EQ(section.rows(), 2 * len + 1);
+  // A section whose ends are not equal states cannot repeat.
+  EXPECT_THROW(RepeatSlice(back, kb + 100, ke, 2, true, kConstraintTol), std::invalid_argument);
+}
+
+TEST_F(SmallSolveTest, PowerAnalysisBalances) {
+  const Trajectory t = MakeTrajectory(*problem_, solution_->X, solution_->U);
+  const PowerAnalysisResult a = PowerAnalysis(t);
+  const std::vector<PowerTerm>& terms = a.terms;
+  ASSERT_EQ(terms.size(), 14u);
+  EXPECT_EQ(terms[0].term, "P_in");
+  // Integral of P_in over the samples approximates the energy J (RK1: the
+  // same rectangle rule on the 0.5 ms substeps; at 5 ms within a few %).
+  double e_in = 0.0;
+  const model::CModel m;
+  for (int k = 0; k < problem_->steps; ++k) {
+    e_in += m.InputPower(t.X.col(k), t.U.col(k)) * problem_->dt;
+  }
+  EXPECT_NEAR(e_in, solution_->stages[1].objective, 0.05 * solution_->stages[1].objective);
+  for (const PowerTerm& p : terms) {
+    EXPECT_GE(p.max, p.rms) << p.term << " " << p.component;
+    EXPECT_TRUE(std::isfinite(p.rms));
+  }
+  // The power balance of docs/model.md at every sample: P_in - P_fric - P_res
+  // = d/dt(T + V_B), with the energy rates by dual numbers along x_dot.
+  EXPECT_LE(a.balance_residual, kPowerBalanceTol * terms[0].max);
+}
+
+}  // namespace
+}  // namespace twip::trajectory
