@@ -1,5 +1,6 @@
 #include "trajectory/optimizer.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cstdlib>
 #include <cmath>
@@ -179,8 +180,60 @@ nlohmann::json StageReport::ToJson() const {
           {"compiled", compiled}};
 }
 
+void GGuessFromCheckpoints(const Problem& p, Eigen::MatrixXd* X0) {
+  using G = model::GModel;
+  using C = model::CModel;
+  struct Pose {
+    int k;
+    double x, y, theta;
+  };
+  std::vector<Pose> poses{{0, p.initial(C::kXB), p.initial(C::kYB), p.initial(C::kTheta)}};
+  for (const Checkpoint& c : p.checkpoints) poses.push_back({c.k, c.x_B, c.y_B, c.theta});
+  poses.push_back({p.steps, p.final(C::kXB), p.final(C::kYB), p.final(C::kTheta)});
+  // An equality point without a pose of its own takes the pose of a member
+  // of its group that has one (so a repeated section, such as the second
+  // eight of the reference, starts from the first one's headings).
+  for (const EqualityGroup& g : p.equality) {
+    const Pose* known = nullptr;
+    for (int k : g.k) {
+      for (const Pose& q : poses) {
+        if (q.k == k) known = &q;
+      }
+      if (known) break;
+    }
+    if (!known) continue;
+    const Pose copy = *known;
+    for (int k : g.k) {
+      const bool has = std::any_of(poses.begin(), poses.end(), [k](const Pose& q) { return q.k == k; });
+      if (!has) poses.push_back({k, copy.x, copy.y, copy.theta});
+    }
+  }
+  std::sort(poses.begin(), poses.end(), [](const Pose& a, const Pose& b) { return a.k < b.k; });
+  X0->setZero(G::kStates, p.steps + 1);
+  for (size_t s = 0; s + 1 < poses.size(); ++s) {
+    const Pose& a = poses[s];
+    const Pose& b = poses[s + 1];
+    const double T = (b.k - a.k) * p.dt;
+    const double vx = (b.x - a.x) / T, vy = (b.y - a.y) / T, w = (b.theta - a.theta) / T;
+    for (int k = a.k; k <= b.k; ++k) {
+      const double f = b.k > a.k ? double(k - a.k) / (b.k - a.k) : 0.0;
+      const double theta = a.theta + f * (b.theta - a.theta);
+      (*X0)(G::kXB, k) = a.x + f * (b.x - a.x);
+      (*X0)(G::kYB, k) = a.y + f * (b.y - a.y);
+      (*X0)(G::kTheta, k) = theta;
+      // The segment's velocity along the heading (negative when backing up).
+      (*X0)(G::kVD, k) = vx * std::cos(theta) + vy * std::sin(theta);
+      (*X0)(G::kVTheta, k) = w;
+    }
+  }
+}
+
 StageResult SolveGStage(const Problem& p, const SolveOptions& o) {
-  return SolveStage(ModelKind::kG, p, o, nullptr, nullptr, "zero");
+  // Start from the poses interpolated linearly between the fixed ones
+  // (initial, checkpoints, final, equality partners); inputs 0.
+  Eigen::MatrixXd X0;
+  GGuessFromCheckpoints(p, &X0);
+  return SolveStage(ModelKind::kG, p, o, &X0, nullptr, "checkpoints");
 }
 
 StageResult SolveCStage(const Problem& p, const SolveOptions& o, const Eigen::MatrixXd* X0,

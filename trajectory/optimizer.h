@@ -2,7 +2,8 @@
 // control problem (4.4) solved with IPOPT through CasADi, in two stages.
 //
 //   stage 1: the g-model (3.91), RK1 with one step per 5 ms by default, the
-//            energy from the static currents (3.68); started from zero;
+//            energy from the static currents (3.68); started from the poses
+//            interpolated between the checkpoints (GGuessFromCheckpoints);
 //   stage 2: the c-model (3.60) with the problem's scheme (RK1/RK2 with 10
 //            substeps, RK4 with 7), started from stage 1 (alpha = v_alpha = 0,
 //            currents (3.68)) or, for comparison, from zero.
@@ -87,9 +88,16 @@ struct StageResult {
 };
 
 // One stage. X0/U0 (optional) are the initial guess; zero without them.
+// The g-stage starts from GGuessFromCheckpoints.
 StageResult SolveGStage(const Problem& p, const SolveOptions& o);
 StageResult SolveCStage(const Problem& p, const SolveOptions& o, const Eigen::MatrixXd* X0,
                         const Eigen::MatrixXd* U0, const std::string& init_name);
+
+// The g-model initial guess: x_B, y_B, theta interpolated linearly in time
+// between the fixed poses (initial, checkpoints, final state; an equality
+// point without one takes its group partner's), v_d the
+// segment's velocity along the heading, v_theta the segment's heading rate.
+void GGuessFromCheckpoints(const Problem& p, Eigen::MatrixXd* X0);
 
 // The c-model initial guess from a g-model solution (alpha = v_alpha = 0,
 // currents from (3.68) with the g-model's input and wheel speeds).
