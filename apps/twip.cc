@@ -26,6 +26,9 @@ int main(int argc, char** argv) {
   twip::apps::AddRenderCommand(app);
   twip::apps::AddReportCommand(app);
   twip::apps::AddMeshCommand(app);
+#ifdef TWIP_HAVE_TRAJOPT
+  twip::apps::AddTrajoptCommand(app);
+#endif
   twip::apps::AddValidateCommand(app);
   twip::apps::AddLinearizeCommand(app);
   twip::apps::RegisterMuJoCoLinearizeSource();

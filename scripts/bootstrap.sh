@@ -61,3 +61,6 @@ pin mujoco "$MUJOCO_VERSION"
 pin matplotlib "$MATPLOTLIB_VERSION"
 # pyarrow for the Parquet summary of `twip rollout` (scripts/rollout_parquet.py, docs/rollout.md).
 pin pyarrow "$PYARROW_VERSION"
+# CasADi's C++ API with IPOPT and MUMPS (include/casadi, libcasadi.so, the
+# nlpsol plugins) ships in the wheel; cmake/TwipCasADi.cmake finds it (trajectory/).
+pin casadi "$CASADI_VERSION"
