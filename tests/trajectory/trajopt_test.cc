@@ -1,0 +1,285 @@
+// Tests of trajectory/: the symbolic dynamics against model/, problem files,
+// the per-step derivatives and their compilation. The solve of the small
+// problem is in solve_test.cc (one ctest test, so the problem is solved once).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <random>
+#include <sstream>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include <unistd.h>
+
+#include "model/integrators.h"
+#include "model/models.h"
+#include "trajectory/nlp.h"
+#include "trajectory/optimizer.h"
+#include "trajectory/problem.h"
+
+namespace twip::trajectory {
+namespace {
+
+// The symbolic copy of the dynamics evaluates the same formulas in a
+// different order (CasADi's symbolic solve instead of Eigen's LDLT), so the
+// two agree to round-off: 1e-12 relative, norm-wise per block of x_dot
+// (kinematics and mechanical accelerations, entries 0-6 [m/s, rad/s,
+// m/s^2, rad/s^2]; current rates, entries 7-8 [A/s]), with a floor of 1.
+// An accelerations entry is a sum of terms as large as the block's largest,
+// so its round-off scales with the block, not with the entry (entry-wise
+// 1e-12 fails: 9.3e-12 on an entry of 0.82).
+constexpr double kSymbolicRelTol = 1e-12;
+
+void ExpectBlockwiseEqual(const Eigen::VectorXd& sym, const Eigen::VectorXd& ref,
+                          const std::vector<std::pair<int, int>>& blocks, const std::string& what) {
+  ASSERT_EQ(sym.size(), ref.size()) << what;
+  for (const auto& [begin, size] : blocks) {
+    const double scale = std::max(1.0, ref.segment(begin, size).cwiseAbs().maxCoeff());
+    EXPECT_LE((sym.segment(begin, size) - ref.segment(begin, size)).cwiseAbs().maxCoeff(),
+              kSymbolicRelTol * scale)
+        << what << ", block at " << begin;
+  }
+}
+const std::vector<std::pair<int, int>> kCBlocks = {{0, 7}, {7, 2}};
+
+const std::string kSmallProblem = std::string(TWIP_SOURCE_DIR) + "/trajectory/problems/small.json";
+
+model::CModel::State RandomCState(std::mt19937& rng) {
+  std::uniform_real_distribution<double> U(-1.0, 1.0);
+  model::CModel::State x;
+  x << U(rng), U(rng), 3.0 * U(rng), 0.5 * U(rng), 3.0 * U(rng), 0.5 * U(rng), 2.0 * U(rng),
+      3.0 * U(rng), 3.0 * U(rng);
+  return x;
+}
+
+TEST(TrajectorySymbolicTest, CModelDerivativeEqualsModel) {
+  std::mt19937 rng(42);
+  std::uniform_real_distribution<double> U(-5.0, 5.0);
+  for (bool coulomb : {true, false}) {
+    model::ModelOptions mo;
+    mo.coulomb_friction = coulomb;
+    const model::CModel m({}, mo);
+    for (int trial = 0; trial < 50; ++trial) {
+      const model::CModel::State x = RandomCState(rng);
+      const model::Input u(U(rng), U(rng));
+      const model::CModel::State ref = m.Derivative(x, u);
+      const Eigen::VectorXd sym = EvalSymbolicDerivative(x, u, {}, mo);
+      ExpectBlockwiseEqual(sym, ref, kCBlocks,
+                           "trial " + std::to_string(trial) + ", coulomb " + std::to_string(coulomb));
+    }
+  }
+}
+
+TEST(TrajectorySymbolicTest, GModelDerivativeEqualsModel) {
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> U(-1.0, 1.0);
+  const model::GModel m;
+  for (int trial = 0; trial < 50; ++trial) {
+    model::GModel::State x;
+    x << U(rng), U(rng), 3.0 * U(rng), 0.5 * U(rng), 2.0 * U(rng);
+    const model::Input u(5.0 * U(rng), 5.0 * U(rng));
+    const model::GModel::State ref = m.Derivative(x, u);
+    ExpectBlockwiseEqual(EvalSymbolicDerivative(x, u), ref, {{0, 5}}, "g, trial " + std::to_string(trial));
+  }
+}
+
+// The optimizer's step function (augmented ODE (4.2), scheme (4.3)) against
+// model::RkStep on model::CModel, for each scheme with the thesis's substeps.
+TEST(TrajectorySymbolicTest, StepFunctionEqualsModelIntegrator) {
+  std::mt19937 rng(3);
+  const model::CModel m;
+  for (const Discretization d : {Discretization{model::RkScheme::kRk1, 10},
+                                 Discretization{model::RkScheme::kRk2, 10},
+                                 Discretization{model::RkScheme::kRk4, 7}}) {
+    const model::CModel::State x = RandomCState(rng);
+    const model::Input u(1.5, -0.7);
+    const Eigen::VectorXd z = EvalSymbolicStep(x, u, d, 0.005);
+    const model::CModel::State ref = model::RkStepModel(d.scheme, m, x, u, 0.005, d.substeps);
+    ExpectBlockwiseEqual(z.head<model::CModel::kStates>(), ref, kCBlocks, SchemeName(d.scheme));
+    // The step's energy (4.3f): the same scheme on the augmented ODE (4.2)
+    // with model::CModel::InputPower.
+    using Aug = Eigen::Matrix<double, model::CModel::kStates + 1, 1>;
+    auto f_aug = [&m](const Aug& a, const model::Input& v) {
+      Aug da;
+      da.head<model::CModel::kStates>() = m.Derivative(a.head<model::CModel::kStates>(), v);
+      da(model::CModel::kStates) = m.InputPower(a.head<model::CModel::kStates>(), v);
+      return da;
+    };
+    Aug a0 = Aug::Zero();
+    a0.head<model::CModel::kStates>() = x;
+    const Aug a1 = model::RkStep(d.scheme, f_aug, a0, u, 0.005, d.substeps);
+    EXPECT_NEAR(z(model::CModel::kStates), a1(model::CModel::kStates),
+                kSymbolicRelTol * std::max(1.0, std::abs(a1(model::CModel::kStates))));
+  }
+}
+
+TEST(TrajectorySolverTest, IpoptPluginLoads) {
+  std::string why;
+  EXPECT_TRUE(LoadIpoptPlugin(&why)) << why;
+}
+
+TEST(TrajectoryProblemTest, SmallProblemParses) {
+  const Problem p = LoadProblem(kSmallProblem);
+  EXPECT_EQ(p.steps, 1200);
+  ASSERT_EQ(p.checkpoints.size(), 2u);
+  EXPECT_EQ(p.checkpoints[0].k, 400);
+  ASSERT_EQ(p.equality.size(), 1u);
+  EXPECT_EQ(p.equality[0].k, (std::vector<int>{300, 900}));
+  ASSERT_TRUE(p.repeat.has_value());
+  EXPECT_EQ(p.repeat->k_begin, 300);
+  EXPECT_EQ(p.c_scheme.scheme, model::RkScheme::kRk1);
+  EXPECT_EQ(p.c_scheme.substeps, 10);
+  EXPECT_EQ(p.solver.fixed_variable_treatment, "relax_bounds");
+  EXPECT_NEAR(p.limits.alpha_max, 15.0 * M_PI / 180.0, 1e-15);
+}
+
+void ExpectProblemError(const nlohmann::json& j, const std::string& field) {
+  try {
+    ParseProblem(j, "bad.json");
+    ADD_FAILURE() << "no error for " << j.dump();
+  } catch (const ProblemError& e) {
+    const std::string msg = e.what();
+    EXPECT_NE(msg.find("bad.json: " + field), std::string::npos) << msg;
+  }
+}
+
+TEST(TrajectoryProblemTest, ErrorsNameFileAndField) {
+  const nlohmann::json ok = {{"duration", 1.0},
+                             {"initial", nlohmann::json::object()},
+                             {"final", {{"x_B", 0.1}}}};
+  EXPECT_NO_THROW(ParseProblem(ok, "bad.json"));
+  nlohmann::json j = ok;
+  j.erase("duration");
+  ExpectProblemError(j, "duration");
+  j = ok;
+  j["duration"] = 1.0021;
+  ExpectProblemError(j, "duration");
+  j = ok;
+  j["checkpoints"] = {{{"t", 0.5}, {"x_B", 0.0}, {"y_B", 0.0}}};
+  ExpectProblemError(j, "checkpoints[0].theta_deg");
+  j = ok;
+  j["checkpoints"] = {{{"t", 1.5}, {"x_B", 0.0}, {"y_B", 0.0}, {"theta_deg", 0.0}}};
+  ExpectProblemError(j, "checkpoints[0].t");
+  j = ok;
+  j["equality_points"] = {{{"label", "A"}, {"t", {0.5}}}};
+  ExpectProblemError(j, "equality_points[0].t");
+  j = ok;
+  j["limits"] = {{"u_maxx", 5.0}};
+  ExpectProblemError(j, "limits.u_maxx");
+  j = ok;
+  j["scheme"] = {{"c_model", {{"method", "rk3"}}}};
+  ExpectProblemError(j, "scheme.c_model.method");
+  j = ok;
+  j["initial"] = {{"alpha_deg", 20.0}};
+  ExpectProblemError(j, "initial.alpha_deg");
+  j = ok;
+  j["repeat"] = {{"from", 0.2}, {"to", 0.4}};
+  ExpectProblemError(j, "repeat");
+  j = ok;
+  j["solver"] = {{"fixed_variable_treatment", "relax"}};
+  ExpectProblemError(j, "solver.fixed_variable_treatment");
+  EXPECT_THROW(LoadProblem("/nonexistent/problem.json"), ProblemError);
+}
+
+// A problem of 10 steps with a checkpoint and an equality pair, for the
+// derivative checks (small enough for CasADi's derivatives of the whole graph).
+Problem TinyProblem() {
+  const nlohmann::json j = {
+      {"duration", 0.05},
+      {"initial", nlohmann::json::object()},
+      {"final", {{"x_B", 0.001}}},
+      {"checkpoints", {{{"t", 0.02}, {"x_B", 0.0005}, {"y_B", 0.0}, {"theta_deg", 0.1}}}},
+      {"equality_points", {{{"label", "A"}, {"t", {0.01, 0.04}}}}},
+      {"scheme", {{"c_model", {{"method", "rk2"}, {"substeps", 3}}}}}};
+  return ParseProblem(j, "tiny");
+}
+
+// The per-step blocks of trajectory/nlp.h against CasADi's own derivatives of
+// the NLP's f and g as whole expressions (an independent route), at a random
+// point with random multipliers: gradient, constraint Jacobian and the upper
+// triangle of the Hessian of the Lagrangian.
+TEST(TrajectoryNlpTest, PerStepDerivativesEqualWholeGraphDerivatives) {
+  const Problem p = TinyProblem();
+  for (ModelKind kind : {ModelKind::kG, ModelKind::kC}) {
+    const StageNlp nlp = BuildStageNlp(kind, p, {}, {});
+    const int nw = nlp.layout.size(), ng = static_cast<int>(nlp.lbg.size());
+    ASSERT_EQ(nlp.g.size1(), ng);
+    using casadi::DM;
+    using casadi::MX;
+    const MX lam_f = MX::sym("lam_f"), lam_g = MX::sym("lam_g", ng);
+    const casadi::Function ref(
+        "ref", {nlp.w, lam_f, lam_g},
+        {gradient(nlp.f, nlp.w), jacobian(nlp.g, nlp.w),
+         triu(hessian(lam_f * nlp.f + dot(lam_g, nlp.g), nlp.w))});
+    std::mt19937 rng(11);
+    std::uniform_real_distribution<double> U(-0.5, 0.5);
+    std::vector<double> w(nw), lg(ng);
+    for (double& v : w) v = U(rng);
+    for (double& v : lg) v = U(rng);
+    const DM W(w), LG(lg), P = DM(0, 1), LF = 0.7;
+    const std::vector<DM> r = ref(std::vector<DM>{W, LF, LG});
+    const DM grad = nlp.grad_f(std::vector<DM>{W, P})[1];
+    const DM jac = nlp.jac_g(std::vector<DM>{W, P})[1];
+    const DM hess = nlp.hess_lag(std::vector<DM>{W, P, LF, LG})[0];
+    const std::string what = kind == ModelKind::kC ? "c-model" : "g-model";
+    auto max_abs = [](const DM& m) { return static_cast<double>(norm_inf(m)); };
+    const double scale_g = std::max(1.0, max_abs(r[0]));
+    const double scale_j = std::max(1.0, max_abs(r[1]));
+    const double scale_h = std::max(1.0, max_abs(r[2]));
+    EXPECT_LE(max_abs(densify(grad) - densify(r[0])), 1e-12 * scale_g) << what;
+    EXPECT_LE(max_abs(densify(jac) - densify(r[1])), 1e-12 * scale_j) << what;
+    EXPECT_LE(max_abs(densify(hess) - densify(r[2])), 1e-12 * scale_h) << what;
+    // Upper triangle only (IPOPT takes one triangle of the symmetric matrix).
+    EXPECT_EQ(hess.sparsity(), triu(hess).sparsity()) << what;
+    EXPECT_GT(hess.nnz(), 0) << what;
+  }
+}
+
+// The compiled per-step functions give bit-identical results to CasADi's
+// virtual machine; the second build finds the library in the cache; a
+// failing compiler is reported with its command.
+TEST(TrajectoryNlpTest, CompiledFunctionsAreIdenticalAndCached) {
+  const Problem p = TinyProblem();
+  const std::string dir =
+      (std::filesystem::temp_directory_path() / ("twip_jit_test_" + std::to_string(::getpid())))
+          .string();
+  JitSettings jit;
+  jit.dir = dir;
+  std::ostringstream log1, log2;
+  bool compiled = false;
+  const StageNlp vm = BuildStageNlp(ModelKind::kG, p, {}, {});
+  const StageNlp cc = BuildStageNlp(ModelKind::kG, p, {}, {}, jit, &compiled, &log1);
+  EXPECT_TRUE(compiled);
+  EXPECT_NE(log1.str().find("compiled"), std::string::npos) << log1.str();
+  BuildStageNlp(ModelKind::kG, p, {}, {}, jit, &compiled, &log2);
+  EXPECT_EQ(log2.str(), "") << "the cached library must be reused";
+  using casadi::DM;
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> U(-1.0, 1.0);
+  std::vector<double> w(vm.layout.size()), lg(vm.lbg.size());
+  for (double& v : w) v = U(rng);
+  for (double& v : lg) v = U(rng);
+  const DM W(w), LG(lg), P = DM(0, 1), LF = 1.3;
+  EXPECT_EQ(std::vector<double>(vm.jac_g(std::vector<DM>{W, P})[1]),
+            std::vector<double>(cc.jac_g(std::vector<DM>{W, P})[1]));
+  EXPECT_EQ(std::vector<double>(vm.grad_f(std::vector<DM>{W, P})[1]),
+            std::vector<double>(cc.grad_f(std::vector<DM>{W, P})[1]));
+  EXPECT_EQ(std::vector<double>(vm.hess_lag(std::vector<DM>{W, P, LF, LG})[0]),
+            std::vector<double>(cc.hess_lag(std::vector<DM>{W, P, LF, LG})[0]));
+  std::filesystem::remove_all(dir);
+  jit.compiler = "/nonexistent/cc";
+  try {
+    BuildStageNlp(ModelKind::kG, p, {}, {}, jit);
+    ADD_FAILURE() << "no error for a missing compiler";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("/nonexistent/cc"), std::string::npos) << e.what();
+  }
+  std::filesystem::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace twip::trajectory
