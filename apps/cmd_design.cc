@@ -15,6 +15,7 @@
 #include "controller/design.h"
 #include "controller/doa.h"
 #include "controller/reference_trajectory.h"
+#include "trajectory/trajectory_file.h"
 #include "model/linearize.h"
 
 namespace twip::apps {
@@ -96,7 +97,7 @@ void AddDesignCommand(CLI::App& app) {
                   "Also write the runtime parameter header (what the build generates) to FILE");
   auto check = std::make_shared<std::string>();
   cmd->add_option("--check-trajectory", *check,
-                  "Only check a trajectory CSV (docs/controller.md) against the allocations of "
+                  "Only check a trajectory file (docs/trajectory.md) against the allocations of "
                   "Section 5.8: static limits (5.48)-(5.50) and the decay rate (5.71) dynamic "
                   "allocation needs; 'figure-eight' checks the analytic reference. Exit 1 if "
                   "either does not fit.");
@@ -104,10 +105,10 @@ void AddDesignCommand(CLI::App& app) {
     (void)json;  // keeps the flag's storage alive as long as the callback (CLI11 writes into it)
     const controller::ControllerDesign d = controller::DesignController();
     if (!check->empty()) {
-      controller::ReferenceTrajectory r;
+      trajectory::Trajectory r;
       try {
         r = *check == "figure-eight" ? controller::GenerateFigureEight(d)
-                                     : controller::ReadReferenceCsv(*check);
+                                     : trajectory::ReadTrajectoryCsv(*check);
       } catch (const std::runtime_error& e) {
         throw CLI::ValidationError("--check-trajectory", e.what());
       }

@@ -16,6 +16,7 @@
 #include "controller/design.h"
 #include "controller/doa.h"
 #include "controller/reference_trajectory.h"
+#include "trajectory/trajectory_file.h"
 #include "sim/control_experiment.h"
 
 namespace twip::apps {
@@ -106,7 +107,7 @@ void AddExperimentCommand(CLI::App& app) {
                  "docs/decisions.md)")
       ->check(CLI::Range(0.0, 0.1));
   tr->add_option("--trajectory", *trajectory,
-                 "Trajectory CSV (docs/controller.md); default: the analytic figure eight")
+                 "Trajectory file (trajectory/trajectory_file.h, docs/trajectory.md), e.g. trajectory/reference/reference.csv; default: the analytic figure eight")
       ->check(CLI::ExistingFile);
   auto shift_time = std::make_shared<double>(1.0);
   tr->add_option("--shift-time", *shift_time, "When the trajectory is shifted [s] (Section 5.8.5: 1 s)")
@@ -141,14 +142,14 @@ void AddExperimentCommand(CLI::App& app) {
   });
   tr->callback([=] {
     const controller::ControllerDesign d = controller::DesignController();
-    controller::ReferenceTrajectory r;
+    twip::trajectory::Trajectory r;
     try {
       r = trajectory->empty() ? controller::GenerateFigureEight(d)
-                              : controller::ReadReferenceCsv(*trajectory);
+                              : twip::trajectory::ReadTrajectoryCsv(*trajectory);
     } catch (const std::runtime_error& e) {
       throw CLI::ValidationError("--trajectory", e.what());
     }
-    if (!write_trajectory->empty()) controller::WriteReferenceCsv(r, *write_trajectory);
+    if (!write_trajectory->empty()) twip::trajectory::WriteTrajectoryCsv(r, *write_trajectory);
     sim::TrajectoryExperimentOptions o;
     o.scene = *scene;
     o.governor = !*no_governor;

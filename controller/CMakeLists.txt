@@ -25,7 +25,7 @@ add_library(twip_controller_design STATIC
   sdp.cc
 )
 target_include_directories(twip_controller_design PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(twip_controller_design PUBLIC twip_model Eigen3::Eigen
+target_link_libraries(twip_controller_design PUBLIC twip_model twip_trajectory_file Eigen3::Eigen
                       PRIVATE twip_sdpa twip_warnings)
 target_sources(twip_controller_design PRIVATE codegen.cc)
 

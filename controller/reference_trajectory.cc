@@ -1,11 +1,7 @@
 #include "controller/reference_trajectory.h"
 
 #include <algorithm>
-#include <array>
 #include <cmath>
-#include <fstream>
-#include <iomanip>
-#include <sstream>
 #include <stdexcept>
 
 #include "model/integrators.h"
@@ -14,8 +10,6 @@ namespace twip::controller {
 namespace {
 
 using C = model::CModel;
-constexpr const char* kMagic = "# twip trajectory 1";
-constexpr const char* kColumns = "k,t,x_B,y_B,theta,alpha,v_alpha,v_d,v_theta,i_R,i_L,u_R,u_L";
 
 double Wrap(double a) { return std::remainder(a, 2.0 * M_PI); }  // [-pi, pi]
 
@@ -62,12 +56,12 @@ KinematicPose FigureEightPose(const FigureEightOptions& o, double t) {
   return p;
 }
 
-ReferenceTrajectory GenerateFigureEight(const ControllerDesign& d, const FigureEightOptions& o) {
+trajectory::Trajectory GenerateFigureEight(const ControllerDesign& d, const FigureEightOptions& o) {
   Validate(o);
   const model::Params& p = d.params;
   const model::CModel model(p, model::ModelOptions{/*coulomb_friction=*/true});
   const double u_coulomb = p.R_M * p.d_C / (p.n_WM * p.k_M);  // (5.6)
-  ReferenceTrajectory r;
+  trajectory::Trajectory r;
   r.name = "figure_eight";
   r.dt = o.dt;
   const long rows = std::lround(o.duration / o.dt) + 1;
@@ -76,8 +70,8 @@ ReferenceTrajectory GenerateFigureEight(const ControllerDesign& d, const FigureE
   x(C::kXB) = p0.x;
   x(C::kYB) = p0.y;
   x(C::kTheta) = p0.theta;
-  r.x.reserve(static_cast<size_t>(rows));
-  r.u.reserve(static_cast<size_t>(rows));
+  r.X.resize(C::kStates, rows);
+  r.U.resize(2, rows);
   for (long k = 0; k < rows; ++k) {
     const KinematicPose ref = FigureEightPose(o, static_cast<double>(k) * o.dt);
     // Tracking law: the LQR (5.24) on the along-track error and on the
@@ -95,93 +89,14 @@ ReferenceTrajectory GenerateFigureEight(const ControllerDesign& d, const FigureE
     u(0) += u_coulomb * std::tanh(p.d_0 * model::OmegaDeltaR(p, x(C::kVAlpha), x(C::kVD), x(C::kVTheta)));
     u(1) += u_coulomb * std::tanh(p.d_0 * model::OmegaDeltaL(p, x(C::kVAlpha), x(C::kVD), x(C::kVTheta)));
     u = u.cwiseMax(-p.u_battery).cwiseMin(p.u_battery);
-    r.x.push_back(x);
-    r.u.push_back(u);
+    r.X.col(k) = x;
+    r.U.col(k) = u;
     x = model::RkStepModel(model::RkScheme::kRk4, model, x, u, o.dt, o.substeps);
   }
   return r;
 }
 
-void WriteReferenceCsv(const ReferenceTrajectory& r, const std::string& path) {
-  std::ofstream out(path);
-  if (!out) throw std::runtime_error(path + ": cannot write the trajectory file");
-  out << kMagic << "\n# name: " << r.name << "\n" << std::setprecision(17) << "# dt_s: " << r.dt
-      << "\n" << kColumns << "\n";
-  for (int k = 0; k < r.rows(); ++k) {
-    out << k << "," << k * r.dt;
-    for (int i = 0; i < C::kStates; ++i) out << "," << r.x[k](i);
-    out << "," << r.u[k](0) << "," << r.u[k](1) << "\n";
-  }
-  if (!out) throw std::runtime_error(path + ": writing the trajectory file failed");
-}
-
-ReferenceTrajectory ReadReferenceCsv(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw std::runtime_error(path + ": cannot open the trajectory file");
-  int n = 0;
-  auto fail = [&](const std::string& what) {
-    throw std::runtime_error(path + ":" + std::to_string(n) + ": " + what);
-  };
-  ReferenceTrajectory r;
-  bool have_dt = false, have_header = false;
-  std::string line;
-  while (std::getline(in, line)) {
-    ++n;
-    if (!line.empty() && line.back() == '\r') line.pop_back();
-    if (n == 1) {
-      if (line != kMagic) fail(std::string("not a trajectory file: the first line must be '") + kMagic + "'");
-      continue;
-    }
-    if (line.empty()) continue;
-    if (line[0] == '#') {
-      std::istringstream s(line.substr(1));
-      std::string key;
-      s >> key;
-      if (key == "name:") {
-        std::getline(s >> std::ws, r.name);
-      } else if (key == "dt_s:") {
-        if (!(s >> r.dt) || !(r.dt > 0.0 && r.dt <= 0.1)) fail("dt_s must be a number in (0, 0.1] s");
-        have_dt = true;
-      }
-      continue;  // other comments (repeat_k, ...) are not needed here
-    }
-    if (!have_header) {
-      if (line != kColumns) fail(std::string("expected the column header '") + kColumns + "'");
-      if (!have_dt) fail("the '# dt_s:' line must come before the column header");
-      have_header = true;
-      continue;
-    }
-    std::array<double, 13> v{};
-    std::istringstream s(line);
-    std::string cell;
-    int c = 0;
-    while (std::getline(s, cell, ',')) {
-      if (c >= 13) fail("more than the 13 columns of the header");
-      char* end = nullptr;
-      v[c] = std::strtod(cell.c_str(), &end);
-      if (cell.empty() || *end != '\0' || !std::isfinite(v[c]))
-        fail("column " + std::to_string(c + 1) + " ('" + cell + "') is not a finite number");
-      ++c;
-    }
-    if (c != 13) fail("expected 13 columns (" + std::string(kColumns) + "), found " + std::to_string(c));
-    if (v[0] != r.rows()) {
-      std::ostringstream what;
-      what << "k must count 0, 1, 2, ... (found " << v[0] << " where " << r.rows() << " belongs)";
-      fail(what.str());
-    }
-    if (std::abs(v[1] - v[0] * r.dt) > 1e-6 * std::max(1.0, v[1]))
-      fail("t must be k * dt_s");
-    C::State x;
-    for (int i = 0; i < C::kStates; ++i) x(i) = v[2 + i];
-    r.x.push_back(x);
-    r.u.emplace_back(v[11], v[12]);
-  }
-  if (!have_header) fail("no column header '" + std::string(kColumns) + "' found");
-  if (r.rows() < 2) fail("a trajectory needs at least two rows");
-  return r;
-}
-
-TrajectoryCheck CheckTrajectory(const ReferenceTrajectory& r, const DoaLimits& sal,
+TrajectoryCheck CheckTrajectory(const trajectory::Trajectory& r, const DoaLimits& sal,
                                 const DoaLimits& dal, const AllocationLimits& a) {
   if (r.rows() < 1) throw std::invalid_argument("trajectory '" + r.name + "' has no rows");
   if (std::abs(r.dt - a.dt) > 1e-9)
@@ -191,13 +106,14 @@ TrajectoryCheck CheckTrajectory(const ReferenceTrajectory& r, const DoaLimits& s
   TrajectoryCheck c;
   std::vector<double> u_R, u_L, alpha, i_R, i_L;
   for (int k = 0; k < r.rows(); ++k) {
-    const C::State& x = r.x[k];
-    u_R.push_back(r.u[k](0));
-    u_L.push_back(r.u[k](1));
+    const C::State x = r.X.col(k);
+    const Eigen::Vector2d u = r.U.col(k);
+    u_R.push_back(u(0));
+    u_L.push_back(u(1));
     alpha.push_back(x(C::kAlpha));
     i_R.push_back(x(C::kIR));
     i_L.push_back(x(C::kIL));
-    c.max_u = std::max({c.max_u, std::abs(r.u[k](0)), std::abs(r.u[k](1))});
+    c.max_u = std::max({c.max_u, std::abs(u(0)), std::abs(u(1))});
     c.max_i = std::max({c.max_i, std::abs(x(C::kIR)), std::abs(x(C::kIL))});
     c.max_alpha = std::max(c.max_alpha, std::abs(x(C::kAlpha)));
     c.max_v_d = std::max(c.max_v_d, std::abs(x(C::kVD)));

@@ -1,20 +1,20 @@
 // Desired trajectories for trajectory tracking (thesis Section 5.8): the
 // desired c-model state x[k] and the feedforward input u[k] at the 5 ms
-// controller step, u[k] held over [t_k, t_k+1) (zero-order hold).
+// controller step, u[k] held over [t_k, t_k+1) (zero-order hold), in the one
+// representation of the project, trajectory::Trajectory of
+// trajectory/trajectory_file.h (the optimizer's output; files read and
+// written there only).
 //
-// Until the optimal trajectory of Chapter 4 exists (trajectory/, issue 9),
-// GenerateFigureEight makes a smooth analytic one of the same kind: an
-// eight-knot (lemniscate of Gerono) run at the thesis's speeds. Its states
-// and inputs are dynamically consistent with the nonlinear c-model (3.60)
-// with Coulomb friction by construction: they are a simulation of that model
-// (RK4, 10 substeps of 0.5 ms) under a tracking law that follows the
-// kinematic eight (docs/decisions.md: "analytic reference trajectory").
-// Each u[k] applied to x[k] gives x[k+1] to the integrator's accuracy, and
-// the feedforward contains the friction of the desired motion, as the
-// optimal trajectory does (Section 5.8.4, (5.72)).
-//
-// Files: the CSV of docs/controller.md ("Trajectory files"), the same
-// columns and header as the trajectory optimizer's files.
+// GenerateFigureEight makes a smooth analytic one of the same kind (the
+// project's only analytic generator): an eight-knot (lemniscate of Gerono)
+// run at the thesis's speeds. Its states and inputs are dynamically
+// consistent with the nonlinear c-model (3.60) with Coulomb friction by
+// construction: they are a simulation of that model (RK4, 10 substeps of
+// 0.5 ms) under a tracking law that follows the kinematic eight
+// (docs/decisions.md: "analytic reference trajectory"). Each u[k] applied to
+// x[k] gives x[k+1] to the integrator's accuracy, and the feedforward
+// contains the friction of the desired motion, as the optimal trajectory
+// does (Section 5.8.4, (5.72)).
 #pragma once
 
 #include <cmath>
@@ -26,16 +26,9 @@
 #include "controller/design.h"
 #include "controller/doa.h"
 #include "model/models.h"
+#include "trajectory/trajectory_file.h"
 
 namespace twip::controller {
-
-struct ReferenceTrajectory {
-  std::string name;
-  double dt = 0.005;                       // [s]
-  std::vector<model::CModel::State> x;     // desired c-model states at t_k = k dt
-  std::vector<Eigen::Vector2d> u;          // feedforward (u_R, u_L) [V] held over [t_k, t_k+1)
-  int rows() const { return static_cast<int>(x.size()); }
-};
 
 struct FigureEightOptions {
   double half_width = 1.2;    // [m] A: x = A sin(s), range (0, 10]
@@ -49,7 +42,7 @@ struct FigureEightOptions {
 };
 
 // Throws std::invalid_argument for options out of range.
-ReferenceTrajectory GenerateFigureEight(const ControllerDesign& d,
+trajectory::Trajectory GenerateFigureEight(const ControllerDesign& d,
                                         const FigureEightOptions& o = FigureEightOptions{});
 
 // The kinematic eight the tracking law follows: position, heading (unwrapped,
@@ -58,12 +51,6 @@ struct KinematicPose {
   double x = 0, y = 0, theta = 0, v = 0, omega = 0;
 };
 KinematicPose FigureEightPose(const FigureEightOptions& o, double t);
-
-// CSV with the header "k,t,x_B,y_B,theta,alpha,v_alpha,v_d,v_theta,i_R,i_L,u_R,u_L"
-// after '#' lines ("# twip trajectory 1", "# name: ...", "# dt_s: ...").
-void WriteReferenceCsv(const ReferenceTrajectory& r, const std::string& path);
-// Throws std::runtime_error("<file>:<line>: <what and how to fix>").
-ReferenceTrajectory ReadReferenceCsv(const std::string& path);
 
 // What a trajectory asks of the limits (Section 5.8): the maxima the static
 // allocation (5.48)-(5.50) subtracts, the share nu[k] (5.57)-(5.59) of the
@@ -91,7 +78,7 @@ struct AllocationLimits {
 };
 // Throws std::invalid_argument if r.dt is not a.dt (nu[k+1] - nu[k] of
 // (5.71) is a change per controller step) or r has no rows.
-TrajectoryCheck CheckTrajectory(const ReferenceTrajectory& r, const DoaLimits& sal,
+TrajectoryCheck CheckTrajectory(const trajectory::Trajectory& r, const DoaLimits& sal,
                                 const DoaLimits& dal,
                                 const AllocationLimits& a = AllocationLimits{});
 

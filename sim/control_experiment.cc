@@ -84,7 +84,7 @@ std::vector<ControlSample> RunSetpointExperiment(const SetpointExperimentOptions
   return log;
 }
 
-std::vector<ControlSample> RunTrajectoryExperiment(const controller::ReferenceTrajectory& r,
+std::vector<ControlSample> RunTrajectoryExperiment(const trajectory::Trajectory& r,
                                                    const TrajectoryExperimentOptions& o) {
   if (std::abs(r.dt - gen::kDesignDt) > 1e-9)
     throw std::invalid_argument("trajectory '" + r.name + "': dt " + std::to_string(r.dt) +
@@ -97,7 +97,7 @@ std::vector<ControlSample> RunTrajectoryExperiment(const controller::ReferenceTr
   {
     // The twin starts at rest; a trajectory that starts moving would start
     // with a velocity error the experiment does not intend.
-    const C::State& x0 = r.x[0];
+    const C::State x0 = r.X.col(0);
     const double moving = std::max({std::abs(x0(C::kAlpha)), std::abs(x0(C::kVAlpha)),
                                     std::abs(x0(C::kVD)), std::abs(x0(C::kVTheta))});
     if (moving > 1e-6)
@@ -110,9 +110,9 @@ std::vector<ControlSample> RunTrajectoryExperiment(const controller::ReferenceTr
   {
     mjData* d = twin.data();
     const TwipLayout& l = twin.layout();
-    d->qpos[l.x] = r.x[0](C::kXB);
-    d->qpos[l.y] = r.x[0](C::kYB);
-    d->qpos[l.theta] = r.x[0](C::kTheta);
+    d->qpos[l.x] = r.X(C::kXB, 0);
+    d->qpos[l.y] = r.X(C::kYB, 0);
+    d->qpos[l.theta] = r.X(C::kTheta, 0);
     mj_forward(twin.model(), d);
   }
   std::vector<ControlSample> log;
@@ -123,8 +123,8 @@ std::vector<ControlSample> RunTrajectoryExperiment(const controller::ReferenceTr
   RunIdealLoop(
       twin,
       [&](const TrueState& s) {
-        const C::State& xd = r.x[static_cast<size_t>(k)];
-        const Eigen::Vector2d& ud = r.u[static_cast<size_t>(k)];
+        const C::State xd = r.X.col(k);
+        const Eigen::Vector2d ud = r.U.col(k);
         ++k;
         ControlSample smp;
         smp.state = s;

@@ -55,7 +55,7 @@ struct TrajectoryExperimentOptions {
 // The twin starts at rest at the trajectory's first pose. Throws
 // std::invalid_argument if the trajectory is shorter than the run, its dt
 // is not the controller's 5 ms, or its first row is not at rest upright.
-std::vector<ControlSample> RunTrajectoryExperiment(const controller::ReferenceTrajectory& r,
+std::vector<ControlSample> RunTrajectoryExperiment(const trajectory::Trajectory& r,
                                                    const TrajectoryExperimentOptions& o);
 
 // Figures of merit of a run (the acceptance of issue 5).

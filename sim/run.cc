@@ -26,6 +26,8 @@
 #include "sim/twin.h"
 
 namespace twip::sim {
+
+namespace fs = std::filesystem;
 namespace {
 
 using nlohmann::json;
@@ -195,27 +197,84 @@ RunScenario ParseRunScenario(const std::string& text, const std::string& path,
   }
   if (own.contains("trajectory")) {
     const json& tj = own["trajectory"];
+    const char* known = "t, file, figure_eight, offset, repeat";
     if (!tj.is_object()) {
-      Fail(path, "trajectory", "must be an object {\"t\", \"a\", \"omega\", \"laps\", \"tau\", \"settle\"}");
+      Fail(path, "trajectory", std::string("must be an object with the fields ") + known +
+                                   " (docs/scenarios.md)");
     }
-    FigureEightSpec& f = r.trajectory;
+    TrajectorySource& f = r.trajectory_source;
+    bool have_file = false, have_eight = false;
     for (auto it = tj.begin(); it != tj.end(); ++it) {
       const std::string k = it.key(), fk = "trajectory." + k;
       if (k == "t") {
         f.t = Num(path, fk, *it, 0, T, "s, within the duration");
-      } else if (k == "a") {
-        f.a = Num(path, fk, *it, 0.05, 20, "m");
-      } else if (k == "omega") {
-        f.omega = Num(path, fk, *it, 0.01, 2, "rad/s");
-      } else if (k == "laps") {
-        f.laps = Num(path, fk, *it, 0.1, 100, "");
-      } else if (k == "tau") {
-        f.tau = Num(path, fk, *it, 0.01, 20, "s");
-      } else if (k == "settle") {
-        f.settle = Num(path, fk, *it, 0, 60, "s");
+      } else if (k == "file") {
+        if (!it->is_string() || it->get<std::string>().empty())
+          Fail(path, fk, "must name a trajectory file (docs/trajectory.md), relative to the "
+                         "scenario's folder, e.g. \"../trajectory/reference/reference.csv\"");
+        const fs::path p = it->get<std::string>();
+        f.file = (p.is_absolute() || path.empty()) ? p.string()
+                                                   : (fs::path(path).parent_path() / p).string();
+        if (!fs::exists(f.file))
+          Fail(path, fk, "'" + f.file + "' does not exist (paths are relative to the scenario's folder)");
+        have_file = true;
+      } else if (k == "figure_eight") {
+        if (!it->is_object())
+          Fail(path, fk, "must be an object {\"half_width\", \"half_height\", \"period\", "
+                         "\"ramp\", \"duration\"} (controller/reference_trajectory.h)");
+        controller::FigureEightOptions& o = f.figure_eight;
+        for (auto e = it->begin(); e != it->end(); ++e) {
+          const std::string ek = fk + "." + e.key();
+          if (e.key() == "half_width") {
+            o.half_width = Num(path, ek, *e, 0.05, 10, "m");
+          } else if (e.key() == "half_height") {
+            o.half_height = Num(path, ek, *e, 0.05, 10, "m");
+          } else if (e.key() == "period") {
+            o.period = Num(path, ek, *e, 1, 1000, "s");
+          } else if (e.key() == "ramp") {
+            o.ramp = Num(path, ek, *e, 0, 100, "s");
+          } else if (e.key() == "duration") {
+            o.duration = Num(path, ek, *e, 0.1, 3600, "s");
+          } else {
+            Fail(path, ek, "is not known here (known: half_width, half_height, period, ramp, duration)");
+          }
+        }
+        have_eight = true;
+      } else if (k == "offset") {
+        if (!it->is_object())
+          Fail(path, fk, "must be an object {\"x\", \"y\", \"theta_deg\"}: the trajectory "
+                         "rotated by theta_deg about the origin, then shifted by x, y");
+        for (auto e = it->begin(); e != it->end(); ++e) {
+          const std::string ek = fk + "." + e.key();
+          if (e.key() == "x") {
+            f.offset_x = Num(path, ek, *e, -1000, 1000, "m");
+          } else if (e.key() == "y") {
+            f.offset_y = Num(path, ek, *e, -1000, 1000, "m");
+          } else if (e.key() == "theta_deg") {
+            f.offset_theta = Num(path, ek, *e, -360, 360, "deg") * M_PI / 180.0;
+          } else {
+            Fail(path, ek, "is not known here (known: x, y, theta_deg)");
+          }
+        }
+      } else if (k == "repeat") {
+        const double n = Num(path, fk, *it, 1, 10000, "copies of the file's repeatable section");
+        if (n != std::floor(n)) Fail(path, fk, "must be an integer");
+        f.repeat = static_cast<int>(n);
       } else {
-        Fail(path, fk, "is not known here (known: t, a, omega, laps, tau, settle)");
+        Fail(path, fk, std::string("is not known here (known: ") + known + ")");
       }
+    }
+    if (have_file == have_eight)
+      Fail(path, "trajectory", "needs exactly one of \"file\" (a trajectory file) and "
+                               "\"figure_eight\" (the analytic eight)");
+    if (have_eight && f.repeat > 1)
+      Fail(path, "trajectory.repeat", "needs a trajectory file with a repeatable section");
+    try {
+      r.trajectory = std::make_shared<const trajectory::Trajectory>(LoadTrajectory(f));
+    } catch (const trajectory::TrajectoryFileError& e) {
+      Fail(path, "trajectory.file", e.what());
+    } catch (const std::invalid_argument& e) {
+      Fail(path, have_file ? "trajectory.file" : "trajectory.figure_eight", e.what());
     }
     r.has_trajectory = true;
   }
@@ -327,13 +386,25 @@ RunSummary RunClosedLoop(const RunScenario& rs, const std::string& dir,
     pending.emplace(c.t, EncodeFrame(firmware::kPacketCommand, pc_seq++, {c.command}));
   }
   if (rs.has_trajectory) {  // point n handed to the link at t + 20 ms n
-    const std::vector<firmware::TrajectoryPoint> pts =
-        FigureEight(rs.trajectory, d->qpos[L.x], d->qpos[L.y], d->qpos[L.theta]);
+    const std::vector<firmware::TrajectoryPoint> pts = TrajectoryPoints(*rs.trajectory);
+    {  // the trajectory must start where the robot stands (or the offset is wrong)
+      const firmware::TrajectoryPoint& p0 = pts.front();
+      const double gap = std::hypot(p0.x - d->qpos[L.x], p0.y - d->qpos[L.y]);
+      const double turn = std::abs(std::remainder(p0.theta - d->qpos[L.theta], 2 * M_PI));
+      if (gap > 0.1 || turn > 10 * M_PI / 180) {
+        std::ostringstream msg;
+        msg << sc.file << ": field 'trajectory.offset': the trajectory starts at (" << p0.x << ", "
+          << p0.y << " m, " << p0.theta * 180 / M_PI << " deg), the robot at (" << d->qpos[L.x]
+          << ", " << d->qpos[L.y] << " m, " << d->qpos[L.theta] * 180 / M_PI
+          << " deg); place the trajectory at the start (within 0.1 m and 10 deg) with the offset";
+        throw ScenarioError(msg.str());
+      }
+    }
     const double period = firmware::kTrajectoryTicks * sc.clock.nominal_period;
     for (const firmware::TrajectoryPoint& p : pts) {
       uint8_t b[firmware::kTrajectoryPayload];
       firmware::EncodeTrajectory(p, b);
-      pending.emplace(rs.trajectory.t + period * p.n,
+      pending.emplace(rs.trajectory_source.t + period * p.n,
                       EncodeFrame(firmware::kPacketTrajectory, pc_seq++,
                                   std::vector<uint8_t>(b, b + sizeof(b))));
     }

@@ -44,9 +44,12 @@ struct RunScenario {
   std::vector<TimedCommand> commands;
   std::vector<Push> pushes;
   double settle_time = 5.0;  // [s] metrics of holding start here
-  // "trajectory": a figure eight the PC sends as 0x02 points (sim/trajectory_ref.h).
+  // "trajectory": a trajectory file or the analytic figure eight, sent by the
+  // PC as 0x02 points from trajectory_source.t on (sim/trajectory_ref.h);
+  // loaded (offset, repeated) when the scenario is read.
   bool has_trajectory = false;
-  FigureEightSpec trajectory;
+  TrajectorySource trajectory_source;
+  std::shared_ptr<const trajectory::Trajectory> trajectory;
   double speed = 0.0;  // [-] simulated per wall second: 1 = real time (viewing); 0 = as fast as possible
   firmware::FirmwareParams params;  // with the scenario's "firmware" overrides
   // The robot's model is base.model with these attributes set (a perturbed

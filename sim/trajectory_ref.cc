@@ -1,82 +1,63 @@
 #include "sim/trajectory_ref.h"
 
 #include <cmath>
+#include <stdexcept>
 
-#include <Eigen/Dense>
-
-#include "controller/generated/runtime_params.h"
-#include "controller/runtime/angles.h"
-#include "controller/runtime/control_law.h"
-#include "controller/runtime/friction_compensation.h"
-#include "controller/runtime/guidance.h"
-#include "model/linearize.h"
-#include "model/params.h"
+#include "controller/design.h"
 
 namespace twip::sim {
 
-std::vector<firmware::TrajectoryPoint> FigureEight(const FigureEightSpec& spec, double x0,
-                                                   double y0, double theta0) {
-  namespace rt = controller::rt;
-  namespace gen = controller::gen;
-  const double dt = 0.005;
-  const model::LinearSystem sys =
-      model::DiscretizeZoh(model::LinearizeUpright(model::ModelKind::kC, model::Params{}), dt);
-  Eigen::VectorXd x = Eigen::VectorXd::Zero(8);  // c-d order (d, theta, alpha, ...)
-  x(rt::kTheta) = theta0;
-  double X = x0, Y = y0;
-  double s = 0, t = 0;
-  const double s_end = 2 * M_PI * spec.laps;
+namespace {
+using C = model::CModel;
+}
+
+trajectory::Trajectory LoadTrajectory(const TrajectorySource& s) {
+  trajectory::Trajectory t = s.file.empty()
+                                 ? controller::GenerateFigureEight(controller::DesignController(),
+                                                                   s.figure_eight)
+                                 : trajectory::ReadTrajectoryCsv(s.file);
+  const double tick = 0.005;  // the firmware's nominal step: a row per tick
+  if (std::abs(t.dt - tick) > 1e-9)
+    throw std::invalid_argument(s.file + ": dt_s is " + std::to_string(t.dt) +
+                                " s; the firmware's points need rows at its 5 ms tick");
+  if (s.repeat > 1) {
+    if (!t.repeat)
+      throw std::invalid_argument(s.file + ": has no '# repeat_k:' section to repeat");
+    t = trajectory::RepeatSlice(t, t.repeat->k_begin, t.repeat->k_end, s.repeat,
+                                /*keep_ends=*/true, 1e-6);
+  }
+  if (s.offset_x != 0 || s.offset_y != 0 || s.offset_theta != 0) {
+    const double c = std::cos(s.offset_theta), sn = std::sin(s.offset_theta);
+    for (int k = 0; k < t.rows(); ++k) {
+      const double x = t.X(C::kXB, k), y = t.X(C::kYB, k);
+      t.X(C::kXB, k) = s.offset_x + c * x - sn * y;
+      t.X(C::kYB, k) = s.offset_y + sn * x + c * y;
+      t.X(C::kTheta, k) += s.offset_theta;
+    }
+  }
+  return t;
+}
+
+std::vector<firmware::TrajectoryPoint> TrajectoryPoints(const trajectory::Trajectory& t) {
   std::vector<firmware::TrajectoryPoint> out;
-  const int per_point = static_cast<int>(firmware::kTrajectoryTicks);
-  double t_stop = -1;
-  for (int k = 0;; ++k) {
-    // The carrot and its heading (the path tangent).
-    const double cx = x0 + spec.a * std::sin(s), cy = y0 + 0.5 * spec.a * std::sin(2 * s);
-    const double tx = spec.a * std::cos(s), ty = spec.a * std::cos(2 * s);
-    const float heading = static_cast<float>(std::atan2(ty, tx));
-    const rt::PlanarPose carrot{static_cast<float>(cx), static_cast<float>(cy), heading};
-    const rt::PlanarPose pose{static_cast<float>(X), static_cast<float>(Y),
-                              static_cast<float>(x(rt::kTheta))};
-    const rt::GuidanceResult g =
-        rt::Guidance(rt::GuidanceParams{}, carrot, pose, static_cast<float>(x(rt::kVD)));
-    float e[rt::kStates];
-    for (int i = 0; i < rt::kStates; ++i) e[i] = static_cast<float>(-x(i));
-    e[rt::kD] = g.e_d;
-    e[rt::kTheta] = g.e_theta;
-    rt::WheelVoltages u = rt::ControlLaw(gen::kK, e);
-    u.u_R = std::fmax(-gen::kUBattery, std::fmin(gen::kUBattery, u.u_R));
-    u.u_L = std::fmax(-gen::kUBattery, std::fmin(gen::kUBattery, u.u_L));
-    if (k % per_point == 0) {
-      const float r_W = gen::kRW, d_W = gen::kDW;
-      const float w_R = rt::OmegaDeltaR(r_W, d_W, x(rt::kVAlpha), x(rt::kVD), x(rt::kVTheta));
-      const float w_L = rt::OmegaDeltaL(r_W, d_W, x(rt::kVAlpha), x(rt::kVD), x(rt::kVTheta));
-      const rt::WheelVoltages u_F = rt::FrictionCompensation(gen::kFriction, w_R, w_L);
-      firmware::TrajectoryPoint p;
-      p.n = static_cast<uint32_t>(out.size());
-      p.x = static_cast<float>(X);
-      p.y = static_cast<float>(Y);
-      p.theta = static_cast<float>(x(rt::kTheta));
-      p.alpha = static_cast<float>(x(rt::kAlpha));
-      p.v_alpha = static_cast<float>(x(rt::kVAlpha));
-      p.v_d = static_cast<float>(x(rt::kVD));
-      p.v_theta = static_cast<float>(x(rt::kVTheta));
-      p.i_R = static_cast<float>(x(rt::kIR));
-      p.i_L = static_cast<float>(x(rt::kIL));
-      p.u_R = u.u_R + u_F.u_R;
-      p.u_L = u.u_L + u_F.u_L;
-      out.push_back(p);
-      if (t_stop >= 0 && t >= t_stop + spec.settle) break;
-    }
-    // (6.14) kinematics, then the linear model.
-    X += dt * x(rt::kVD) * std::cos(x(rt::kTheta));
-    Y += dt * x(rt::kVD) * std::sin(x(rt::kTheta));
-    const Eigen::Vector2d uv(u.u_R, u.u_L);
-    x = sys.A * x + sys.B * uv;
-    t += dt;
-    if (s < s_end) {
-      s = std::fmin(s_end, s + dt * spec.omega * (1 - std::exp(-t / spec.tau)));
-      if (s >= s_end) t_stop = t;
-    }
+  const int step = static_cast<int>(firmware::kTrajectoryTicks);
+  for (int k = 0; k < t.rows(); k += step) {
+    // The last point is the last row (a trajectory's end state), even off the grid.
+    const int row = (k + step >= t.rows()) ? t.rows() - 1 : k;
+    firmware::TrajectoryPoint p;
+    p.n = static_cast<uint32_t>(out.size());
+    p.x = static_cast<float>(t.X(C::kXB, row));
+    p.y = static_cast<float>(t.X(C::kYB, row));
+    p.theta = static_cast<float>(t.X(C::kTheta, row));
+    p.alpha = static_cast<float>(t.X(C::kAlpha, row));
+    p.v_alpha = static_cast<float>(t.X(C::kVAlpha, row));
+    p.v_d = static_cast<float>(t.X(C::kVD, row));
+    p.v_theta = static_cast<float>(t.X(C::kVTheta, row));
+    p.i_R = static_cast<float>(t.X(C::kIR, row));
+    p.i_L = static_cast<float>(t.X(C::kIL, row));
+    p.u_R = static_cast<float>(t.U(0, row));
+    p.u_L = static_cast<float>(t.U(1, row));
+    out.push_back(p);
   }
   return out;
 }

@@ -1,34 +1,43 @@
-// A figure-eight reference for the firmware's trajectory mode (0x02 points),
-// dynamically consistent with the c-model: the PC side (Fig. 2.8) simulates
-// the c-model linearized upright (3.98), ZOH at 5 ms (the model the LQR is
-// designed on) with the planar kinematics (6.14), under the controller's own
-// LQR chasing a carrot that runs along the lemniscate of Gerono
-//   x = x0 + a sin s,  y = y0 + (a / 2) sin 2s,  ds/dt = omega (1 - exp(-t / tau)),
-// and records the model's states and inputs. The feedforward of a point is
-// the model's input plus the friction compensation (5.6) of the desired
-// wheel speeds, so that the firmware's (5.72) form gives back the model's
-// input on the desired motion. After `laps` the carrot stops and the model
-// settles for `settle` seconds.
+// Where the trajectory of a `twip run` scenario comes from ("trajectory",
+// docs/scenarios.md) and how the PC side (Fig. 2.8) turns it into the
+// firmware's 0x02 points. One representation: trajectory::Trajectory
+// (trajectory/trajectory_file.h), read from a trajectory file (the
+// optimizer's output, e.g. trajectory/reference/reference.csv) or made by the
+// analytic figure eight of controller/reference_trajectory.h; placed by a
+// rigid offset and, for long runs, with its repeatable section repeated.
 #pragma once
 
+#include <memory>
+#include <string>
 #include <vector>
 
+#include "controller/reference_trajectory.h"
 #include "firmware/protocol.h"
+#include "trajectory/trajectory_file.h"
 
 namespace twip::sim {
 
-struct FigureEightSpec {
+struct TrajectorySource {
   double t = 0;          // [s] the PC starts sending (point 0)
-  double a = 1.0;        // [m] half width
-  double omega = 0.4;    // [rad/s] phase rate (peak speed a omega sqrt 2)
-  double tau = 1.0;      // [s] ramp of the phase rate
-  double laps = 1.0;     // [-]
-  double settle = 3.0;   // [s] after the carrot stops
+  std::string file;      // a trajectory file (resolved), or empty for the figure eight
+  controller::FigureEightOptions figure_eight;  // when file is empty
+  // Rigid placement: each pose rotated by offset_theta about the origin,
+  // then shifted by (offset_x, offset_y); the c-model is invariant under it.
+  double offset_x = 0, offset_y = 0, offset_theta = 0;  // [m, m, rad]
+  int repeat = 1;        // copies of the file's repeatable section (its "# repeat_k:")
 };
 
-// Points every 20 ms (firmware::kTrajectoryTicks ticks), starting at the pose
-// (x0, y0, theta0) at rest.
-std::vector<firmware::TrajectoryPoint> FigureEight(const FigureEightSpec& spec, double x0,
-                                                   double y0, double theta0);
+// The trajectory of `s`, offset and repeated. Throws
+// trajectory::TrajectoryFileError (file and line) for a bad file and
+// std::invalid_argument for a repeat the file cannot do or a dt other than
+// the firmware's 5 ms tick.
+trajectory::Trajectory LoadTrajectory(const TrajectorySource& s);
+
+// The rows at the points' 20 ms spacing (every firmware::kTrajectoryTicks-th
+// row of a 5 ms trajectory) as 0x02 points, point n = row 4 n; the last row
+// is always sent. The feedforward is the trajectory's input as it is: it
+// holds the friction of the desired motion (c-model with friction), which
+// the firmware's (5.72) does not compensate twice.
+std::vector<firmware::TrajectoryPoint> TrajectoryPoints(const trajectory::Trajectory& t);
 
 }  // namespace twip::sim

@@ -62,8 +62,11 @@ Trajectory ReadTrajectoryCsv(const std::string& path) {
   int n = 0;
   bool header = false;
   std::vector<std::array<double, kNx + 2>> rows;
+  static const char* const kNames[] = {"k", "t", "x_B", "y_B", "theta", "alpha", "v_alpha",
+                                       "v_d", "v_theta", "i_R", "i_L", "u_R", "u_L"};
   while (std::getline(in, line)) {
     ++n;
+    if (!line.empty() && line.back() == '\r') line.pop_back();
     if (n == 1 && line != kMagic) fail(n, std::string("not a trajectory file (expected '") + kMagic + "')");
     if (line.empty()) continue;
     if (line[0] == '#') {
@@ -73,7 +76,8 @@ Trajectory ReadTrajectoryCsv(const std::string& path) {
       if (key == "name:") {
         std::getline(s >> std::ws, t.name);
       } else if (key == "dt_s:") {
-        if (!(s >> t.dt) || !(t.dt > 0.0)) fail(n, "dt_s must be a positive number");
+        if (header) fail(n, "the '# dt_s:' line must come before the column header");
+        if (!(s >> t.dt) || !(t.dt > 0.0 && t.dt <= 0.1)) fail(n, "dt_s must be a number in (0, 0.1] s");
       } else if (key == "repeat_k:") {
         RepeatSection r;
         if (!(s >> r.k_begin >> r.k_end) || r.k_end <= r.k_begin) fail(n, "repeat_k needs two ascending steps");
@@ -90,16 +94,24 @@ Trajectory ReadTrajectoryCsv(const std::string& path) {
     std::string cell;
     std::vector<double> v;
     while (std::getline(s, cell, ',')) {
+      if (v.size() >= kNx + 4) fail(n, "more than the " + std::to_string(kNx + 4) + " columns of the header");
+      const std::string field = kNames[v.size()];
       try {
         size_t used = 0;
         v.push_back(std::stod(cell, &used));
-        if (used != cell.size()) throw std::invalid_argument(cell);
+        if (used != cell.size() || !std::isfinite(v.back())) throw std::invalid_argument(cell);
       } catch (const std::exception&) {
-        fail(n, "not a number: '" + cell + "'");
+        fail(n, "field " + field + ": not a finite number: '" + cell + "'");
       }
     }
-    if (v.size() != kNx + 4) fail(n, "expected " + std::to_string(kNx + 4) + " columns");
-    if (static_cast<int>(v[0]) != static_cast<int>(rows.size())) fail(n, "k must count up from 0");
+    if (v.size() != kNx + 4)
+      fail(n, "expected " + std::to_string(kNx + 4) + " columns (" + kTrajectoryColumns +
+                  "), found " + std::to_string(v.size()));
+    if (v[0] != static_cast<double>(rows.size()))
+      fail(n, "field k: must count 0, 1, 2, ... (found " + std::to_string(v[0]) + " where " +
+                  std::to_string(rows.size()) + " belongs)");
+    if (std::abs(v[1] - v[0] * t.dt) > 1e-6 * std::max(1.0, std::abs(v[1])))
+      fail(n, "field t: must be k * dt_s (" + std::to_string(v[0] * t.dt) + " s), found " + std::to_string(v[1]));
     std::array<double, kNx + 2> r;
     std::copy(v.begin() + 2, v.end(), r.begin());
     rows.push_back(r);

@@ -7,3 +7,4 @@ twip_add_gtest(controller_twin_loop_test SOURCES twin_loop_test.cc
                LIBS twip_control_experiment TIMEOUT 120)
 twip_add_gtest(controller_reference_test SOURCES reference_test.cc
                LIBS twip_controller_design twip_controller_runtime TIMEOUT 60)
+target_compile_definitions(controller_twin_loop_test PRIVATE TWIP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -8,6 +8,7 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <sstream>
 
 #include "controller/doa.h"
 #include "controller/generated/runtime_params.h"
@@ -51,7 +52,7 @@ TEST(FigureEightTest, StatesAndInputsAreConsistentWithTheCdModel) {
   const ControllerDesign d = DesignController();
   FigureEightOptions o;
   o.duration = 14.0;  // through the lobe after the ramp, where the eight is fastest
-  const ReferenceTrajectory r = GenerateFigureEight(d, o);
+  const trajectory::Trajectory r = GenerateFigureEight(d, o);
   ASSERT_EQ(r.rows(), 2801);
   // Independent route: the d-form c-model (3.98) with the planar
   // kinematics x' = v_d cos(theta), y' = v_d sin(theta), RK4 with 40
@@ -67,12 +68,12 @@ TEST(FigureEightTest, StatesAndInputsAreConsistentWithTheCdModel) {
   };
   double worst_pos = 0, worst_other = 0;
   for (int k = 0; k + 1 < r.rows(); k += 7) {
-    const C::State& x = r.x[k];
+    const C::State x = r.X.col(k);
     Z z;
     z << 0.0, x(C::kTheta), x(C::kAlpha), x(C::kVAlpha), x(C::kVD), x(C::kVTheta), x(C::kIR),
         x(C::kIL), x(C::kXB), x(C::kYB);
-    const Z z1 = model::RkStep(model::RkScheme::kRk4, f, z, r.u[k], r.dt, 40);
-    const C::State& n = r.x[k + 1];
+    const Z z1 = model::RkStep(model::RkScheme::kRk4, f, z, Eigen::Vector2d(r.U.col(k)), r.dt, 40);
+    const C::State n = r.X.col(k + 1);
     worst_pos = std::max({worst_pos, std::abs(z1(8) - n(C::kXB)), std::abs(z1(9) - n(C::kYB))});
     const double other[6] = {z1(1) - n(C::kTheta), z1(2) - n(C::kAlpha), z1(3) - n(C::kVAlpha),
                              z1(4) - n(C::kVD),    z1(5) - n(C::kVTheta), z1(6) - n(C::kIR)};
@@ -94,14 +95,14 @@ TEST(FigureEightTest, StatesAndInputsAreConsistentWithTheCdModel) {
 // (5.71) along the trajectory by another route: the runtime's limiting
 // level eta_L[k] (5.54)-(5.60), float, and the condition (5.65) with V on
 // the border, -beta eta_L[k] <= eta_L[k+1] - eta_L[k], solved for beta.
-double RequiredBetaFromLevels(const ReferenceTrajectory& r) {
+double RequiredBetaFromLevels(const trajectory::Trajectory& r) {
   double beta = 0;
   float prev = -1;
   for (int k = 0; k < r.rows(); ++k) {
-    const C::State& x = r.x[k];
+    const C::State x = r.X.col(k);
     const float eta = rt::DynamicLimitingLevel(
         gen::kDoaTrajectoryDynamic,
-        {static_cast<float>(r.u[k](0)), static_cast<float>(r.u[k](1))},
+        {static_cast<float>(r.U(0, k)), static_cast<float>(r.U(1, k))},
         static_cast<float>(x(C::kAlpha)), static_cast<float>(x(C::kIR)),
         static_cast<float>(x(C::kIL)));
     if (prev > 0) beta = std::max(beta, static_cast<double>(prev - eta) / prev);
@@ -114,7 +115,7 @@ TEST(FigureEightTest, RequiredDecayRateAgreesWithTheLimitingLevels) {
   const ControllerDesign d = DesignController();
   FigureEightOptions o;
   o.duration = 12.0;
-  ReferenceTrajectory r = GenerateFigureEight(d, o);
+  trajectory::Trajectory r = GenerateFigureEight(d, o);
   TrajectoryCheck c = CheckTrajectory(r, TrajectoryStaticDoaLimits(), TrajectoryDynamicDoaLimits());
   const double other = RequiredBetaFromLevels(r);
   std::printf("figure eight: (5.71) beta >= %.6f (levels: %.6f), Table 5.4 beta %.4f\n",
@@ -137,43 +138,60 @@ TEST(FigureEightTest, RequiredDecayRateAgreesWithTheLimitingLevels) {
                std::invalid_argument);
 }
 
-TEST(ReferenceCsvTest, RoundTripAndClearErrors) {
+// The one trajectory file format (trajectory/trajectory_file.h), written and
+// read back exactly, and its errors naming file, line and field.
+TEST(TrajectoryFileTest, RoundTripAndClearErrors) {
   const ControllerDesign d = DesignController();
   FigureEightOptions o;
   o.duration = 0.5;
-  const ReferenceTrajectory r = GenerateFigureEight(d, o);
+  trajectory::Trajectory r = GenerateFigureEight(d, o);
+  r.repeat = trajectory::RepeatSection{10, 60};
   const std::string path = ::testing::TempDir() + "/ref.csv";
-  WriteReferenceCsv(r, path);
-  const ReferenceTrajectory back = ReadReferenceCsv(path);
+  trajectory::WriteTrajectoryCsv(r, path);
+  const trajectory::Trajectory back = trajectory::ReadTrajectoryCsv(path);
   ASSERT_EQ(back.rows(), r.rows());
   EXPECT_EQ(back.name, r.name);
   EXPECT_EQ(back.dt, r.dt);
-  for (int k = 0; k < r.rows(); ++k) {
-    EXPECT_EQ(back.x[k], r.x[k]);
-    EXPECT_EQ(back.u[k], r.u[k]);
-  }
+  ASSERT_TRUE(back.repeat);
+  EXPECT_EQ(back.repeat->k_begin, 10);
+  EXPECT_EQ(back.repeat->k_end, 60);
+  EXPECT_EQ(back.X, r.X);  // 17 digits: exact
+  EXPECT_EQ(back.U, r.U);
   auto expect_error = [&](const std::string& text, const std::string& what) {
     const std::string bad = ::testing::TempDir() + "/bad.csv";
     std::ofstream(bad) << text;
     try {
-      ReadReferenceCsv(bad);
+      trajectory::ReadTrajectoryCsv(bad);
       ADD_FAILURE() << "accepted: " << text;
-    } catch (const std::runtime_error& e) {
+    } catch (const trajectory::TrajectoryFileError& e) {
       EXPECT_NE(std::string(e.what()).find(bad + ":"), std::string::npos) << e.what();
       EXPECT_NE(std::string(e.what()).find(what), std::string::npos) << e.what();
     }
   };
   const std::string head =
       "# twip trajectory 1\n# dt_s: 0.005\nk,t,x_B,y_B,theta,alpha,v_alpha,v_d,v_theta,i_R,i_L,u_R,u_L\n";
-  expect_error("k,t\n", "first line");
-  expect_error(head + "0,0,0,0,0,0,0,0,0,0,0,0\n", "13 columns");
-  expect_error(head + "0,0,0,0,0,0,0,0,0,0,0,0,x\n", "column 13");
-  expect_error(head + "0,0,0,0,0,0,0,0,0,0,0,0,nan\n", "finite");
-  expect_error(head + "1,0,0,0,0,0,0,0,0,0,0,0,0\n", "k must count");
-  expect_error(head + "0,0,0,0,0,0,0,0,0,0,0,0,0\n1,0.5,0,0,0,0,0,0,0,0,0,0,0\n", "k * dt_s");
-  expect_error(head + "0,0,0,0,0,0,0,0,0,0,0,0,0\n", "at least two rows");
-  expect_error("# twip trajectory 1\n# dt_s: -1\n", "dt_s");
-  EXPECT_THROW(ReadReferenceCsv(::testing::TempDir() + "/does_not_exist.csv"), std::runtime_error);
+  const std::string row0 = "0,0,0,0,0,0,0,0,0,0,0,0,0\n";
+  expect_error("k,t\n", ":1: not a trajectory file");
+  expect_error(head + "0,0,0,0,0,0,0,0,0,0,0,0\n", ":4: expected 13 columns");
+  expect_error(head + "0,0,0,0,0,0,0,0,0,0,0,0,x\n", ":4: field u_L");
+  expect_error(head + "0,0,0,0,0,0,0,nan,0,0,0,0,0\n", "field v_d: not a finite number");
+  expect_error(head + "1,0,0,0,0,0,0,0,0,0,0,0,0\n", "field k");
+  expect_error(head + row0 + "1,0.5,0,0,0,0,0,0,0,0,0,0,0\n", ":5: field t: must be k * dt_s");
+  expect_error(head + row0, "fewer than two rows");
+  expect_error("# twip trajectory 1\n# dt_s: -1\n", ":2: dt_s");
+  expect_error("# twip trajectory 1\n# dt_s: 0.005\n# repeat_k: 5 1\n", ":3: repeat_k");
+  expect_error(head + row0 + "1,0.005,0,0,0,0,0,0,0,0,0,0,0\n3,0.015,0,0,0,0,0,0,0,0,0,0,0\n", ":6: field k");
+  // CRLF line ends (a file saved on Windows) read the same.
+  {
+    std::ifstream in(path);
+    std::stringstream crlf;
+    for (std::string line; std::getline(in, line);) crlf << line << "\r\n";
+    const std::string p2 = ::testing::TempDir() + "/ref_crlf.csv";
+    std::ofstream(p2) << crlf.str();
+    EXPECT_EQ(trajectory::ReadTrajectoryCsv(p2).X, r.X);
+  }
+  EXPECT_THROW(trajectory::ReadTrajectoryCsv(::testing::TempDir() + "/does_not_exist.csv"),
+               trajectory::TrajectoryFileError);
 }
 
 }  // namespace

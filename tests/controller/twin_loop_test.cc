@@ -22,6 +22,7 @@
 #include "controller/runtime/friction_compensation.h"
 #include "sim/control_experiment.h"
 #include "sim/ideal_loop.h"
+#include "trajectory/trajectory_file.h"
 
 namespace twip {
 namespace {
@@ -276,7 +277,7 @@ TEST(TwinLoopTest, TrajectoryExperimentCatchesUpInsideTheDoa) {
   const controller::ControllerDesign d = controller::DesignController();
   controller::FigureEightOptions fo;
   fo.duration = 8.0;
-  const controller::ReferenceTrajectory r = controller::GenerateFigureEight(d, fo);
+  const trajectory::Trajectory r = controller::GenerateFigureEight(d, fo);
   sim::TrajectoryExperimentOptions o;
   o.scene = Scene();
   o.duration = 8.0;
@@ -330,18 +331,68 @@ TEST(TwinLoopTest, TrajectoryExperimentCatchesUpInsideTheDoa) {
   EXPECT_GT(dynamic, 0);
 }
 
+// 5.8.5 on the optimizer's reference trajectory (trajectory/reference/
+// reference.csv, read by the one trajectory reader): shifted by 1.5 m in x and
+// y at t = 1 s, where the reference is accelerating out of rest. The robot
+// catches up within 6 s, V never above the limiting level, |e_C,d| within
+// the bound that P and eta_S set, and the reference fits (5.71) and the
+// static limits (5.48)-(5.50). The full numbers: docs/controller.md.
+TEST(TwinLoopTest, TrajectoryExperimentOnTheReferenceTrajectory) {
+  const trajectory::Trajectory r =
+      trajectory::ReadTrajectoryCsv(std::string(TWIP_SOURCE_DIR) + "/trajectory/reference/reference.csv");
+  sim::TrajectoryExperimentOptions o;
+  o.scene = Scene();
+  o.duration = 1.0 + kCatchUpWithin + 0.5;
+  const auto log = sim::RunTrajectoryExperiment(r, o);
+  const auto m = sim::Summarize(log, o.shift_time, kTrackPosition, kTrackHeading);
+  const double q_dal = InverseDd(gen::kDoaTrajectoryDynamic), q_sal = InverseDd(gen::kDoaTrajectoryStatic);
+  std::printf("reference shifted 1.5 m x/y at 1 s: released %.3f s, within 2 cm / 6 deg %.2f s "
+              "after the shift, max |e_C,d| %.3f m, max V_T / eta_L %.3f, max tilt %.1f deg, "
+              "max |i| %.2f A, saturated steps %d\n",
+              m.released_at - o.shift_time, m.settled_at - m.event_time, m.max_e_C_d,
+              m.max_V_T_over_eta_L, m.max_alpha * 180 / M_PI, m.max_i, m.saturated_steps);
+  EXPECT_GT(m.max_e_d, 2.0);  // the shift happened: e_d = 1.5 sqrt(2) m
+  ASSERT_GE(m.released_at, o.shift_time) << "the governor never let go";
+  EXPECT_LE(m.released_at - o.shift_time, kCatchUpWithin);
+  // Within 2 cm / 6 deg 6.08 s after the shift (0.5 s after the release):
+  // the along-track error of the catch-up decays after the governor lets go.
+  ASSERT_GE(m.settled_at, o.shift_time) << "not within 2 cm / 6 deg at the end";
+  EXPECT_LE(m.max_V_T_over_eta_L, 1.0);  // V never above the limiting level set
+  EXPECT_LE(m.max_e_C_d, std::sqrt(std::max(gen::kDoaTrajectoryDynamic.k_S * gen::kDoaTrajectoryDynamic.eta0 * q_dal,
+                                            gen::kDoaTrajectoryStatic.k_S * gen::kDoaTrajectoryStatic.eta0 * q_sal)) *
+                             (1 + 1e-3));
+  EXPECT_LE(m.max_i, kCurrentLimit);
+  EXPECT_LT(m.max_alpha, gen::kDoaTrajectoryDynamic.e_alpha);
+  controller::AllocationLimits a;
+  const controller::TrajectoryCheck c = controller::CheckTrajectory(
+      r, controller::TrajectoryStaticDoaLimits(), controller::TrajectoryDynamicDoaLimits(), a);
+  std::printf("reference: (5.71) beta >= %.6f (Table 5.4 beta %.4f), max |u| %.2f V, |i| %.2f A, "
+              "|alpha| %.2f deg\n", c.required_beta, c.beta, c.max_u, c.max_i, c.max_alpha * 180 / M_PI);
+  // Dynamic allocation fits; the static one does not quite: the reference's
+  // 3.4 deg of tilt leave e_alpha = 0.39 - 0.060 = 0.330 rad of (5.50), Table
+  // 5.4's static set asks 0.34 (docs/controller.md), so the combination rule
+  // must (and does) keep to the dynamic set here.
+  EXPECT_TRUE(c.dal_ok);
+  EXPECT_LT(c.sal_e_alpha, controller::TrajectoryStaticDoaLimits().e_alpha);
+  for (const auto& smp : log) {
+    if (smp.state.t >= o.shift_time && smp.governor.active()) {
+      ASSERT_EQ(smp.traj.method, rt::Allocation::kDynamic) << smp.state.t;
+    }
+  }
+}
+
 TEST(TwinLoopTest, TrajectoryExperimentRejectsWhatItCannotRun) {
   const controller::ControllerDesign d = controller::DesignController();
   controller::FigureEightOptions fo;
   fo.duration = 8.0;
-  controller::ReferenceTrajectory r = controller::GenerateFigureEight(d, fo);
+  trajectory::Trajectory r = controller::GenerateFigureEight(d, fo);
   sim::TrajectoryExperimentOptions o;
   o.scene = Scene();
   o.duration = 9.0;  // longer than the trajectory
   EXPECT_THROW(sim::RunTrajectoryExperiment(r, o), std::invalid_argument);
   o.duration = 1.0;
-  r.x.erase(r.x.begin(), r.x.begin() + 600);  // starts at 3 s, moving
-  r.u.erase(r.u.begin(), r.u.begin() + 600);
+  r.X = Eigen::MatrixXd(r.X.rightCols(r.rows() - 600));  // starts at 3 s, moving
+  r.U = Eigen::MatrixXd(r.U.rightCols(r.U.cols() - 600));
   try {
     sim::RunTrajectoryExperiment(r, o);
     ADD_FAILURE() << "a moving start was accepted";

@@ -5,15 +5,21 @@
 #include "sim/run.h"
 
 #include <cmath>
+#include <cstdio>
+#include <fstream>
 #include <string>
 
 #include <gtest/gtest.h>
+
+#include "trajectory/trajectory_file.h"
 
 namespace twip::sim {
 namespace {
 
 const std::string kScenario = std::string(TWIP_SOURCE_DIR) + "/scenarios/balance_5deg.json";
 const std::string kScene = std::string(TWIP_MJCF_DIR) + "/scene.xml";
+
+constexpr double kRefSeconds = 8.0;  // [s] of the reference trajectory in the suite
 
 // Issue 7's evidence: "position held within 1 cm after settling".
 constexpr double kHoldLimit = 0.01;  // [m]
@@ -90,12 +96,14 @@ TEST(FirmwareClosedLoop, CqlkfBeatsBaselineAtArrivalWhileDriving) {
   EXPECT_LT(c.est_rms_settled.pos, 0.005);  // [m]
 }
 
-// Trajectory mode: a figure eight (a = 1 m, up to 0.6 m/s) of 0x02 points
-// from the PC, consistent with the c-model, tracked through the firmware with
-// the full sensor and link models. The CQLKF's position error is at least 3
-// times smaller than baseline (a)'s (issue 6), and the tracking errors stay
-// within bounds of this run (measured, docs/firmware.md: max 35 / 26 mm,
-// rms 15 / 12 mm in x / y; Tables 5.1/5.2 give 17 mm max and 7 mm rms).
+// Trajectory mode: the analytic figure eight of controller/reference_trajectory.h
+// (half width 1 m, 15.7 s a loop, up to ~0.5 m/s; a c-model simulation) of
+// 0x02 points from the PC, placed at the robot's start by the scenario's
+// offset, tracked through the firmware with the full sensor and link models.
+// The CQLKF's position error is at least 3 times smaller than baseline
+// (a)'s (issue 6), and the tracking errors stay within bounds of this run
+// (measured, docs/firmware.md: max 26 / 31 mm, rms 12 / 14 mm in x / y;
+// Tables 5.1/5.2 give 17 mm max and 7 mm rms).
 TEST(FirmwareClosedLoop, FigureEightTrajectoryThroughTheFirmware) {
   const std::string f8 = std::string(TWIP_SOURCE_DIR) + "/scenarios/figure_eight.json";
   RunScenario rs = LoadRunScenario(f8, kScene, TWIP_MJCF_DIR);
@@ -104,9 +112,9 @@ TEST(FirmwareClosedLoop, FigureEightTrajectoryThroughTheFirmware) {
   rs.params.delay_mode = 1;  // baseline (a)
   const RunSummary a = RunClosedLoop(rs, "");
   ASSERT_FALSE(c.fell);
-  EXPECT_GT(c.tracking.ticks, 3500u);  // 18 s of the 25 s in trajectory mode
-  EXPECT_EQ(c.final_mode, firmware::Mode::kBalancing);  // held at the end
-  EXPECT_GT(c.counters.trajectory_points, 900u);
+  EXPECT_GT(c.tracking.ticks, 4000u);  // 21.x s of the 25 s in trajectory mode
+  EXPECT_EQ(c.final_mode, firmware::Mode::kTrajectory);  // the eight runs past the end
+  EXPECT_GT(c.counters.trajectory_points, 1050u);
   EXPECT_LT(3.0 * c.est_rms_settled.pos, a.est_rms_settled.pos)
       << "CQLKF " << c.est_rms_settled.pos << " m, at arrival " << a.est_rms_settled.pos << " m";
   constexpr double kTrackMax = 0.05, kTrackRms = 0.02;  // [m] this run: 35 mm, 15 mm
@@ -118,6 +126,37 @@ TEST(FirmwareClosedLoop, FigureEightTrajectoryThroughTheFirmware) {
   EXPECT_LT(c.tracking.theta_rms, 2.1 * M_PI / 180);
   EXPECT_LT(c.tracking.alpha_max, 2.3 * M_PI / 180);
   EXPECT_LT(c.tracking.alpha_rms, 0.62 * M_PI / 180);
+}
+
+// The optimizer's reference trajectory (trajectory/reference/reference.csv,
+// scenarios/reference.json) through the firmware with the CQLKF and the full
+// sensor and link models: its first kRefSeconds (start, acceleration into
+// the working area, the first turns), tracked within the thesis's Tables
+// 5.1/5.2 (max |e| x, y 17 mm, theta 5.4 deg, alpha 2.3 deg; RMS x 7.3 mm,
+// y 7.0 mm, theta 2.1 deg, alpha 0.62 deg). The whole 86 s: docs/trajectory.md.
+TEST(FirmwareClosedLoop, ReferenceTrajectorySliceWithinTables51And52) {
+  RunScenario rs = LoadRunScenario(std::string(TWIP_SOURCE_DIR) + "/scenarios/reference.json",
+                                   kScene, TWIP_MJCF_DIR);
+  ASSERT_TRUE(rs.has_trajectory);
+  rs.base.duration = 3.0 + kRefSeconds;
+  const RunSummary c = RunClosedLoop(rs, "");
+  ASSERT_FALSE(c.fell);
+  EXPECT_GT(c.tracking.ticks, static_cast<size_t>(200 * (kRefSeconds - 0.5)));
+  std::printf("reference, first %.0f s: max x %.1f y %.1f mm theta %.2f alpha %.2f deg; "
+              "rms x %.1f y %.1f mm theta %.2f alpha %.2f deg\n",
+              kRefSeconds, 1e3 * c.tracking.x_max, 1e3 * c.tracking.y_max,
+              c.tracking.theta_max * 180 / M_PI, c.tracking.alpha_max * 180 / M_PI,
+              1e3 * c.tracking.x_rms, 1e3 * c.tracking.y_rms, c.tracking.theta_rms * 180 / M_PI,
+              c.tracking.alpha_rms * 180 / M_PI);
+  constexpr double deg = M_PI / 180;
+  EXPECT_LT(c.tracking.x_max, 0.017);
+  EXPECT_LT(c.tracking.y_max, 0.017);
+  EXPECT_LT(c.tracking.theta_max, 5.4 * deg);
+  EXPECT_LT(c.tracking.alpha_max, 2.3 * deg);
+  EXPECT_LT(c.tracking.x_rms, 0.0073);
+  EXPECT_LT(c.tracking.y_rms, 0.0070);
+  EXPECT_LT(c.tracking.theta_rms, 2.1 * deg);
+  EXPECT_LT(c.tracking.alpha_rms, 0.62 * deg);
 }
 
 // Chapter 7 through the firmware: turning on the spot (set points 150 deg
@@ -178,7 +217,7 @@ TEST(FirmwareClosedLoop, ScenarioErrorsNameTheFileAndField) {
             std::string::npos);
   EXPECT_NE(error(R"({"duration": 1, "commands": [[0.1, "jump"]]})").find("field 'commands[0][1]'"),
             std::string::npos);
-  EXPECT_NE(error(R"({"duration": 1, "trajectory": {"a": 1, "speed": 2}})").find("field 'trajectory.speed'"),
+  EXPECT_NE(error(R"({"duration": 1, "trajectory": {"t": 0, "speed": 2}})").find("field 'trajectory.speed'"),
             std::string::npos);
   EXPECT_NE(error(R"({"duration": 1, "trajectory": {"t": 5}})").find("field 'trajectory.t'"),
             std::string::npos);
@@ -190,6 +229,83 @@ TEST(FirmwareClosedLoop, ScenarioErrorsNameTheFileAndField) {
             std::string::npos);
   EXPECT_NE(error(R"({"duration": 1, "estimator_weights": {"r_Ed": -1}})").find("field 'estimator_weights.r_Ed'"),
             std::string::npos);
+  // "trajectory": a file relative to the scenario's folder, or the figure
+  // eight, never both; offsets and repeat checked; the file's own errors
+  // (line and field) come through under 'trajectory.file'.
+  const std::string scen = std::string(TWIP_SOURCE_DIR) + "/scenarios/x.json";
+  auto error_at = [&](const std::string& text) {
+    try {
+      ParseRunScenario(text, scen, kScene, TWIP_MJCF_DIR);
+    } catch (const ScenarioError& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_NE(error_at(R"({"duration": 1, "trajectory": {"t": 0}})").find("needs exactly one of"),
+            std::string::npos);
+  EXPECT_NE(error_at(R"({"duration": 1, "trajectory": {"file": "none.csv"}})")
+                .find("field 'trajectory.file' '" + std::string(TWIP_SOURCE_DIR) + "/scenarios/none.csv' does not exist"),
+            std::string::npos);
+  EXPECT_NE(error_at(R"({"duration": 1, "trajectory": {"file": "../trajectory/reference/reference.csv",
+                        "figure_eight": {}}})").find("needs exactly one of"),
+            std::string::npos);
+  EXPECT_NE(error_at(R"({"duration": 1, "trajectory": {"figure_eight": {"lobes": 3}}})")
+                .find("field 'trajectory.figure_eight.lobes'"),
+            std::string::npos);
+  EXPECT_NE(error_at(R"({"duration": 1, "trajectory": {"figure_eight": {}, "offset": {"z": 1}}})")
+                .find("field 'trajectory.offset.z'"),
+            std::string::npos);
+  EXPECT_NE(error_at(R"({"duration": 1, "trajectory": {"figure_eight": {}, "repeat": 2}})")
+                .find("field 'trajectory.repeat' needs a trajectory file"),
+            std::string::npos);
+  EXPECT_NE(error_at(R"({"duration": 1, "trajectory": {"file": "../trajectory/reference/reference.csv",
+                        "repeat": 1.5}})").find("field 'trajectory.repeat' must be an integer"),
+            std::string::npos);
+  {
+    const std::string bad = ::testing::TempDir() + "/bad_traj.csv";
+    std::ofstream(bad) << "# twip trajectory 1\n# dt_s: 0.005\n" << trajectory::kTrajectoryColumns
+                       << "\n0,0,0,0,0,0,0,0,0,0,0,0,0\n1,0.005,0,0,0,0,0,0,0,0,0,x,0\n";
+    const std::string e = error_at(R"({"duration": 1, "trajectory": {"file": ")" + bad + R"("}})");
+    EXPECT_NE(e.find("field 'trajectory.file' " + bad + ":5: field u_R"), std::string::npos) << e;
+    std::ofstream(bad) << "# twip trajectory 1\n# dt_s: 0.01\n" << trajectory::kTrajectoryColumns
+                       << "\n0,0,0,0,0,0,0,0,0,0,0,0,0\n1,0.01,0,0,0,0,0,0,0,0,0,0,0\n";
+    EXPECT_NE(error_at(R"({"duration": 1, "trajectory": {"file": ")" + bad + R"("}})").find("5 ms tick"),
+              std::string::npos);
+  }
+  {  // The reference (86 s, repeatable 8 s to 56 s) repeated twice and placed by a rigid offset.
+    const RunScenario two = ParseRunScenario(
+        R"({"duration": 1, "trajectory": {"file": "../trajectory/reference/reference.csv", "repeat": 2,
+            "offset": {"x": 1, "y": -2, "theta_deg": 90}}})", scen, kScene, TWIP_MJCF_DIR);
+    const RunScenario one = ParseRunScenario(
+        R"({"duration": 1, "trajectory": {"file": "../trajectory/reference/reference.csv"}})", scen,
+        kScene, TWIP_MJCF_DIR);
+    ASSERT_TRUE(two.has_trajectory && one.has_trajectory);
+    const trajectory::Trajectory &a = *one.trajectory, &b = *two.trajectory;
+    ASSERT_TRUE(a.repeat);
+    const int len = a.repeat->k_end - a.repeat->k_begin;
+    ASSERT_EQ(b.rows(), a.rows() + len);
+    using C = model::CModel;
+    for (int k : {0, 2000, a.repeat->k_end + 100, a.rows() - 1}) {
+      const int kb = k >= a.repeat->k_end ? k + len : k;  // the same sample, after the copy
+      EXPECT_NEAR(b.X(C::kXB, kb), 1 - a.X(C::kYB, k), 1e-12) << k;
+      EXPECT_NEAR(b.X(C::kYB, kb), -2 + a.X(C::kXB, k), 1e-12) << k;
+      EXPECT_NEAR(b.X(C::kTheta, kb), a.X(C::kTheta, k) + M_PI / 2, 1e-12) << k;
+      EXPECT_EQ(b.X(C::kVD, kb), a.X(C::kVD, k));
+      EXPECT_EQ(b.U.col(kb), a.U.col(k));
+    }
+    // Points every 20 ms, the last one the end state; the offset trajectory
+    // does not start where the robot stands: refused, naming the offset.
+    const auto pts = TrajectoryPoints(a);
+    ASSERT_EQ(pts.size(), static_cast<size_t>((a.rows() - 1) / 4 + 1));
+    EXPECT_EQ(pts[10].x, static_cast<float>(a.X(C::kXB, 40)));
+    EXPECT_EQ(pts.back().u_R, static_cast<float>(a.U(0, a.rows() - 1)));
+    try {
+      RunClosedLoop(two, "");
+      ADD_FAILURE() << "an offset trajectory away from the robot was run";
+    } catch (const ScenarioError& e) {
+      EXPECT_NE(std::string(e.what()).find("field 'trajectory.offset'"), std::string::npos) << e.what();
+    }
+  }
   // The base fields are still checked by sim/scenario.
   EXPECT_NE(error(R"({"duration": 1, "trackr": {}})").find("field 'trackr'"), std::string::npos);
   const RunScenario ok = ParseRunScenario(
