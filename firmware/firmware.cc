@@ -7,6 +7,7 @@
 #include "controller/runtime/control_law.h"
 #include "controller/runtime/friction_compensation.h"
 #include "controller/runtime/guidance.h"
+#include "controller/runtime/tracking.h"
 #include "estimator/generated/runtime_params.h"
 
 namespace twip::firmware {
@@ -369,19 +370,31 @@ void Firmware::Control() {
     return;
   }
   if (mode_ == Mode::kTrajectory) {
-    // Tracking error of (5.8) against the desired state: position along the
-    // desired heading, heading, and the rest of the state.
+    // Tracking error (5.8) against the desired state, e_d and e_theta from
+    // the guidance (5.9)-(5.15) as for set points (Figure 5.1): the lateral
+    // error turns into a heading error, so it is controlled too.
     const TrajectoryPoint& d = desired_;
-    const float ex = d.x - s.x, ey = d.y - s.y;
+    rt::CState desired, estimated;
+    desired.x = d.x;
+    desired.y = d.y;
+    desired.theta = d.theta;
+    desired.alpha = d.alpha;
+    desired.v_alpha = d.v_alpha;
+    desired.v_d = d.v_d;
+    desired.v_theta = d.v_theta;
+    desired.i_R = d.i_R;
+    desired.i_L = d.i_L;
+    estimated.x = s.x;
+    estimated.y = s.y;
+    estimated.theta = s.theta;
+    estimated.alpha = s.alpha;
+    estimated.v_alpha = s.v_alpha;
+    estimated.v_d = s.v_d;
+    estimated.v_theta = s.v_theta;
+    estimated.i_R = s.i_R;
+    estimated.i_L = s.i_L;
     float e[rt::kStates];
-    e[rt::kD] = cosf(d.theta) * ex + sinf(d.theta) * ey;
-    e[rt::kTheta] = rt::WrapAngle(d.theta - s.theta);
-    e[rt::kAlpha] = d.alpha - s.alpha;
-    e[rt::kVAlpha] = d.v_alpha - s.v_alpha;
-    e[rt::kVD] = d.v_d - s.v_d;
-    e[rt::kVTheta] = d.v_theta - s.v_theta;
-    e[rt::kIR] = d.i_R - s.i_R;
-    e[rt::kIL] = d.i_L - s.i_L;
+    rt::TrackingError(rt::GuidanceParams{}, desired, estimated, e);
     out_.e_d = e[rt::kD];
     out_.e_theta = e[rt::kTheta];
     const rt::WheelVoltages u_ff{d.u_R, d.u_L};

@@ -19,7 +19,7 @@ namespace {
 const std::string kScenario = std::string(TWIP_SOURCE_DIR) + "/scenarios/balance_5deg.json";
 const std::string kScene = std::string(TWIP_MJCF_DIR) + "/scene.xml";
 
-constexpr double kRefSeconds = 8.0;  // [s] of the reference trajectory in the suite
+constexpr double kRefSeconds = 15.0;  // [s] of the reference trajectory in the suite
 
 // Issue 7's evidence: "position held within 1 cm after settling".
 constexpr double kHoldLimit = 0.01;  // [m]
@@ -102,7 +102,7 @@ TEST(FirmwareClosedLoop, CqlkfBeatsBaselineAtArrivalWhileDriving) {
 // offset, tracked through the firmware with the full sensor and link models.
 // The CQLKF's position error is at least 3 times smaller than baseline
 // (a)'s (issue 6), and the tracking errors stay within bounds of this run
-// (measured, docs/firmware.md: max 26 / 31 mm, rms 12 / 14 mm in x / y;
+// (measured, docs/firmware.md: max 25 / 19 mm, rms 6.8 / 5.7 mm in x / y;
 // Tables 5.1/5.2 give 17 mm max and 7 mm rms).
 TEST(FirmwareClosedLoop, FigureEightTrajectoryThroughTheFirmware) {
   const std::string f8 = std::string(TWIP_SOURCE_DIR) + "/scenarios/figure_eight.json";
@@ -117,7 +117,7 @@ TEST(FirmwareClosedLoop, FigureEightTrajectoryThroughTheFirmware) {
   EXPECT_GT(c.counters.trajectory_points, 1050u);
   EXPECT_LT(3.0 * c.est_rms_settled.pos, a.est_rms_settled.pos)
       << "CQLKF " << c.est_rms_settled.pos << " m, at arrival " << a.est_rms_settled.pos << " m";
-  constexpr double kTrackMax = 0.05, kTrackRms = 0.02;  // [m] this run: 35 mm, 15 mm
+  constexpr double kTrackMax = 0.03, kTrackRms = 0.0075;  // [m] this run: 25 mm, 6.8 mm
   EXPECT_LT(c.tracking.x_max, kTrackMax);
   EXPECT_LT(c.tracking.y_max, kTrackMax);
   EXPECT_LT(c.tracking.x_rms, kTrackRms);
@@ -130,8 +130,8 @@ TEST(FirmwareClosedLoop, FigureEightTrajectoryThroughTheFirmware) {
 
 // The optimizer's reference trajectory (trajectory/reference/reference.csv,
 // scenarios/reference.json) through the firmware with the CQLKF and the full
-// sensor and link models: its first kRefSeconds (start, acceleration into
-// the working area, the first turns), tracked within the thesis's Tables
+// sensor and link models: its first kRefSeconds (start, way to the working
+// area, the first half of eight no. 1; measured max 8.2 / 12.0 mm), tracked within the thesis's Tables
 // 5.1/5.2 (max |e| x, y 17 mm, theta 5.4 deg, alpha 2.3 deg; RMS x 7.3 mm,
 // y 7.0 mm, theta 2.1 deg, alpha 0.62 deg). The whole 86 s: docs/trajectory.md.
 TEST(FirmwareClosedLoop, ReferenceTrajectorySliceWithinTables51And52) {
