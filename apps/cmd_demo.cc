@@ -1,10 +1,14 @@
 // twip demo: the default maneuver through the firmware (issue 7);
 // twip bench-loop: whole closed-loop throughput (physics, plugins, sensors,
 // tracker, link, firmware) without file output (docs/performance.md).
+#include <sys/resource.h>
+
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <iostream>
 #include <memory>
+#include <thread>
 #include <vector>
 
 #include <CLI/CLI.hpp>
@@ -32,6 +36,20 @@ void PrintSummary(const char* what, const sim::RunScenario& rs, const sim::RunSu
             << e.alpha * 180 / M_PI << " deg; " << r.counters.tracker_samples
             << " tracker samples; " << r.real_time_factor << "x real time"
             << (dir.empty() ? "" : " -> " + dir) << "\n";
+}
+
+double Median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  const size_t n = v.size();
+  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+// [s] user + system CPU time of this process so far
+double CpuSeconds() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return static_cast<double>(u.ru_utime.tv_sec + u.ru_stime.tv_sec) +
+         1e-6 * static_cast<double>(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
 }
 
 }  // namespace
@@ -62,29 +80,66 @@ void AddDemoCommands(CLI::App& app) {
   {
     auto* cmd = app.add_subcommand(
         "bench-loop", "Closed-loop throughput: physics, plugins, sensors, tracker, link and "
-                      "firmware in lockstep, no file output; median of the repeats");
+                      "firmware in lockstep on one thread, no file output; medians of the "
+                      "repeats (docs/performance.md)");
     auto scenario = std::make_shared<std::string>(SourceScenario("balance_5deg.json"));
     auto model = std::make_shared<std::string>();
     auto repeats = std::make_shared<int>(5);
+    auto compare = std::make_shared<bool>(false);
     cmd->add_option("--scenario", *scenario, "Scenario file")->capture_default_str();
     cmd->add_option("--model", *model, "Override the scenario's MJCF scene (e.g. mjcf/scene_fast.xml)");
     cmd->add_option("--repeats", *repeats, "Repeats (median reported)")
         ->capture_default_str()
         ->check(CLI::Range(1, 1000));
+    cmd->add_flag("--compare", *compare,
+                  "Alternate the loop as run (Twin::StepAfterForward after a tick) with plain "
+                  "mj_step after every tick, report both and check that the results are identical");
     cmd->callback([=] {
       sim::RunScenario rs = sim::LoadRunScenario(*scenario, DefaultScene(), TWIP_MJCF_DIR);
       if (!model->empty()) rs.base.model = *model;
-      std::vector<double> rtf;
-      sim::RunSummary last;
+      struct Series {
+        const char* name;
+        bool plain;
+        std::vector<double> rtf, cpu;  // [sim s / wall s], [CPU s / sim s]
+        sim::RunSummary last;
+      };
+      std::vector<Series> series = {{"as run", false, {}, {}, {}}};
+      if (*compare) series.push_back({"plain mj_step", true, {}, {}, {}});
+      double load0[3] = {0, 0, 0}, load1[3] = {0, 0, 0};
+      getloadavg(load0, 3);
       for (int i = 0; i < *repeats; ++i) {
-        last = sim::RunClosedLoop(rs, "");
-        rtf.push_back(last.real_time_factor);
+        for (Series& s : series) {  // alternated, so both see the same machine load
+          rs.full_step_at_ticks = s.plain;
+          const double c0 = CpuSeconds();
+          s.last = sim::RunClosedLoop(rs, "");
+          s.cpu.push_back((CpuSeconds() - c0) / rs.base.duration);
+          s.rtf.push_back(s.last.real_time_factor);
+        }
       }
-      std::sort(rtf.begin(), rtf.end());
-      PrintSummary("twip bench-loop (last repeat)", rs, last, "");
+      getloadavg(load1, 3);
+      PrintSummary("twip bench-loop (last repeat)", rs, series[0].last, "");
       std::cout << "closed loop " << rs.base.model << ", " << rs.base.duration << " s x "
-                << *repeats << ": median " << rtf[rtf.size() / 2] << "x real time (min "
-                << rtf.front() << ", max " << rtf.back() << ")\n";
+                << *repeats << " on one thread; load average " << load0[0] << " before, "
+                << load1[0] << " after (cores: " << std::thread::hardware_concurrency() << ")\n";
+      for (Series& s : series) {
+        const double rtf = Median(s.rtf), cpu = Median(s.cpu);
+        std::cout << "  " << s.name << ": median " << rtf << "x real time (min "
+                  << *std::min_element(s.rtf.begin(), s.rtf.end()) << ", max "
+                  << *std::max_element(s.rtf.begin(), s.rtf.end()) << "); CPU (user+sys) "
+                  << cpu * 1e3 << " ms per simulated s, i.e. " << 1.0 / cpu
+                  << "x real time on a core of its own\n";
+      }
+      if (*compare) {
+        const sim::RunSummary &a = series[0].last, &b = series[1].last;
+        const bool same = a.ticks == b.ticks && a.max_abs_alpha == b.max_abs_alpha &&
+                          a.hold_max == b.hold_max && a.hold_rms == b.hold_rms &&
+                          a.est_alpha_rms == b.est_alpha_rms && a.est_d_rms == b.est_d_rms &&
+                          a.est_rms_settled.pos == b.est_rms_settled.pos &&
+                          a.counters.tracker_samples == b.counters.tracker_samples;
+        std::cout << "  speed-up (CPU) " << Median(series[1].cpu) / Median(series[0].cpu)
+                  << "x; summaries " << (same ? "identical" : "DIFFER") << "\n";
+        if (!same) throw ExitStatus{1};
+      }
     });
   }
 }

@@ -393,7 +393,8 @@ RunSummary RunClosedLoop(const RunScenario& rs, const std::string& dir,
 
   while (d->time < sc.duration - 0.5 * h) {
     const double t = d->time;
-    if (sc.clock.TickTime(tick) <= t + 1e-9) {
+    const bool forwarded = sc.clock.TickTime(tick) <= t + 1e-9;
+    if (forwarded) {
       mj_forward(m, d);  // the registers at t, under the voltages held since the last tick
       while (sc.clock.TickTime(tick) <= t + 1e-9) {
         const double t_tick = sc.clock.TickTime(tick);
@@ -515,7 +516,11 @@ RunSummary RunClosedLoop(const RunScenario& rs, const std::string& dir,
     d->xfrc_applied[6 * L.body + 1] = fy;
     const Pose p0 = PoseOf(d, L);
     const double v0 = twin.v_d();
-    mj_step(m, d);
+    if (forwarded && !rs.full_step_at_ticks) {
+      twin.StepAfterForward();  // only ctrl and xfrc_applied changed since the tick's mj_forward
+    } else {
+      mj_step(m, d);
+    }
     d_true += 0.5 * (v0 + twin.v_d()) * h;
     const Pose p1 = PoseOf(d, L);
     tracker.Collect(p0, p1, &images);

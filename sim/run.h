@@ -56,6 +56,10 @@ struct RunScenario {
   // "estimator_weights": the CQLKF designed from these weights (Table C.2
   // overridden) instead of the generated header; params.cqlkf points here.
   std::shared_ptr<const estimator::rt::CqlkfParams> cqlkf;
+  // The physics step after a tick is a plain mj_step (position and velocity
+  // stages recomputed) instead of Twin::StepAfterForward. Same bits, slower:
+  // for the test that the two agree (tests/firmware/closed_loop_test.cc).
+  bool full_step_at_ticks = false;
 };
 
 // Reads `path`: the fields of sim/scenario.h plus mode, setpoints, commands,

@@ -62,6 +62,34 @@ void Twin::SetVoltages(double u_R, double u_L) {
   data_->ctrl[layout_.motor_L] = u_L;
 }
 
+void Twin::StepAfterForward() {
+  mjModel* m = model_.get();
+  mjData* d = data_.get();
+  // mj_step's own sequence (MuJoCo 3.x engine_forward.c), with mj_forward
+  // replaced by its acceleration stage.
+  const int bad_q = d->warning[mjWARN_BADQPOS].number, bad_v = d->warning[mjWARN_BADQVEL].number;
+  mj_checkPos(m, d);
+  mj_checkVel(m, d);
+  if (d->warning[mjWARN_BADQPOS].number != bad_q || d->warning[mjWARN_BADQVEL].number != bad_v) {
+    mj_forward(m, d);  // the checks reset the state: nothing of the last mj_forward holds
+  } else {
+    mj_forwardSkip(m, d, mjSTAGE_VEL, 0);
+  }
+  mj_checkAcc(m, d);
+  if (m->opt.enableflags & mjENBL_FWDINV) mj_compareFwdInv(m, d);
+  switch (m->opt.integrator) {
+    case mjINT_EULER:
+      mj_Euler(m, d);
+      break;
+    case mjINT_RK4:
+      mj_RungeKutta(m, d, 4);
+      break;
+    default:  // mjINT_IMPLICIT, mjINT_IMPLICITFAST
+      mj_implicit(m, d);
+      break;
+  }
+}
+
 void Twin::ResetUpright(double alpha) {
   mj_resetData(model_.get(), data_.get());
   data_->qpos[layout_.alpha] = alpha;

@@ -41,6 +41,16 @@ class Twin {
   // Commanded terminal voltages [V] (clamped to +-u_battery by the motor plugin).
   void SetVoltages(double u_R, double u_L);
   void Step() { mj_step(model_.get(), data_.get()); }
+  // mj_step for a state whose position and velocity stages are current:
+  // mj_forward ran at this qpos, qvel and time, and since then only ctrl,
+  // qfrc_applied or xfrc_applied changed (the firmware's new duty, a push).
+  // It redoes only the acceleration stage (actuation, smooth acceleration,
+  // constraint solve, acceleration sensors) before integrating, and gives
+  // the same bits as mj_step: MuJoCo's position and velocity stages depend
+  // on qpos, qvel and time only (tests/firmware/closed_loop_test.cc,
+  // FirmwareClosedLoop.StepAfterTickGivesTheBitsOfMjStep). Plugins in these stages
+  // (the encoders, the wheel friction) must not read ctrl.
+  void StepAfterForward();
   double time() const { return data_->time; }
   double timestep() const { return model_->opt.timestep; }
 

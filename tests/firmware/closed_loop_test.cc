@@ -5,9 +5,13 @@
 #include "sim/run.h"
 
 #include <cmath>
+#include <cstring>
 #include <string>
+#include <vector>
 
 #include <gtest/gtest.h>
+
+#include "sim/run_observer.h"
 
 namespace twip::sim {
 namespace {
@@ -208,6 +212,63 @@ TEST(FirmwareClosedLoop, ScenarioErrorsNameTheFileAndField) {
   EXPECT_FALSE(ok.params.clock_estimation);
   ASSERT_NE(ok.params.cqlkf, nullptr);
   EXPECT_EQ(ok.params.cqlkf, ok.cqlkf.get());
+}
+
+// Records, at every tick and at the end, the whole MuJoCo state the run
+// evolves (qpos, qvel, act, qacc, sensor registers and plugin states) bit
+// for bit.
+class StateRecorder : public RunObserver {
+ public:
+  void OnTick(int64_t, double, const Twin& twin, const firmware::Firmware&) override { Take(twin); }
+  void OnEnd(const Twin& twin, const PcLink&) override { Take(twin); }
+  std::vector<double> bits;
+
+ private:
+  void Take(const Twin& twin) {
+    const mjModel* m = twin.model();
+    const mjData* d = twin.data();
+    auto add = [&](const mjtNum* v, int n) { bits.insert(bits.end(), v, v + n); };
+    add(&d->time, 1);
+    add(d->qpos, m->nq);
+    add(d->qvel, m->nv);
+    add(d->act, m->na);
+    add(d->qacc, m->nv);
+    add(d->ctrl, m->nu);
+    add(d->sensordata, m->nsensordata);
+    add(d->plugin_state, m->npluginstate);
+  }
+};
+
+// The loop's physics step after a tick (Twin::StepAfterForward: only the
+// acceleration stage redone after the tick's mj_forward) against a plain
+// mj_step: bit-identical states at every tick and identical summaries, on
+// both scenes, through a push that makes the robot fall and lie on the
+// floor (new contacts) and a set point (driving).
+TEST(FirmwareClosedLoop, StepAfterTickGivesTheBitsOfMjStep) {
+  for (const char* scene : {"/scene.xml", "/scene_fast.xml"}) {
+    SCOPED_TRACE(scene);
+    RunScenario rs = LoadRunScenario(kScenario, std::string(TWIP_MJCF_DIR) + scene, TWIP_MJCF_DIR);
+    rs.base.model = std::string(TWIP_MJCF_DIR) + scene;
+    rs.base.duration = 3.0;
+    rs.setpoints.push_back({0.2, 0.1, 0.0, 0.0});
+    rs.pushes.push_back({1.5, 0.3, 3.0, 1.0});
+    StateRecorder fast, plain;
+    const RunSummary a = RunClosedLoop(rs, "", {&fast});
+    rs.full_step_at_ticks = true;
+    const RunSummary b = RunClosedLoop(rs, "", {&plain});
+    EXPECT_TRUE(a.firmware_fall);  // the push did its job: contacts of the lying robot
+    ASSERT_EQ(fast.bits.size(), plain.bits.size());
+    ASSERT_GT(fast.bits.size(), 500u);
+    EXPECT_EQ(0, std::memcmp(fast.bits.data(), plain.bits.data(), fast.bits.size() * sizeof(double)));
+    EXPECT_EQ(a.ticks, b.ticks);
+    EXPECT_EQ(a.max_abs_alpha, b.max_abs_alpha);
+    EXPECT_EQ(a.t_fall, b.t_fall);
+    EXPECT_EQ(a.est_alpha_rms, b.est_alpha_rms);
+    EXPECT_EQ(a.est_d_rms, b.est_d_rms);
+    EXPECT_EQ(a.counters.tracker_samples, b.counters.tracker_samples);
+    EXPECT_EQ(a.counters.crc_errors, b.counters.crc_errors);
+    EXPECT_EQ(a.telemetry_frames, b.telemetry_frames);
+  }
 }
 
 }  // namespace
