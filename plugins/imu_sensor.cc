@@ -1,6 +1,7 @@
 #include "plugins/imu_sensor.h"
 
 #include <cmath>
+#include <cstring>
 #include <string>
 
 #include "plugins/plugin_config.h"
@@ -239,6 +240,11 @@ void InertialChip::Compute(const mjModel* m, mjData* d) const {
   const std::array<double, 6> s = Signal(m, d);
   ChipState c = LoadState(state);  // a copy: compute does not commit
   AdvanceChip(config_.model, Errors(state), Seed(state), config_.stream, d->time, s, c);
+  last_.valid = true;
+  last_.t = d->time;
+  last_.s = s;
+  std::memcpy(last_.state.data(), state, sizeof(last_.state));
+  last_.result = c;
   mjtNum* out = d->sensordata + m->sensor_adr[sensor_id_];
   for (int a = 0; a < 3; ++a) {
     out[ChipOutput::kRegisters + a] = c.reg[a];
@@ -260,9 +266,16 @@ void InertialChip::Advance(const mjModel* m, mjData* d, int instance) const {
     s[a] = out[ChipOutput::kTruth + a];
     if (config_.kind == ChipKind::kGyroscope) s[3 + a] = out[ChipOutput::kForce + a];
   }
+  const double t = d->time - m->opt.timestep;
+  // Bitwise comparison: the same bits in give the same samples out.
+  if (last_.valid && std::memcmp(&last_.t, &t, sizeof(t)) == 0 &&
+      std::memcmp(last_.s.data(), s.data(), sizeof(last_.s)) == 0 &&
+      std::memcmp(last_.state.data(), state, sizeof(last_.state)) == 0) {
+    StoreState(last_.result, state);
+    return;
+  }
   ChipState c = LoadState(state);
-  AdvanceChip(config_.model, Errors(state), Seed(state), config_.stream,
-              d->time - m->opt.timestep, s, c);
+  AdvanceChip(config_.model, Errors(state), Seed(state), config_.stream, t, s, c);
   StoreState(c, state);
 }
 

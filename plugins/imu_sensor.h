@@ -90,6 +90,19 @@ class InertialChip {
   InertialChipConfig config_;
   int sensor_id_;
   int site_;
+  // The samples of the last Compute: its inputs (time, signal, the whole
+  // plugin state) and the chip state it reached. Advance commits the same
+  // step (same inputs, hence the same result) and takes it from here
+  // instead of drawing the samples again. A cache, not state: a miss (other
+  // inputs, a copied mjData) only costs the recomputation.
+  struct LastCompute {
+    bool valid = false;
+    double t = 0;
+    std::array<double, 6> s{};
+    std::array<mjtNum, kStateSize> state{};
+    ChipState result;
+  };
+  mutable LastCompute last_;
 };
 
 // The chip behind sensor `sensor_id` (null if it is not a twip.accelerometer

@@ -2,6 +2,7 @@
 // (3.111), registers (quantization, saturation, cross-coupling), the filter's
 // -3 dB by a sine sweep through the plugin, encoder counts per turn and
 // wrap-around, seeds, copies, resets and finite differences.
+#include <array>
 #include <cmath>
 #include <map>
 #include <string>
@@ -395,6 +396,63 @@ TEST_F(SensorPluginTest, CopyResetAndFiniteDifferencesKeepTheChipsConsistent) {
   const plugins::ChipErrors e =
       plugins::FindInertialChip(m, d, acc)->Errors(d->plugin_state + m->plugin_stateadr[m->sensor_plugin[acc]]);
   EXPECT_EQ(c.next_index, std::floor((22.5e-3 - e.phase) * 2000) + 1);
+}
+
+TEST_F(SensorPluginTest, AdvanceCommitsTheSamplesOfAReplayOfTheChain) {
+  // The chips' advance reuses the samples their compute drew in the step's
+  // mj_forward (a cache keyed on time, signal and state). Replayed outside
+  // MuJoCo from the signal left in sensordata, the sample chain gives the
+  // committed chip states bit for bit, also when an extra mj_forward under
+  // other voltages runs before the step (the closed loop's tick) and at
+  // 2.5 ms (five samples per step).
+  for (const char* scene : {"scene.xml", "scene_fast.xml"}) {
+    SCOPED_TRACE(scene);
+    sim::Twin twin(Mjcf(scene));
+    const mjModel* m = twin.model();
+    mjData* d = twin.data();
+    twin.ResetUpright(0.05);
+    plugins::ReseedSensors(m, d, 5);
+    struct Replay {
+      const plugins::InertialChip* chip;
+      mjtNum* state;
+      const mjtNum* out;
+      plugins::ChipState c;
+    };
+    std::vector<Replay> chips;
+    for (const char* name : {"accelerometer", "gyro"}) {
+      const int s = Sensor(m, name);
+      mjtNum* state = d->plugin_state + m->plugin_stateadr[m->sensor_plugin[s]];
+      chips.push_back({plugins::FindInertialChip(m, d, s), state, Out(m, d, s),
+                       plugins::InertialChip::State(state)});
+    }
+    for (int k = 0; k < 200; ++k) {
+      twin.SetVoltages(2.0 * std::sin(0.1 * k), -1.0);
+      if (k % 5 == 0) {
+        mj_forward(m, d);  // registers at the tick, then new voltages
+        twin.SetVoltages(-1.5, 2.0 * std::cos(0.1 * k));
+      }
+      mj_step(m, d);
+      for (Replay& r : chips) {
+        std::array<double, 6> sig{};
+        for (int a = 0; a < 3; ++a) {
+          sig[a] = r.out[ChipOutput::kTruth + a];
+          if (r.chip->config().kind == plugins::ChipKind::kGyroscope) {
+            sig[3 + a] = r.out[ChipOutput::kForce + a];
+          }
+        }
+        plugins::AdvanceChip(r.chip->config().model, r.chip->Errors(r.state),
+                             r.chip->Seed(r.state), r.chip->config().stream,
+                             d->time - m->opt.timestep, sig, r.c);
+        const plugins::ChipState got = plugins::InertialChip::State(r.state);
+        ASSERT_EQ(got.next_index, r.c.next_index) << "step " << k;
+        ASSERT_EQ(got.t_prev, r.c.t_prev);
+        ASSERT_EQ(got.s_prev, r.c.s_prev);
+        ASSERT_EQ(got.z, r.c.z);
+        ASSERT_EQ(got.reg, r.c.reg);
+      }
+    }
+    EXPECT_GT(chips[0].c.next_index, 300);  // the chips really sampled (2 kHz)
+  }
 }
 
 TEST_F(SensorPluginTest, BadAttributesNameTheAttribute) {
