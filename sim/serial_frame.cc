@@ -70,11 +70,11 @@ bool TrackerPayload::Decode(const uint8_t* data, size_t n, TrackerPayload* out) 
 }
 
 void FrameParser::Push(uint8_t byte) {
-  std::deque<uint8_t> input = {byte};
-  while (!input.empty()) {
-    const uint8_t b = input.front();
-    input.pop_front();
-    Step(b, input);
+  input_.push_back(byte);  // empty between calls
+  while (!input_.empty()) {
+    const uint8_t b = input_.front();
+    input_.pop_front();
+    Step(b, input_);
   }
 }
 

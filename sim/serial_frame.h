@@ -72,6 +72,7 @@ class FrameParser {
   size_t len_ = 0;
   uint16_t crc_rx_ = 0;
   std::deque<Frame> done_;
+  std::deque<uint8_t> input_;  // bytes still to feed (Push's, re-fed ones); kept, not made per byte
   uint64_t frames_ = 0, crc_errors_ = 0;
 };
 
