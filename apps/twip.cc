@@ -20,6 +20,7 @@ int main(int argc, char** argv) {
   twip::apps::AddDelaysCommand(app);
   twip::apps::AddRunCommand(app);
   twip::apps::AddRolloutCommand(app);
+  twip::apps::AddTuneCommand(app);
   twip::apps::AddDemoCommands(app);
   twip::apps::AddDesignCommand(app);
   twip::apps::AddExperimentCommand(app);

@@ -15,6 +15,8 @@ target_sources(twip_sim PRIVATE firmware_hal.cc run.cc run_trace.cc trajectory_r
 target_link_libraries(twip_sim PUBLIC twip_firmware twip_estimator_design)
 # Issue 10: batch rollouts over randomized robots (`twip rollout`, docs/rollout.md).
 target_sources(twip_sim PRIVATE rollout.cc)
+# Issue 6: the estimator tuning of thesis 6.3.6 on the rollouts (`twip tune`).
+target_sources(twip_sim PRIVATE tune.cc)
 # The controller experiments of Sections 5.7.2 and 5.8.5 with ideal state
 # feedback (`twip experiment`, tests/controller/twin_loop_test.cc).
 add_library(twip_control_experiment STATIC control_experiment.cc)
