@@ -46,7 +46,7 @@ void AddTuneCommand(CLI::App& app) {
         if (w.empty()) continue;
         estimator::EstimatorInputs probe;
         try {
-          sim::EstimatorWeight(probe, w);
+          estimator::EstimatorWeight(probe, w);
         } catch (const std::invalid_argument& e) {
           throw CLI::ValidationError("--weights", e.what());
         }

@@ -20,6 +20,32 @@ EstimatorInputs TwinTunedInputs() {
   return in;
 }
 
+const std::vector<std::string>& EstimatorWeightNames() {
+  static const std::vector<std::string> names = {"q_alpha", "q_valpha", "q_omega", "q_i",     "r_Ed",
+                                                 "r_Gx",    "r_Gy",     "r_Sz",    "q_xy",    "q_vd",
+                                                 "r_xy",    "q_theta",  "r_theta"};
+  return names;
+}
+
+double& EstimatorWeight(estimator::EstimatorInputs& in, const std::string& name) {
+  if (name == "q_alpha") return in.q_alpha;
+  if (name == "q_valpha") return in.q_valpha;
+  if (name == "q_omega") return in.q_omega;
+  if (name == "q_i") return in.q_i;
+  if (name == "r_Ed") return in.r_Ed;
+  if (name == "r_Gx") return in.r_Gx;
+  if (name == "r_Gy") return in.r_Gy;
+  if (name == "r_Sz") return in.r_Sz;
+  if (name == "q_xy") return in.q_xy;
+  if (name == "q_vd") return in.q_vd;
+  if (name == "r_xy") return in.r_xy;
+  if (name == "q_theta") return in.q_theta;
+  if (name == "r_theta") return in.r_theta;
+  throw std::invalid_argument("'" + name +
+                              "' is not a weight of Table C.2 (known: q_alpha, q_valpha, q_omega, q_i, r_Ed, "
+                              "r_Gx, r_Gy, r_Sz, q_xy, q_vd, r_xy, q_theta, r_theta)");
+}
+
 ScalarDareSolution SolveScalarDare(double q, double c, double r) {
   if (!(q > 0 && r > 0 && c != 0)) {
     throw std::invalid_argument("SolveScalarDare: needs q > 0, r > 0, c != 0");

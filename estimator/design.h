@@ -24,6 +24,9 @@
 //     differentiated) at the middle sample.
 #pragma once
 
+#include <string>
+#include <vector>
+
 #include <Eigen/Dense>
 
 #include "model/linearize.h"
@@ -72,6 +75,12 @@ struct EstimatorInputs {
 // and the firmware loses the twin within 20 s. docs/decisions.md, measured
 // in docs/estimator.md.
 EstimatorInputs TwinTunedInputs();
+
+// The weights of Table C.2 by name (a scenario's "estimator_weights", the
+// tuning of sim/tune.h), in the table's order; EstimatorWeight throws
+// std::invalid_argument naming the known ones for another name.
+const std::vector<std::string>& EstimatorWeightNames();
+double& EstimatorWeight(EstimatorInputs& in, const std::string& name);
 
 struct ScalarDareSolution {
   double p = 0;  // a priori error variance (6.34)

@@ -223,23 +223,14 @@ RunScenario ParseRunScenario(const std::string& text, const std::string& path,
     const json& w = own["estimator_weights"];
     if (!w.is_object()) Fail(path, "estimator_weights", "must be a JSON object of Table C.2 weights");
     estimator::EstimatorInputs in = estimator::TwinTunedInputs();
-    const std::pair<const char*, double*> known[] = {
-        {"q_alpha", &in.q_alpha}, {"q_valpha", &in.q_valpha}, {"q_omega", &in.q_omega},
-        {"q_i", &in.q_i},         {"r_Ed", &in.r_Ed},         {"r_Gx", &in.r_Gx},
-        {"r_Gy", &in.r_Gy},       {"r_Sz", &in.r_Sz},         {"q_xy", &in.q_xy},
-        {"q_vd", &in.q_vd},       {"r_xy", &in.r_xy},         {"q_theta", &in.q_theta},
-        {"r_theta", &in.r_theta}};
     for (auto it = w.begin(); it != w.end(); ++it) {
-      double* dst = nullptr;
-      for (const auto& k : known) {
-        if (it.key() == k.first) dst = k.second;
+      const auto& names = estimator::EstimatorWeightNames();
+      if (std::find(names.begin(), names.end(), it.key()) == names.end()) {
+        std::string known;
+        for (const std::string& n : names) known += (known.empty() ? "" : ", ") + n;
+        Fail(path, "estimator_weights." + it.key(), "is not a weight of Table C.2 (known: " + known + ")");
       }
-      if (!dst) {
-        Fail(path, "estimator_weights." + it.key(),
-             "is not a weight of Table C.2 (known: q_alpha, q_valpha, q_omega, q_i, r_Ed, r_Gx, "
-             "r_Gy, r_Sz, q_xy, q_vd, r_xy, q_theta, r_theta)");
-      }
-      *dst = Num(path, "estimator_weights." + it.key(), *it, 0, 1e300, "positive");
+      estimator::EstimatorWeight(in, it.key()) = Num(path, "estimator_weights." + it.key(), *it, 0, 1e300, "positive");
     }
     try {
       r.cqlkf = std::make_shared<const estimator::rt::CqlkfParams>(

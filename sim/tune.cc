@@ -111,32 +111,6 @@ double RunCost(const RunSummary& s) {
   return c;
 }
 
-const std::vector<std::string>& EstimatorWeightNames() {
-  static const std::vector<std::string> names = {"q_alpha", "q_valpha", "q_omega", "q_i",     "r_Ed",
-                                                 "r_Gx",    "r_Gy",     "r_Sz",    "q_xy",    "q_vd",
-                                                 "r_xy",    "q_theta",  "r_theta"};
-  return names;
-}
-
-double& EstimatorWeight(estimator::EstimatorInputs& in, const std::string& name) {
-  if (name == "q_alpha") return in.q_alpha;
-  if (name == "q_valpha") return in.q_valpha;
-  if (name == "q_omega") return in.q_omega;
-  if (name == "q_i") return in.q_i;
-  if (name == "r_Ed") return in.r_Ed;
-  if (name == "r_Gx") return in.r_Gx;
-  if (name == "r_Gy") return in.r_Gy;
-  if (name == "r_Sz") return in.r_Sz;
-  if (name == "q_xy") return in.q_xy;
-  if (name == "q_vd") return in.q_vd;
-  if (name == "r_xy") return in.r_xy;
-  if (name == "q_theta") return in.q_theta;
-  if (name == "r_theta") return in.r_theta;
-  throw std::invalid_argument("'" + name +
-                              "' is not a weight of Table C.2 (known: q_alpha, q_valpha, q_omega, q_i, r_Ed, "
-                              "r_Gx, r_Gy, r_Sz, q_xy, q_vd, r_xy, q_theta, r_theta)");
-}
-
 TuneEvaluator::TuneEvaluator(const RolloutSpec& spec, const TuneOptions& options)
     : spec_(spec), options_(options) {
   if (options_.robots == 0) throw std::invalid_argument("tune: needs at least one robot");
@@ -234,7 +208,7 @@ TuneResult Tune(const RolloutSpec& spec, const TuneOptions& options,
   res.start = options.start;
   std::vector<double> x0, lo, hi;
   for (const std::string& w : options.weights) {
-    const double v = EstimatorWeight(res.start, w);
+    const double v = estimator::EstimatorWeight(res.start, w);
     if (!(v > 0)) throw std::invalid_argument("tune: start weight " + w + " must be positive");
     x0.push_back(std::log10(v));
     lo.push_back(x0.back() - options.span);
@@ -245,7 +219,7 @@ TuneResult Tune(const RolloutSpec& spec, const TuneOptions& options,
   TuneEvaluator ev(spec, options);
   auto inputs_of = [&](const std::vector<double>& x) {
     estimator::EstimatorInputs in = options.start;
-    for (size_t i = 0; i < x.size(); ++i) EstimatorWeight(in, options.weights[i]) = std::pow(10.0, x[i]);
+    for (size_t i = 0; i < x.size(); ++i) estimator::EstimatorWeight(in, options.weights[i]) = std::pow(10.0, x[i]);
     return in;
   };
   // Stats of every evaluated point, to report the start's and the best's.
@@ -285,7 +259,7 @@ namespace {
 nlohmann::json WeightsJson(const estimator::EstimatorInputs& in) {
   nlohmann::json w = nlohmann::json::object();
   estimator::EstimatorInputs copy = in;
-  for (const std::string& n : EstimatorWeightNames()) w[n] = EstimatorWeight(copy, n);
+  for (const std::string& n : estimator::EstimatorWeightNames()) w[n] = estimator::EstimatorWeight(copy, n);
   return w;
 }
 

@@ -74,10 +74,7 @@ inline constexpr double kQopt[9] = {1.000e2, 1.000e2, 1.146e1, 2.230e1, 4.460,
 double RunCost(const RunSummary& s);
 
 // ---- the tuning of EstimatorInputs ---------------------------------------
-// The weights a scenario's "estimator_weights" accepts, in that order.
-const std::vector<std::string>& EstimatorWeightNames();
-double& EstimatorWeight(estimator::EstimatorInputs& in, const std::string& name);  // throws std::invalid_argument
-
+// The weights by name: estimator::EstimatorWeight (estimator/design.h).
 struct TuneOptions {
   uint64_t robots = 8;
   double duration = -1;   // [s] < 0: the scenario's

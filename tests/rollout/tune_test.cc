@@ -127,6 +127,24 @@ TEST(PatternSearch, InfeasiblePointsAreNeverAcceptedAndBadInputIsRefused) {
   EXPECT_THROW(PatternSearch(Each(f), {0, 0}, {-1}, {1}, o), std::invalid_argument);
 }
 
+// Every name of Table C.2 reaches its own field of EstimatorInputs; others are refused.
+TEST(TuneWeights, EveryNameIsItsOwnFieldOfTheInputs) {
+  const auto& names = estimator::EstimatorWeightNames();
+  ASSERT_EQ(names.size(), 13u);
+  for (size_t k = 0; k < names.size(); ++k) {
+    estimator::EstimatorInputs in, ref;
+    estimator::EstimatorWeight(in, names[k]) = 12345.0;
+    for (size_t m = 0; m < names.size(); ++m) {
+      if (m == k) EXPECT_EQ(estimator::EstimatorWeight(in, names[m]), 12345.0);
+      else EXPECT_EQ(estimator::EstimatorWeight(in, names[m]), estimator::EstimatorWeight(ref, names[m])) << names[m];
+    }
+  }
+  estimator::EstimatorInputs in;
+  EXPECT_EQ(&estimator::EstimatorWeight(in, "r_Sz"), &in.r_Sz);
+  EXPECT_EQ(&estimator::EstimatorWeight(in, "q_vd"), &in.q_vd);
+  EXPECT_THROW(estimator::EstimatorWeight(in, "q_x"), std::invalid_argument);
+}
+
 bool Armed(int mode) {
   return mode == int(firmware::Mode::kBalancing) || mode == int(firmware::Mode::kSetpoint) ||
          mode == int(firmware::Mode::kTrajectory);
@@ -256,7 +274,7 @@ TEST(Tune, ASmallTuningLowersTheCostFromItsStart) {
   const nlohmann::json j = nlohmann::json::parse(f);
   EXPECT_EQ(j["history"].size(), 3u);
   EXPECT_DOUBLE_EQ(j["best"]["estimator_weights"]["r_Sz"].get<double>(), r.best.r_Sz);
-  EXPECT_EQ(j["best"]["estimator_weights"].size(), EstimatorWeightNames().size());
+  EXPECT_EQ(j["best"]["estimator_weights"].size(), estimator::EstimatorWeightNames().size());
   EXPECT_TRUE(fs::exists(dir / "report.md"));
   fs::remove_all(dir);
 }
