@@ -225,7 +225,22 @@ const ParamDef kParams[] = {
      [](double v, Context& c) { c.rs->base.v_alpha0 = v * kDeg; }},
     {"start.theta_deg", "deg", Uniform(kAbs, 180), -36000, 36000, false, true, nullptr,
      [](const Context& c) { return c.rs->base.theta0 / kDeg; },
-     [](double v, Context& c) { c.rs->base.theta0 = v * kDeg; }},
+     [](double v, Context& c) {
+       // A trajectory is placed relative to the robot's start: it turns with
+       // the drawn heading about the start point (the origin of the upright
+       // scene), so the run tracks the same path from a turned start.
+       const double turn = v * kDeg - c.rs->base.theta0;
+       c.rs->base.theta0 = v * kDeg;
+       if (c.rs->has_trajectory && turn != 0) {
+         TrajectorySource& src = c.rs->trajectory_source;
+         const double cs = std::cos(turn), sn = std::sin(turn);
+         const double ox = src.offset_x, oy = src.offset_y;
+         src.offset_theta += turn;
+         src.offset_x = cs * ox - sn * oy;
+         src.offset_y = sn * ox + cs * oy;
+         c.rs->trajectory = std::make_shared<const trajectory::Trajectory>(LoadTrajectory(src));
+       }
+     }},
     // The robot's crystal (+-30 ppm, 2.3.2), the tracker and the PC link.
     {"robot_clock.ppm", "ppm", UniformRange(-30, 30), -1000, 1000, false, false, nullptr,
      [](const Context& c) { return c.rs->base.clock.ppm; },

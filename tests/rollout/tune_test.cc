@@ -281,3 +281,35 @@ TEST(Tune, ASmallTuningLowersTheCostFromItsStart) {
 
 }  // namespace
 }  // namespace twip::sim
+
+namespace twip::sim {
+namespace {
+
+// A drawn start heading turns the scenario's trajectory with the robot about
+// its start point: point 0 keeps the robot's pose, and every pose is the
+// nominal one rotated by the drawn heading (distances to the start kept).
+TEST(RolloutTrajectory, TurnsWithTheDrawnStartHeading) {
+  const RolloutSpec spec = LoadRolloutSpec(std::string(TWIP_SOURCE_DIR) + "/scenarios/figure_eight.json",
+                                           std::string(TWIP_MJCF_DIR) + "/scene.xml", TWIP_MJCF_DIR);
+  ASSERT_TRUE(spec.nominal.has_trajectory);
+  const trajectory::Trajectory& nominal = *spec.nominal.trajectory;
+  int turned = 0;
+  for (uint64_t i = 0; i < 4; ++i) {
+    const RolloutRun r = PrepareRun(spec, i);
+    const double turn = r.scenario.base.theta0 - spec.nominal.base.theta0;
+    const trajectory::Trajectory& t = *r.scenario.trajectory;
+    ASSERT_EQ(t.rows(), nominal.rows());
+    if (std::abs(turn) > 1e-3) ++turned;
+    EXPECT_NEAR(std::remainder(t.X(2, 0) - r.scenario.base.theta0, 2 * M_PI),
+                std::remainder(nominal.X(2, 0) - spec.nominal.base.theta0, 2 * M_PI), 1e-12);
+    for (int k = 0; k < t.rows(); k += 997) {
+      const double c = std::cos(turn), s = std::sin(turn);
+      EXPECT_NEAR(t.X(0, k), c * nominal.X(0, k) - s * nominal.X(1, k), 1e-9) << k;
+      EXPECT_NEAR(t.X(1, k), s * nominal.X(0, k) + c * nominal.X(1, k), 1e-9) << k;
+    }
+  }
+  EXPECT_GT(turned, 0);  // the default spread of start.theta_deg does turn some
+}
+
+}  // namespace
+}  // namespace twip::sim
