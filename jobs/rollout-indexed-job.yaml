@@ -22,8 +22,8 @@ spec:
       restartPolicy: OnFailure
       containers:
         - name: rollout
-          # An image with the project built (twip-twin at /opt/twip-twin,
-          # build/twip and its .venv for the Parquet table): replace it.
+          # The project built at /opt/twip-twin with build/twip and its .venv
+          # (the Parquet table): jobs/Dockerfile; replace with your registry's name.
           image: registry.example.org/twip-twin:latest
           workingDir: /opt/twip-twin
           env:
