@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Set-up, build, then the main job into out/demo/:
-#  - the default maneuver with the full loop: the firmware, compiled for the
+#  - a set-point maneuver with the full loop: the firmware, compiled for the
 #    host, in lockstep with the MuJoCo twin (sensor chips, tracker and delayed
 #    link), balancing and driving to a set point 0.3 m ahead
 #    (scenarios/setpoint_0p3m.json): run.csv, telemetry.csv, summary.json,
