@@ -17,6 +17,7 @@ apt_packages=(
   libcli11-dev nlohmann-json3-dev
   libsdpa-dev  # SDP solver of the controller's DoA (Debian 12: 7.3.16+dfsg-1; docs/decisions.md)
   python3 python3-venv
+  xz-utils  # unpacks trajectory/reference/reference.csv.xz at configure time (trajectory/CMakeLists.txt)
   libosmesa6-dev ffmpeg libpng-dev  # headless rendering, MP4 encoding, PNG frames (docs/rendering.md)
   libassimp-dev  # mesh import (glTF, OBJ, PLY, STL, Collada) of the asset pipeline (docs/assets.md)
   gcc-arm-none-eabi libnewlib-arm-none-eabi libstdc++-arm-none-eabi-newlib  # Cortex-M4F size build of firmware/ (docs/firmware.md)

@@ -93,17 +93,17 @@ namespace {
 std::set<std::string> IncludedFiles(const std::map<std::string, std::string>& files,
                                     const std::string& main) {
   std::set<std::string> out;
-  std::vector<std::string> todo{main};
+  std::vector<std::string> to_visit{main};
   const std::string tag = "<include file=\"";
-  while (!todo.empty()) {
-    const std::string name = todo.back();
-    todo.pop_back();
+  while (!to_visit.empty()) {
+    const std::string name = to_visit.back();
+    to_visit.pop_back();
     auto it = files.find(name);
     if (it == files.end() || !out.insert(name).second) continue;
     for (size_t p = it->second.find(tag); p != std::string::npos; p = it->second.find(tag, p + 1)) {
       const size_t v = p + tag.size();
       const size_t q = it->second.find('"', v);
-      if (q != std::string::npos) todo.push_back(it->second.substr(v, q - v));
+      if (q != std::string::npos) to_visit.push_back(it->second.substr(v, q - v));
     }
   }
   return out;
