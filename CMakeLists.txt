@@ -18,6 +18,7 @@ target_compile_options(twip_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow
 list(APPEND CMAKE_MODULE_PATH ${PROJECT_SOURCE_DIR}/cmake)
 include(TwipMuJoCo)   # defines mujoco::mujoco
 include(TwipCasADi)   # casadi::casadi with IPOPT (trajectory/), if installed
+include(TwipRuntimeLibrary)  # twip_runtime_library(): firmware-side library + generated header
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(GTest REQUIRED)
 find_package(benchmark REQUIRED)

@@ -3,31 +3,15 @@
 #include <iomanip>
 #include <sstream>
 
+#include "controller/codegen_text.h"
 #include "model/models.h"
 
 namespace twip::controller {
 namespace {
 
-// Shortest text that reads back as the same float (max_digits10 = 9).
-std::string F(double v) {
-  std::ostringstream s;
-  s << std::setprecision(9) << static_cast<float>(v);
-  std::string t = s.str();
-  if (t.find_first_of(".eEn") == std::string::npos) t += ".0";
-  return t + "f";
-}
-
-std::string Row(const Eigen::MatrixXd& M, Eigen::Index r) {
-  std::string out = "{";
-  for (Eigen::Index c = 0; c < M.cols(); ++c) out += (c ? ", " : "") + F(M(r, c));
-  return out + "}";
-}
-
-std::string Matrix(const Eigen::MatrixXd& M, const std::string& indent) {
-  std::string out = "{\n";
-  for (Eigen::Index r = 0; r < M.rows(); ++r) out += indent + "  " + Row(M, r) + ",\n";
-  return out + indent + "}";
-}
+using codegen::Float;
+using codegen::Matrix;
+using codegen::Row;
 
 std::string Identifier(const std::string& name) {
   std::string out;
@@ -80,17 +64,17 @@ void WriteRuntimeHeader(std::ostream& out, const ControllerDesign& d,
       << "inline constexpr double kDesignL_O = " << in.C_Fw(1) << ";  // [m] C_Fw(2)\n"
       << "inline constexpr double kDesignQ_He = " << in.Q_He << ";\n"
       << "inline constexpr double kDesignR_He = " << in.R_He << ";\n\n";
-  out << "inline constexpr float kDt = " << F(in.dt) << ";  // [s] sample time\n"
-      << "inline constexpr float kUBattery = " << F(p.u_battery) << ";  // [V] saturation\n"
-      << "inline constexpr float kRW = " << F(p.r_W) << ";  // [m] wheel radius\n"
-      << "inline constexpr float kDW = " << F(p.d_W) << ";  // [m] axle middle to contact\n\n";
+  out << "inline constexpr float kDt = " << Float(in.dt) << ";  // [s] sample time\n"
+      << "inline constexpr float kUBattery = " << Float(p.u_battery) << ";  // [V] saturation\n"
+      << "inline constexpr float kRW = " << Float(p.r_W) << ";  // [m] wheel radius\n"
+      << "inline constexpr float kDW = " << Float(p.d_W) << ";  // [m] axle middle to contact\n\n";
   out << "// (5.24): u_C = K e_C, e_C in the order (d, theta, alpha, v_alpha, v_d,\n"
          "// v_theta, i_R, i_L), u_C = (u_R, u_L) [V].\n"
       << "inline constexpr float kK[rt::kInputs][rt::kStates] = " << Matrix(d.K, "") << ";\n\n";
-  const double u_coulomb = p.R_M * p.d_C / (p.n_WM * p.k_M);
+  const double u_coulomb = CoulombCompensationVoltage(p);
   out << "// (5.6): u_F = u_coulomb tanh(d_0 omega_delta).\n"
-      << "inline constexpr rt::FrictionCompensationParams kFriction = {" << F(u_coulomb) << ", "
-      << F(p.d_0) << "};\n\n";
+      << "inline constexpr rt::FrictionCompensationParams kFriction = {" << Float(u_coulomb) << ", "
+      << Float(p.d_0) << "};\n\n";
   for (const DoaResult& r : doa) {
     const DoaLimits& l = r.limits;
     using I = model::CdModel::Index;
@@ -100,8 +84,8 @@ void WriteRuntimeHeader(std::ostream& out, const ControllerDesign& d,
         << "  " << Matrix(r.P, "  ") << ",\n"
         << "  {" << Row(r.L, I::kD) << ", " << Row(r.L, I::kTheta) << "},\n"
         << "  " << Row(r.L_d, I::kD) << ",\n"
-        << "  " << F(r.eta0) << ", " << F(l.k_S) << ", " << F(l.beta) << ", " << F(l.u_C) << ", "
-        << F(l.e_alpha) << ", " << F(l.e_i) << ",\n};\n\n";
+        << "  " << Float(r.eta0) << ", " << Float(l.k_S) << ", " << Float(l.beta) << ", " << Float(l.u_C) << ", "
+        << Float(l.e_alpha) << ", " << Float(l.e_i) << ",\n};\n\n";
   }
   out << "}  // namespace twip::controller::gen\n";
 }

@@ -52,4 +52,8 @@ Eigen::VectorXd ComposeError(const ControllerDesign& d, const Eigen::VectorXd& e
   return d.T_cd.lu().solve(stacked);  // (5.18)
 }
 
+double CoulombCompensationVoltage(const model::Params& p) {
+  return p.R_M * p.d_C / (p.n_WM * p.k_M);
+}
+
 }  // namespace twip::controller

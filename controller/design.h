@@ -69,4 +69,8 @@ ControllerDesign DesignController(const LqryInputs& in = LqryInputs{},
 Eigen::VectorXd ComposeError(const ControllerDesign& d, const Eigen::VectorXd& e_Fw,
                              const Eigen::VectorXd& e_He);
 
+// (5.6): the friction compensation's voltage amplitude u_C = R_M d_C / (n_WM k_M)
+// (u_F = u_C tanh(d_0 omega_delta)).
+double CoulombCompensationVoltage(const model::Params& p);
+
 }  // namespace twip::controller

@@ -60,7 +60,7 @@ trajectory::Trajectory GenerateFigureEight(const ControllerDesign& d, const Figu
   Validate(o);
   const model::Params& p = d.params;
   const model::CModel model(p, model::ModelOptions{/*coulomb_friction=*/true});
-  const double u_coulomb = p.R_M * p.d_C / (p.n_WM * p.k_M);  // (5.6)
+  const double u_coulomb = CoulombCompensationVoltage(p);  // (5.6)
   trajectory::Trajectory r;
   r.name = "figure_eight";
   r.dt = o.dt;

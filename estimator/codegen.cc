@@ -4,37 +4,14 @@
 #include <sstream>
 #include <string>
 
+#include "controller/codegen_text.h"
+#include "controller/design.h"
+
 namespace twip::estimator {
 namespace {
 
-// Shortest text that reads back as the same float (max_digits10 = 9).
-std::string F(double v) {
-  std::ostringstream s;
-  s << std::setprecision(9) << static_cast<float>(v);
-  std::string t = s.str();
-  if (t.find_first_of(".eEn") == std::string::npos) t += ".0";
-  return t + "f";
-}
-
-std::string Matrix(const Eigen::MatrixXd& M) {
-  std::string out = "{\n";
-  for (Eigen::Index r = 0; r < M.rows(); ++r) {
-    out += "    {";
-    for (Eigen::Index c = 0; c < M.cols(); ++c) out += (c ? ", " : "") + F(M(r, c));
-    out += "},\n";
-  }
-  return out + "  }";
-}
-
-std::string Vector(const Eigen::VectorXd& v) {
-  std::string out = "{";
-  for (Eigen::Index i = 0; i < v.size(); ++i) out += (i ? ", " : "") + F(v(i));
-  return out + "}";
-}
-
-double FrictionVoltage(const model::Params& p) {
-  return p.R_M * p.d_C / (p.n_WM * p.k_M);
-}  // (5.6)
+using codegen::Float;
+using codegen::Vector;
 
 }  // namespace
 
@@ -52,7 +29,7 @@ rt::CqlkfParams MakeRuntimeParams(const EstimatorDesign& d) {
   r.R_m = static_cast<float>(in.dt);
   r.r_W = static_cast<float>(d.params.r_W);
   r.d_W = static_cast<float>(d.params.d_W);
-  r.u_coulomb = static_cast<float>(FrictionVoltage(d.params));
+  r.u_coulomb = static_cast<float>(controller::CoulombCompensationVoltage(d.params));
   r.d_0 = static_cast<float>(d.params.d_0);
   r.q_xy = static_cast<float>(in.q_xy);
   r.q_vd = static_cast<float>(in.q_vd);
@@ -85,21 +62,21 @@ void WriteRuntimeHeader(std::ostream& out, const EstimatorDesign& d) {
          "#include \"estimator/runtime/clock_estimator.h\"\n"
          "#include \"estimator/runtime/cqlkf.h\"\n\n"
          "namespace twip::estimator::gen {\n\n";
-  const double u_coulomb = FrictionVoltage(p);
+  const double u_coulomb = controller::CoulombCompensationVoltage(p);
   out << "// (6.11), (6.15), (6.16) in x_l = (alpha, v_alpha, v_d, v_theta, i_R, i_L);\n"
          "// the upper gains (6.32)-(6.36) with r_xy in m^2 (r_u,xy / c_T,xy^2).\n"
       << "inline constexpr rt::CqlkfParams kCqlkf = {\n"
-      << "  " << Matrix(d.lower.A) << ",\n"
-      << "  " << Matrix(d.lower.B) << ",\n"
-      << "  " << Matrix(d.C_l) << ",\n"
-      << "  " << Matrix(d.M_l) << ",\n"
-      << "  " << F(in.dt) << ", " << F(p.r_W) << ", " << F(p.d_W) << ", " << F(u_coulomb) << ", "
-      << F(p.d_0) << ",\n"
-      << "  " << F(in.q_xy) << ", " << F(in.q_vd) << ", " << F(in.r_xy / (in.c_T_xy * in.c_T_xy))
+      << "  " << codegen::Matrix(d.lower.A, "  ") << ",\n"
+      << "  " << codegen::Matrix(d.lower.B, "  ") << ",\n"
+      << "  " << codegen::Matrix(d.C_l, "  ") << ",\n"
+      << "  " << codegen::Matrix(d.M_l, "  ") << ",\n"
+      << "  " << Float(in.dt) << ", " << Float(p.r_W) << ", " << Float(p.d_W) << ", " << Float(u_coulomb) << ", "
+      << Float(p.d_0) << ",\n"
+      << "  " << Float(in.q_xy) << ", " << Float(in.q_vd) << ", " << Float(in.r_xy / (in.c_T_xy * in.c_T_xy))
       << ",\n"
-      << "  " << F(d.theta.m * in.c_T_theta) << ",\n"
+      << "  " << Float(d.theta.m * in.c_T_theta) << ",\n"
       << "  16,\n};\n\n";
-  out << "inline constexpr float kCG = " << F(in.c_G) << ";  // [LSB/(rad/s)] gyro conversion\n\n";
+  out << "inline constexpr float kCG = " << Float(in.c_G) << ";  // [LSB/(rad/s)] gyro conversion\n\n";
   out << "// Savitzky-Golay weights (7.5.1), oldest sample first: smoothed value and\n"
          "// first derivative [1/sample] at the middle sample.\n"
       << "inline constexpr float kSgSmooth[rt::kSgLength] = " << Vector(d.sg_smooth) << ";\n"
