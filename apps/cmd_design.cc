@@ -9,6 +9,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "apps/cmd_linearize.h"
 #include "apps/commands.h"
 #include "apps/trajectory_check_json.h"
 #include "controller/codegen.h"
@@ -21,44 +22,22 @@
 namespace twip::apps {
 namespace {
 
-nlohmann::json Matrix(const Eigen::MatrixXd& M) {
-  nlohmann::json rows = nlohmann::json::array();
-  for (Eigen::Index i = 0; i < M.rows(); ++i) {
-    nlohmann::json row = nlohmann::json::array();
-    for (Eigen::Index j = 0; j < M.cols(); ++j) row.push_back(M(i, j));
-    rows.push_back(row);
-  }
-  return rows;
-}
-
-nlohmann::json EigenvaluesJson(const Eigen::MatrixXd& A) {
-  const Eigen::VectorXcd ev = model::Eigenvalues(A);
-  nlohmann::json out = nlohmann::json::array();
-  for (Eigen::Index i = 0; i < ev.size(); ++i) out.push_back({ev(i).real(), ev(i).imag()});
-  return out;
-}
-
-nlohmann::json System(const model::LinearSystem& s) {
-  return {{"states", s.states}, {"inputs", s.inputs}, {"dt", s.dt},
-          {"A", Matrix(s.A)},   {"B", Matrix(s.B)},   {"eigenvalues", EigenvaluesJson(s.A)}};
-}
-
 nlohmann::json DesignJson(const controller::ControllerDesign& d) {
   const controller::LqryInputs& in = d.inputs;
   nlohmann::json j;
-  j["inputs"] = {{"dt", in.dt},         {"C_Fw", Matrix(in.C_Fw)}, {"Q_Fw", in.Q_Fw},
-                 {"R_Fw", in.R_Fw},     {"C_He", Matrix(in.C_He)}, {"Q_He", in.Q_He},
+  j["inputs"] = {{"dt", in.dt},         {"C_Fw", MatrixToJson(in.C_Fw)}, {"Q_Fw", in.Q_Fw},
+                 {"R_Fw", in.R_Fw},     {"C_He", MatrixToJson(in.C_He)}, {"Q_He", in.Q_He},
                  {"R_He", in.R_He}};
   j["states"] = d.coupled.states;
   j["inputs_u"] = d.coupled.inputs;
-  j["K"] = Matrix(d.K);
-  j["K_Fw"] = Matrix(d.K_Fw);
-  j["K_He"] = Matrix(d.K_He);
+  j["K"] = MatrixToJson(d.K);
+  j["K_Fw"] = MatrixToJson(d.K_Fw);
+  j["K_He"] = MatrixToJson(d.K_He);
   j["dare_residual"] = {{"forward", d.dare_residual_Fw}, {"heading", d.dare_residual_He}};
-  j["coupled"] = System(d.coupled);
-  j["forward"] = System(d.forward);
-  j["heading"] = System(d.heading);
-  j["closed_loop_eigenvalues"] = EigenvaluesJson(d.ClosedLoop());
+  j["coupled"] = LinearSystemToJson(d.coupled);
+  j["forward"] = LinearSystemToJson(d.forward);
+  j["heading"] = LinearSystemToJson(d.heading);
+  j["closed_loop_eigenvalues"] = EigenvaluesToJson(model::Eigenvalues(d.ClosedLoop()));
   return j;
 }
 
@@ -72,10 +51,10 @@ nlohmann::json DoaJson(const controller::DoaResult& r) {
   return {{"name", l.name},
           {"limits", {{"u_C", l.u_C}, {"e_alpha", l.e_alpha}, {"e_i", l.e_i},
                       {"beta", l.beta}, {"k_S", l.k_S}}},
-          {"P", Matrix(r.P)},
+          {"P", MatrixToJson(r.P)},
           {"eta0", r.eta0},
-          {"L", Matrix(r.L)},
-          {"L_d", Matrix(r.L_d)},
+          {"L", MatrixToJson(r.L)},
+          {"L_d", MatrixToJson(r.L_d)},
           {"log_det_Q", r.log_det_Q},
           {"extent_eta0", extent},
           {"solver", {{"name", "SDPA"}, {"phase", r.sdp.phase}, {"iterations", r.sdp.iterations},

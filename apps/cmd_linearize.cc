@@ -16,22 +16,6 @@ std::map<std::string, LinearizeSource>& Sources() {
   return sources;
 }
 
-nlohmann::json MatrixToJson(const Eigen::MatrixXd& M) {
-  nlohmann::json rows = nlohmann::json::array();
-  for (Eigen::Index i = 0; i < M.rows(); ++i) {
-    nlohmann::json row = nlohmann::json::array();
-    for (Eigen::Index j = 0; j < M.cols(); ++j) row.push_back(M(i, j));
-    rows.push_back(row);
-  }
-  return rows;
-}
-
-nlohmann::json EigenvaluesToJson(const Eigen::VectorXcd& ev) {
-  nlohmann::json out = nlohmann::json::array();
-  for (Eigen::Index i = 0; i < ev.size(); ++i) out.push_back({ev(i).real(), ev(i).imag()});
-  return out;
-}
-
 // Human-readable form of one system (without --json).
 void PrintSystem(std::ostream& os, const std::string& title, const nlohmann::json& s) {
   os << title << " ("
@@ -66,6 +50,22 @@ void PrintSystem(std::ostream& os, const std::string& title, const nlohmann::jso
 
 void RegisterLinearizeSource(const std::string& name, LinearizeSource source) {
   Sources()[name] = std::move(source);
+}
+
+nlohmann::json MatrixToJson(const Eigen::MatrixXd& M) {
+  nlohmann::json rows = nlohmann::json::array();
+  for (Eigen::Index i = 0; i < M.rows(); ++i) {
+    nlohmann::json row = nlohmann::json::array();
+    for (Eigen::Index j = 0; j < M.cols(); ++j) row.push_back(M(i, j));
+    rows.push_back(row);
+  }
+  return rows;
+}
+
+nlohmann::json EigenvaluesToJson(const Eigen::VectorXcd& ev) {
+  nlohmann::json out = nlohmann::json::array();
+  for (Eigen::Index i = 0; i < ev.size(); ++i) out.push_back({ev(i).real(), ev(i).imag()});
+  return out;
 }
 
 nlohmann::json LinearSystemToJson(const model::LinearSystem& sys) {

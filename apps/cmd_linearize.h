@@ -31,6 +31,10 @@ using LinearizeSource = std::function<nlohmann::json(const LinearizeRequest&)>;
 // Adds (or replaces) a `--source NAME` handler, e.g. "mujoco".
 void RegisterLinearizeSource(const std::string& name, LinearizeSource source);
 
+// A matrix as row-major nested arrays; eigenvalues as a list of [re, im].
+nlohmann::json MatrixToJson(const Eigen::MatrixXd& M);
+nlohmann::json EigenvaluesToJson(const Eigen::VectorXcd& ev);
+
 // The contract's object for one linear system: states, inputs, A, B,
 // eigenvalues (of A: continuous or, when sys.dt > 0, discrete), dt.
 nlohmann::json LinearSystemToJson(const model::LinearSystem& sys);

@@ -21,16 +21,6 @@
 namespace twip::apps {
 namespace {
 
-std::pair<double, double> ParseVoltagePair(const std::string& text) {
-  std::stringstream s(text);
-  double a = 0, b = 0;
-  char comma = 0;
-  if (!(s >> a >> comma >> b) || comma != ',' || !(s >> std::ws).eof()) {
-    throw CLI::ValidationError("--voltage", "expected two numbers 'U_R,U_L' in volts, got '" + text + "'");
-  }
-  return {a, b};
-}
-
 // Options shared by render and render-bench: size and the quality levers.
 struct QualityOptions {
   int width = 1280, height = 720;
@@ -210,7 +200,7 @@ void AddRender(CLI::App& app) {
       return;
     }
     if (o->out.empty()) throw CLI::ValidationError("--out", "is required (the output folder)");
-    std::tie(o->run.u_R, o->run.u_L) = ParseVoltagePair(o->voltage);
+    std::tie(o->run.u_R, o->run.u_L) = ParseVoltages(o->voltage);
     o->run.alpha0 = o->alpha0_deg * M_PI / 180.0;
     if (o->no_mp4 && !o->png) throw CLI::ValidationError("--no-mp4", "needs --png (nothing to write otherwise)");
     if (o->quality.width % 2 || o->quality.height % 2) {

@@ -10,9 +10,7 @@
 #include "sim/open_loop.h"
 
 namespace twip::apps {
-namespace {
 
-// "UR,UL" -> two voltages; throws CLI::ValidationError naming the option.
 std::pair<double, double> ParseVoltages(const std::string& text) {
   std::stringstream s(text);
   double a = 0, b = 0;
@@ -22,8 +20,6 @@ std::pair<double, double> ParseVoltages(const std::string& text) {
   }
   return {a, b};
 }
-
-}  // namespace
 
 void AddSimCommand(CLI::App& app) {
   auto* cmd = app.add_subcommand("sim", "Open-loop run of the MuJoCo twin at constant voltages");

@@ -3,6 +3,7 @@
 
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <CLI/CLI.hpp>
@@ -15,6 +16,9 @@ namespace twip::apps {
 
 // mjcf/scene.xml of the source tree (compiled in, so the tool runs anywhere).
 std::string DefaultScene();
+
+// "U_R,U_L" (--voltage) -> two voltages [V]; throws CLI::ValidationError naming --voltage.
+std::pair<double, double> ParseVoltages(const std::string& text);
 
 // Thrown by a command to end with this exit status after it has printed its result.
 struct ExitStatus {

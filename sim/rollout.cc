@@ -22,6 +22,7 @@
 #include <nlohmann/json.hpp>
 
 #include "plugins/seeded_random.h"
+#include "sim/scenario_json.h"
 #include "sim/twin.h"
 
 namespace twip::sim {
@@ -324,10 +325,6 @@ const Metric kMetrics[] = {
 };
 
 // ---------------------------------------------------------------------------
-[[noreturn]] void Fail(const std::string& file, const std::string& field, const std::string& msg) {
-  throw ScenarioError(file + ": field '" + field + "' " + msg);
-}
-
 std::string Num(double x) {
   char b[40];
   std::snprintf(b, sizeof(b), "%.17g", x);
@@ -352,34 +349,34 @@ std::pair<double, double> Extremes(const D& d, double x0) {
 
 D ParseDistribution(const std::string& file, const std::string& field, const json& j) {
   if (!j.is_object()) {
-    Fail(file, field, "must be an object: {\"dist\": \"uniform\" | \"normal\" | \"none\", and one of "
+    FailField(file, field, "must be an object: {\"dist\": \"uniform\" | \"normal\" | \"none\", and one of "
                       "\"rel\": s, \"abs\": s, \"range\": [lo, hi]}");
   }
   D d;
   for (auto it = j.begin(); it != j.end(); ++it) {
     if (it.key() != "dist" && it.key() != "rel" && it.key() != "abs" && it.key() != "range") {
-      Fail(file, field + "." + it.key(), "is not known here (known: abs, dist, range, rel)");
+      FailField(file, field + "." + it.key(), "is not known here (known: abs, dist, range, rel)");
     }
   }
   if (!j.contains("dist") || !j["dist"].is_string()) {
-    Fail(file, field + ".dist", "is required: \"uniform\", \"normal\" or \"none\"");
+    FailField(file, field + ".dist", "is required: \"uniform\", \"normal\" or \"none\"");
   }
   const std::string kind = j["dist"].get<std::string>();
   if (kind == "none") {
-    if (j.size() != 1) Fail(file, field, "with \"dist\": \"none\" takes no spread");
+    if (j.size() != 1) FailField(file, field, "with \"dist\": \"none\" takes no spread");
     return d;
   }
   if (kind == "uniform") d.kind = D::Kind::kUniform;
   else if (kind == "normal") d.kind = D::Kind::kNormal;
-  else Fail(file, field + ".dist", "must be \"uniform\", \"normal\" or \"none\" (got \"" + kind + "\")");
+  else FailField(file, field + ".dist", "must be \"uniform\", \"normal\" or \"none\" (got \"" + kind + "\")");
   const int n = int(j.contains("rel")) + int(j.contains("abs")) + int(j.contains("range"));
   if (n != 1) {
-    Fail(file, field, "needs exactly one of \"rel\" (fraction of the nominal value), \"abs\" (in the "
+    FailField(file, field, "needs exactly one of \"rel\" (fraction of the nominal value), \"abs\" (in the "
                       "parameter's unit) or \"range\" ([lo, hi])");
   }
   auto number = [&](const std::string& key, const json& v) {
     if (!v.is_number() || !std::isfinite(v.get<double>()) || v.get<double>() < 0) {
-      Fail(file, field + "." + key, "must be a number >= 0 (got " + v.dump() + ")");
+      FailField(file, field + "." + key, "must be a number >= 0 (got " + v.dump() + ")");
     }
     return v.get<double>();
   };
@@ -388,7 +385,7 @@ D ParseDistribution(const std::string& file, const std::string& field, const jso
     d.spread = number("rel", j["rel"]);
     const double k = d.kind == D::Kind::kNormal ? 3.0 : 1.0;
     if (k * d.spread >= 1) {
-      Fail(file, field + ".rel", "must keep the sign of the nominal value: " +
+      FailField(file, field + ".rel", "must keep the sign of the nominal value: " +
                                      std::string(k > 1 ? "3 x " : "") + "rel < 1 (got " + Short(d.spread) + ")");
     }
   } else if (j.contains("abs")) {
@@ -397,11 +394,11 @@ D ParseDistribution(const std::string& file, const std::string& field, const jso
   } else {
     d.mode = D::Mode::kRange;
     const json& r = j["range"];
-    if (d.kind != D::Kind::kUniform) Fail(file, field + ".range", "is for \"dist\": \"uniform\" only");
+    if (d.kind != D::Kind::kUniform) FailField(file, field + ".range", "is for \"dist\": \"uniform\" only");
     if (!r.is_array() || r.size() != 2 || !r[0].is_number() || !r[1].is_number() ||
         !std::isfinite(r[0].get<double>()) || !std::isfinite(r[1].get<double>()) ||
         r[0].get<double>() > r[1].get<double>()) {
-      Fail(file, field + ".range", "must be [lo, hi] with lo <= hi (got " + r.dump() + ")");
+      FailField(file, field + ".range", "must be [lo, hi] with lo <= hi (got " + r.dump() + ")");
     }
     d.lo = r[0].get<double>();
     d.hi = r[1].get<double>();
@@ -500,13 +497,7 @@ std::vector<MjcfAttribute> Attributes(const Targets& model, const Targets& out) 
 // ---------------------------------------------------------------------------
 RolloutSpec ParseRolloutSpec(const std::string& text, const std::string& path,
                              const std::string& default_model, const std::string& mjcf_dir) {
-  json top;
-  try {
-    top = json::parse(text);
-  } catch (const json::parse_error& e) {
-    throw ScenarioError(path + ": not valid JSON: " + e.what());
-  }
-  if (!top.is_object()) throw ScenarioError(path + ": the file must be a JSON object");
+  json top = ParseScenarioObject(text, path);
   RolloutSpec spec;
   spec.file = path;
   spec.hash = random::StreamId(text);
@@ -519,24 +510,24 @@ RolloutSpec ParseRolloutSpec(const std::string& text, const std::string& path,
   spec.run_json = top.dump();
   spec.nominal = ParseRunScenario(spec.run_json, path, default_model, mjcf_dir);
 
-  if (!success.is_object()) Fail(path, "success", "must be a JSON object");
+  if (!success.is_object()) FailField(path, "success", "must be a JSON object");
   for (auto it = success.begin(); it != success.end(); ++it) {
     const std::string f = "success." + it.key();
     const json& v = *it;
     if (!v.is_number() || !std::isfinite(v.get<double>()) || v.get<double>() < 0 || v.get<double>() > 100) {
-      Fail(path, f, "must be a number in [0, 100] m (got " + v.dump() + ")");
+      FailField(path, f, "must be a number in [0, 100] m (got " + v.dump() + ")");
     }
     if (it.key() == "setpoint_error_max") spec.success.setpoint_error_max = v.get<double>();
     else if (it.key() == "hold_max") spec.success.hold_max = v.get<double>();
-    else Fail(path, f, "is not known here (known: hold_max, setpoint_error_max)");
+    else FailField(path, f, "is not known here (known: hold_max, setpoint_error_max)");
   }
 
-  if (!randomize.is_object()) Fail(path, "randomize", "must be a JSON object (parameter -> distribution)");
+  if (!randomize.is_object()) FailField(path, "randomize", "must be a JSON object (parameter -> distribution)");
   bool use_defaults = true;
   std::map<std::string, D> given;
   for (auto it = randomize.begin(); it != randomize.end(); ++it) {
     if (it.key() == "use_defaults") {
-      if (!it->is_boolean()) Fail(path, "randomize.use_defaults", "must be true or false");
+      if (!it->is_boolean()) FailField(path, "randomize.use_defaults", "must be true or false");
       use_defaults = it->get<bool>();
       continue;
     }
@@ -545,7 +536,7 @@ RolloutSpec ParseRolloutSpec(const std::string& text, const std::string& path,
     if (!known) {
       std::string list;
       for (const ParamDef& p : kParams) list += (list.empty() ? "" : ", ") + std::string(p.name);
-      Fail(path, "randomize." + it.key(), "is not known here (known: use_defaults, " + list + ")");
+      FailField(path, "randomize." + it.key(), "is not known here (known: use_defaults, " + list + ")");
     }
     given[it.key()] = ParseDistribution(path, "randomize." + it.key(), *it);
   }
@@ -560,17 +551,17 @@ RolloutSpec ParseRolloutSpec(const std::string& text, const std::string& path,
     D d = g != given.end() ? g->second : (use_defaults ? p.def : D{});
     if (d.kind == D::Kind::kNone) continue;
     if (p.start && keyframe) {
-      if (g != given.end()) Fail(path, field, "cannot be combined with 'start.keyframe'");
+      if (g != given.end()) FailField(path, field, "cannot be combined with 'start.keyframe'");
       continue;  // a keyframe fixes the start; the defaults leave it alone
     }
     if (p.needs && model.at(p.needs).empty()) {
-      Fail(path, field, "needs '" + std::string(p.needs) + "' in " + spec.nominal.base.model +
+      FailField(path, field, "needs '" + std::string(p.needs) + "' in " + spec.nominal.base.model +
                             ", which it does not have: set {\"dist\": \"none\"}");
     }
     const double x0 = p.nominal(c);
     const auto [a, b] = Extremes(d, x0);
     if (a < p.lo || (p.lo_open && a <= p.lo) || b > p.hi) {
-      Fail(path, field, "can reach [" + Short(a) + ", " + Short(b) + "] " + p.unit + " (nominal " +
+      FailField(path, field, "can reach [" + Short(a) + ", " + Short(b) + "] " + p.unit + " (nominal " +
                             Short(x0) + "), outside " + (p.lo_open ? "(" : "[") + Short(p.lo) + ", " +
                             Short(p.hi) + "] " + p.unit + ": make the spread smaller");
     }

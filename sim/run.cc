@@ -24,6 +24,7 @@
 #include "sim/run_trace.h"
 #include "sim/serial_frame.h"
 #include "sim/tracker.h"
+#include "sim/scenario_json.h"
 #include "sim/twin.h"
 
 namespace twip::sim {
@@ -33,18 +34,14 @@ namespace {
 
 using nlohmann::json;
 
-[[noreturn]] void Fail(const std::string& file, const std::string& field, const std::string& msg) {
-  throw ScenarioError(file + ": field '" + field + "' " + msg);
-}
-
 double Num(const std::string& file, const std::string& field, const json& v, double lo, double hi,
            const char* what) {
-  if (!v.is_number()) Fail(file, field, std::string("must be a number (") + what + ")");
+  if (!v.is_number()) FailField(file, field, std::string("must be a number (") + what + ")");
   const double x = v.get<double>();
   if (!std::isfinite(x) || x < lo || x > hi) {
     std::ostringstream s;
     s << "must lie in [" << lo << ", " << hi << "] " << what << " (got " << x << ")";
-    Fail(file, field, s.str());
+    FailField(file, field, s.str());
   }
   return x;
 }
@@ -58,21 +55,15 @@ constexpr const char* kRunFields[] = {"mode",     "setpoints", "commands",      
 
 RunScenario ParseRunScenario(const std::string& text, const std::string& path,
                              const std::string& default_model, const std::string& mjcf_dir) {
-  json top;
-  try {
-    top = json::parse(text);
-  } catch (const json::parse_error& e) {
-    throw ScenarioError(path + ": not valid JSON: " + e.what());
-  }
-  if (!top.is_object()) throw ScenarioError(path + ": the file must be a JSON object");
+  json top = ParseScenarioObject(text, path);
   for (const char* k : {"randomize", "success"}) {
     if (top.contains(k)) {
-      Fail(path, k, "is read by `twip rollout` (batches of randomized robots, docs/rollout.md); "
+      FailField(path, k, "is read by `twip rollout` (batches of randomized robots, docs/rollout.md); "
                     "`twip run` runs the nominal robot: remove it, or use `twip rollout replay --run I`");
     }
   }
   if (top.contains("input")) {
-    Fail(path, "input", "is for the open-loop `twip sensors`; `twip run` is closed loop (use "
+    FailField(path, "input", "is for the open-loop `twip sensors`; `twip run` is closed loop (use "
                         "mode, setpoints and commands)");
   }
   json own = json::object();
@@ -91,33 +82,33 @@ RunScenario ParseRunScenario(const std::string& text, const std::string& path,
     } else if (m == "idle") {
       r.boot = firmware::Boot::kIdle;
     } else {
-      Fail(path, "mode", "must be \"balancing\" (arm when upright at start) or \"idle\" (got " +
+      FailField(path, "mode", "must be \"balancing\" (arm when upright at start) or \"idle\" (got " +
                              m.dump() + ")");
     }
   }
   const double T = r.base.duration;
   if (own.contains("setpoints")) {
     const json& l = own["setpoints"];
-    if (!l.is_array()) Fail(path, "setpoints", "must be a list of [t, x, y, theta_deg]");
+    if (!l.is_array()) FailField(path, "setpoints", "must be a list of [t, x, y, theta_deg]");
     for (size_t i = 0; i < l.size(); ++i) {
       const std::string f = "setpoints[" + std::to_string(i) + "]";
-      if (!l[i].is_array() || l[i].size() != 4) Fail(path, f, "must be [t, x, y, theta_deg] (s, m, m, deg)");
+      if (!l[i].is_array() || l[i].size() != 4) FailField(path, f, "must be [t, x, y, theta_deg] (s, m, m, deg)");
       TimedSetpoint s;
       s.t = Num(path, f + "[0]", l[i][0], 0, T, "s, within the duration");
       s.x = Num(path, f + "[1]", l[i][1], -100, 100, "m");
       s.y = Num(path, f + "[2]", l[i][2], -100, 100, "m");
       s.theta = Num(path, f + "[3]", l[i][3], -36000, 36000, "deg") * M_PI / 180.0;
-      if (!r.setpoints.empty() && s.t < r.setpoints.back().t) Fail(path, f, "must not be earlier than the one before");
+      if (!r.setpoints.empty() && s.t < r.setpoints.back().t) FailField(path, f, "must not be earlier than the one before");
       r.setpoints.push_back(s);
     }
   }
   if (own.contains("commands")) {
     const json& l = own["commands"];
-    if (!l.is_array()) Fail(path, "commands", "must be a list of [t, \"balance\" | \"disarm\"]");
+    if (!l.is_array()) FailField(path, "commands", "must be a list of [t, \"balance\" | \"disarm\"]");
     for (size_t i = 0; i < l.size(); ++i) {
       const std::string f = "commands[" + std::to_string(i) + "]";
       if (!l[i].is_array() || l[i].size() != 2 || !l[i][1].is_string()) {
-        Fail(path, f, "must be [t, \"balance\" | \"disarm\"]");
+        FailField(path, f, "must be [t, \"balance\" | \"disarm\"]");
       }
       TimedCommand c;
       c.t = Num(path, f + "[0]", l[i][0], 0, T, "s, within the duration");
@@ -127,18 +118,18 @@ RunScenario ParseRunScenario(const std::string& text, const std::string& path,
       } else if (name == "disarm") {
         c.command = firmware::kCommandDisarm;
       } else {
-        Fail(path, f + "[1]", "must be \"balance\" or \"disarm\" (got \"" + name + "\")");
+        FailField(path, f + "[1]", "must be \"balance\" or \"disarm\" (got \"" + name + "\")");
       }
-      if (!r.commands.empty() && c.t < r.commands.back().t) Fail(path, f, "must not be earlier than the one before");
+      if (!r.commands.empty() && c.t < r.commands.back().t) FailField(path, f, "must not be earlier than the one before");
       r.commands.push_back(c);
     }
   }
   if (own.contains("pushes")) {
     const json& l = own["pushes"];
-    if (!l.is_array()) Fail(path, "pushes", "must be a list of [t, duration, f_x, f_y] (s, s, N, N)");
+    if (!l.is_array()) FailField(path, "pushes", "must be a list of [t, duration, f_x, f_y] (s, s, N, N)");
     for (size_t i = 0; i < l.size(); ++i) {
       const std::string f = "pushes[" + std::to_string(i) + "]";
-      if (!l[i].is_array() || l[i].size() != 4) Fail(path, f, "must be [t, duration, f_x, f_y] (s, s, N, N)");
+      if (!l[i].is_array() || l[i].size() != 4) FailField(path, f, "must be [t, duration, f_x, f_y] (s, s, N, N)");
       Push p;
       p.t = Num(path, f + "[0]", l[i][0], 0, T, "s, within the duration");
       p.duration = Num(path, f + "[1]", l[i][1], 0, 10, "s");
@@ -153,7 +144,7 @@ RunScenario ParseRunScenario(const std::string& text, const std::string& path,
   r.params.marker_z = static_cast<float>(r.base.tracker.marker[2]);
   if (own.contains("firmware")) {
     const json& fw = own["firmware"];
-    if (!fw.is_object()) Fail(path, "firmware", "must be a JSON object");
+    if (!fw.is_object()) FailField(path, "firmware", "must be a JSON object");
     for (auto it = fw.begin(); it != fw.end(); ++it) {
       const std::string f = "firmware." + it.key();
       if (it.key() == "fall_tilt_deg") {
@@ -169,7 +160,7 @@ RunScenario ParseRunScenario(const std::string& text, const std::string& path,
         } else if (v == "constant_delay") {
           r.params.delay_mode = 2;
         } else {
-          Fail(path, f, "must be \"cqlkf\" (time stamps, 6.3), \"at_arrival\" (baseline a) or "
+          FailField(path, f, "must be \"cqlkf\" (time stamps, 6.3), \"at_arrival\" (baseline a) or "
                         "\"constant_delay\" (baseline b) (got " + it->dump() + ")");
         }
       } else if (it.key() == "constant_delay_ms") {
@@ -183,15 +174,15 @@ RunScenario ParseRunScenario(const std::string& text, const std::string& path,
         } else if (v == "first_packet") {
           r.params.clock_estimation = false;
         } else {
-          Fail(path, f, "must be \"estimated\" (Chapter 7) or \"first_packet\" (fixed from the "
+          FailField(path, f, "must be \"estimated\" (Chapter 7) or \"first_packet\" (fixed from the "
                         "first packet) (got " + it->dump() + ")");
         }
       } else if (it.key() == "telemetry_every") {
         const double n = Num(path, f, *it, 0, 1000, "ticks");
-        if (n != std::floor(n)) Fail(path, f, "must be an integer number of ticks");
+        if (n != std::floor(n)) FailField(path, f, "must be an integer number of ticks");
         r.params.telemetry_every = static_cast<uint16_t>(n);
       } else {
-        Fail(path, f, "is not known here (known: arm_tilt_deg, clock, constant_delay_ms, "
+        FailField(path, f, "is not known here (known: arm_tilt_deg, clock, constant_delay_ms, "
                       "estimator, fall_tilt_deg, telemetry_every)");
       }
     }
@@ -200,7 +191,7 @@ RunScenario ParseRunScenario(const std::string& text, const std::string& path,
     const json& tj = own["trajectory"];
     const char* known = "t, file, figure_eight, offset, repeat";
     if (!tj.is_object()) {
-      Fail(path, "trajectory", std::string("must be an object with the fields ") + known +
+      FailField(path, "trajectory", std::string("must be an object with the fields ") + known +
                                    " (docs/scenarios.md)");
     }
     TrajectorySource& f = r.trajectory_source;
@@ -211,17 +202,17 @@ RunScenario ParseRunScenario(const std::string& text, const std::string& path,
         f.t = Num(path, fk, *it, 0, T, "s, within the duration");
       } else if (k == "file") {
         if (!it->is_string() || it->get<std::string>().empty())
-          Fail(path, fk, "must name a trajectory file (docs/trajectory.md), relative to the "
+          FailField(path, fk, "must name a trajectory file (docs/trajectory.md), relative to the "
                          "scenario's folder, e.g. \"../trajectory/reference/reference.csv\"");
         const fs::path p = it->get<std::string>();
         f.file = (p.is_absolute() || path.empty()) ? p.string()
                                                    : (fs::path(path).parent_path() / p).string();
         if (!fs::exists(f.file))
-          Fail(path, fk, "'" + f.file + "' does not exist (paths are relative to the scenario's folder)");
+          FailField(path, fk, "'" + f.file + "' does not exist (paths are relative to the scenario's folder)");
         have_file = true;
       } else if (k == "figure_eight") {
         if (!it->is_object())
-          Fail(path, fk, "must be an object {\"half_width\", \"half_height\", \"period\", "
+          FailField(path, fk, "must be an object {\"half_width\", \"half_height\", \"period\", "
                          "\"ramp\", \"duration\"} (controller/reference_trajectory.h)");
         controller::FigureEightOptions& o = f.figure_eight;
         for (auto e = it->begin(); e != it->end(); ++e) {
@@ -237,13 +228,13 @@ RunScenario ParseRunScenario(const std::string& text, const std::string& path,
           } else if (e.key() == "duration") {
             o.duration = Num(path, ek, *e, 0.1, 3600, "s");
           } else {
-            Fail(path, ek, "is not known here (known: half_width, half_height, period, ramp, duration)");
+            FailField(path, ek, "is not known here (known: half_width, half_height, period, ramp, duration)");
           }
         }
         have_eight = true;
       } else if (k == "offset") {
         if (!it->is_object())
-          Fail(path, fk, "must be an object {\"x\", \"y\", \"theta_deg\"}: the trajectory "
+          FailField(path, fk, "must be an object {\"x\", \"y\", \"theta_deg\"}: the trajectory "
                          "rotated by theta_deg about the origin, then shifted by x, y");
         for (auto e = it->begin(); e != it->end(); ++e) {
           const std::string ek = fk + "." + e.key();
@@ -254,41 +245,41 @@ RunScenario ParseRunScenario(const std::string& text, const std::string& path,
           } else if (e.key() == "theta_deg") {
             f.offset_theta = Num(path, ek, *e, -360, 360, "deg") * M_PI / 180.0;
           } else {
-            Fail(path, ek, "is not known here (known: x, y, theta_deg)");
+            FailField(path, ek, "is not known here (known: x, y, theta_deg)");
           }
         }
       } else if (k == "repeat") {
         const double n = Num(path, fk, *it, 1, 10000, "copies of the file's repeatable section");
-        if (n != std::floor(n)) Fail(path, fk, "must be an integer");
+        if (n != std::floor(n)) FailField(path, fk, "must be an integer");
         f.repeat = static_cast<int>(n);
       } else {
-        Fail(path, fk, std::string("is not known here (known: ") + known + ")");
+        FailField(path, fk, std::string("is not known here (known: ") + known + ")");
       }
     }
     if (have_file == have_eight)
-      Fail(path, "trajectory", "needs exactly one of \"file\" (a trajectory file) and "
+      FailField(path, "trajectory", "needs exactly one of \"file\" (a trajectory file) and "
                                "\"figure_eight\" (the analytic eight)");
     if (have_eight && f.repeat > 1)
-      Fail(path, "trajectory.repeat", "needs a trajectory file with a repeatable section");
+      FailField(path, "trajectory.repeat", "needs a trajectory file with a repeatable section");
     try {
       r.trajectory = std::make_shared<const trajectory::Trajectory>(LoadTrajectory(f));
     } catch (const trajectory::TrajectoryFileError& e) {
-      Fail(path, "trajectory.file", e.what());
+      FailField(path, "trajectory.file", e.what());
     } catch (const std::invalid_argument& e) {
-      Fail(path, have_file ? "trajectory.file" : "trajectory.figure_eight", e.what());
+      FailField(path, have_file ? "trajectory.file" : "trajectory.figure_eight", e.what());
     }
     r.has_trajectory = true;
   }
   if (own.contains("estimator_weights")) {
     const json& w = own["estimator_weights"];
-    if (!w.is_object()) Fail(path, "estimator_weights", "must be a JSON object of Table C.2 weights");
+    if (!w.is_object()) FailField(path, "estimator_weights", "must be a JSON object of Table C.2 weights");
     estimator::EstimatorInputs in = estimator::TwinTunedInputs();
     for (auto it = w.begin(); it != w.end(); ++it) {
       const auto& names = estimator::EstimatorWeightNames();
       if (std::find(names.begin(), names.end(), it.key()) == names.end()) {
         std::string known;
         for (const std::string& n : names) known += (known.empty() ? "" : ", ") + n;
-        Fail(path, "estimator_weights." + it.key(), "is not a weight of Table C.2 (known: " + known + ")");
+        FailField(path, "estimator_weights." + it.key(), "is not a weight of Table C.2 (known: " + known + ")");
       }
       estimator::EstimatorWeight(in, it.key()) = Num(path, "estimator_weights." + it.key(), *it, 0, 1e300, "positive");
     }
@@ -296,7 +287,7 @@ RunScenario ParseRunScenario(const std::string& text, const std::string& path,
       r.cqlkf = std::make_shared<const estimator::rt::CqlkfParams>(
           estimator::MakeRuntimeParams(estimator::DesignEstimator(in)));
     } catch (const std::exception& e) {
-      Fail(path, "estimator_weights", std::string("give no estimator: ") + e.what());
+      FailField(path, "estimator_weights", std::string("give no estimator: ") + e.what());
     }
     r.params.cqlkf = r.cqlkf.get();
   }

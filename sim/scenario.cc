@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 
 #include "plugins/seeded_random.h"
+#include "sim/scenario_json.h"
 #include "sim/twin.h"
 
 namespace twip::sim {
@@ -137,14 +138,24 @@ VoltageSegment Scenario::VoltagesAt(double t) const {
   return v;
 }
 
-Scenario ParseScenario(const std::string& text, const std::string& path,
-                       const std::string& default_model, const std::string& mjcf_dir) {
+json ParseScenarioObject(const std::string& text, const std::string& path) {
   json j;
   try {
     j = json::parse(text);
   } catch (const json::parse_error& e) {
     throw ScenarioError(path + ": not valid JSON: " + e.what());
   }
+  if (!j.is_object()) throw ScenarioError(path + ": the file must be a JSON object");
+  return j;
+}
+
+void FailField(const std::string& file, const std::string& field, const std::string& msg) {
+  throw ScenarioError(file + ": field '" + field + "' " + msg);
+}
+
+Scenario ParseScenario(const std::string& text, const std::string& path,
+                       const std::string& default_model, const std::string& mjcf_dir) {
+  const json j = ParseScenarioObject(text, path);
   Scenario s;
   s.file = path;
   Fields top(j, path, "");
