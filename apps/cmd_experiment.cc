@@ -79,7 +79,7 @@ void AddExperimentCommand(CLI::App& app) {
   auto out = std::make_shared<std::string>();
   auto no_plots = std::make_shared<bool>(false);
   auto no_governor = std::make_shared<bool>(false);
-  auto final_approach = std::make_shared<double>(0.0);
+  auto final_approach = std::make_shared<double>(controller::rt::kSetpointFinalApproachRadius);
   auto trajectory = std::make_shared<std::string>();
   auto write_trajectory = std::make_shared<std::string>();
   auto duration = std::make_shared<double>(0.0);
@@ -103,8 +103,8 @@ void AddExperimentCommand(CLI::App& app) {
       ->expected(3)
       ->delimiter(',');
   sp->add_option("--final-approach", *final_approach,
-                 "Final-approach radius r_F [m] of the guidance (0: the thesis's (5.13)-(5.15); "
-                 "docs/decisions.md)")
+                 "Final-approach radius r_F [m] of the guidance (default 0.005; 0: the thesis's "
+                 "near regime (5.13)-(5.15), which stops up to R beside the point; docs/decisions.md)")
       ->check(CLI::Range(0.0, 0.1));
   tr->add_option("--trajectory", *trajectory,
                  "Trajectory file (trajectory/trajectory_file.h, docs/trajectory.md), e.g. trajectory/reference/reference.csv; default: the analytic figure eight")
@@ -136,7 +136,7 @@ void AddExperimentCommand(CLI::App& app) {
     if (!out->empty()) {
       std::string name = "setpoint";
       if (!o.governor) name += "_no_governor";
-      if (*final_approach > 0) name += "_final_approach";
+      if (!(*final_approach > 0)) name += "_thesis_guidance";
       WriteOutputs(*out, name, log, j, !*no_plots);
     }
   });

@@ -40,7 +40,9 @@ struct SetpointExperimentOptions {
   double theta_desired = 0.0;        // [rad] commanded with the shift (0 before)
   double duration = 10.5;            // [s]
   bool governor = true;
-  controller::rt::GuidanceParams guidance{};
+  // The final approach of r_F = 5 mm by default; final_approach_radius = 0
+  // is the thesis's near regime (5.13)-(5.15) (docs/decisions.md).
+  controller::rt::GuidanceParams guidance = controller::rt::SetpointGuidance();
 };
 std::vector<ControlSample> RunSetpointExperiment(const SetpointExperimentOptions& o);
 

@@ -42,6 +42,16 @@ struct GuidanceParams {
   float final_approach_radius = 0.0f;  // [m] r_F, 0 or in (0, R)
 };
 
+// r_F for a desired pose at rest: the set-point experiment's default
+// (docs/decisions.md, "setpoint lateral offset"): issue 5 asks for 1 cm,
+// the thesis's near regime stops up to R beside the point.
+inline constexpr float kSetpointFinalApproachRadius = 0.005f;  // [m]
+inline GuidanceParams SetpointGuidance() {
+  GuidanceParams p;
+  p.final_approach_radius = kSetpointFinalApproachRadius;
+  return p;
+}
+
 struct PlanarPose {
   float x = 0.0f;      // [m] x_B
   float y = 0.0f;      // [m] y_B

@@ -152,6 +152,46 @@ TEST(GuidanceTest, NearRegimeTargetBehind) {
   EXPECT_NEAR(r.e_theta, 0.5404195f * 0.583095f, kHandTol);
 }
 
+TEST(GuidanceTest, NearRegimeMeasuresFromTheDesiredHeading) {
+  // (5.13) takes the angle between Delta_theta and the desired heading, not
+  // the robot's; (5.15) adds theta_desired - theta. Desired (0, 0, 0.4),
+  // robot at (-0.05, 0.03) heading 0.1, v_d = 0.2: phi = -0.5404195 - 0.4
+  // = -0.9404195, e_d = cos(phi) 0.0583095 = 0.0343705, Delta_Z = phi,
+  // e_theta = 0.4 - 0.1 + phi 0.5830952 = -0.2483541.
+  const GuidanceResult r = G({0.0f, 0.0f, 0.4f}, {-0.05f, 0.03f, 0.1f}, 0.2f);
+  EXPECT_EQ(r.regime, GuidanceRegime::kNear);
+  EXPECT_NEAR(r.e_d, 0.0343705f, kHandTol);
+  EXPECT_NEAR(r.e_theta, -0.2483541f, kHandTol);
+}
+
+TEST(GuidanceTest, NearRegimeRotatesWithTheDesiredHeading) {
+  // Section 5.3: "For theta_desired != 0 the vector field shown will be
+  // rotated around the origin with theta_desired" (Figure 5.2). Rotating
+  // the robot's pose about the desired point by theta_desired, adding it to
+  // both headings and moving the point leaves e_d and e_theta unchanged,
+  // for all four cases of (5.14) and across +-pi.
+  const PlanarPose offsets[] = {{-0.05f, 0.03f, 0.1f}, {0.05f, 0.03f, -0.2f},
+                                {-0.02f, -0.07f, 0.3f}, {0.06f, -0.01f, 0.0f}};
+  for (const PlanarPose& o : offsets) {
+    for (float v_d : {0.2f, 0.05f, -0.05f, -0.2f}) {
+      const GuidanceResult base = G({0.0f, 0.0f, 0.0f}, o, v_d);
+      ASSERT_EQ(base.regime, GuidanceRegime::kNear);
+      for (float rot : {0.7f, 3.0f, -3.0f, kPi}) {
+        const float c = std::cos(rot), s = std::sin(rot);
+        const PlanarPose desired{1.0f, -2.0f, rot};
+        const PlanarPose est{desired.x + c * o.x - s * o.y, desired.y + s * o.x + c * o.y,
+                             o.theta + rot};
+        const GuidanceResult r = G(desired, est, v_d);
+        SCOPED_TRACE(::testing::Message() << "offset " << o.x << "," << o.y << " v_d " << v_d
+                                          << " rotation " << rot);
+        EXPECT_EQ(r.regime, GuidanceRegime::kNear);
+        EXPECT_NEAR(r.e_d, base.e_d, 1e-6f);
+        EXPECT_NEAR(WrapAngle(r.e_theta - base.e_theta), 0.0f, 1e-5f);
+      }
+    }
+  }
+}
+
 TEST(GuidanceTest, RegimeSwitchAtR) {
   GuidanceResult r = G({0.1f, 0.0f, 0.0f}, {0.0f, 0.0f, 0.0f}, 0.0f);
   EXPECT_EQ(r.regime, GuidanceRegime::kFar);  // Delta_d = R belongs to the far regime (5.11)

@@ -130,15 +130,17 @@ constexpr double kCurrentLimit = 3.0;  // [A] driver limit (Section 2.3.2)
 // The thesis's near regime (5.13)-(5.15) comes to rest with a lateral
 // offset (docs/decisions.md): bounded by the near radius R.
 constexpr double kNearRadius = 0.1;  // [m]
-// The final approach of GuidanceParams (docs/decisions.md).
-constexpr float kFinalApproachRadius = 0.005f;  // [m]
+// The final approach of GuidanceParams, the set-point default (docs/decisions.md).
+constexpr float kFinalApproachRadius = rt::kSetpointFinalApproachRadius;  // [m]
 
-sim::SetpointExperimentOptions Setpoint(bool governor, float final_approach) {
+// The experiment's defaults (the final approach), the thesis's near regime
+// with thesis_guidance.
+sim::SetpointExperimentOptions Setpoint(bool governor, bool thesis_guidance) {
   sim::SetpointExperimentOptions o;
   o.scene = Scene();
   o.governor = governor;
   o.duration = o.command_time + kArriveWithin + 1.0;
-  o.guidance.final_approach_radius = final_approach;
+  if (thesis_guidance) o.guidance.final_approach_radius = 0.0f;
   return o;
 }
 
@@ -163,7 +165,7 @@ void Print(const char* what, const sim::ExperimentMetrics& m) {
 }
 
 TEST(TwinLoopTest, SetpointExperimentThesisGuidanceSettlesAlongTheHeading) {
-  const sim::SetpointExperimentOptions o = Setpoint(true, 0.0f);
+  const sim::SetpointExperimentOptions o = Setpoint(true, /*thesis_guidance=*/true);
   const auto m = sim::Summarize(sim::RunSetpointExperiment(o), o.command_time,
                                 kPositionTolerance, kHeadingTolerance);
   Print("setpoint, thesis guidance", m);
@@ -175,7 +177,8 @@ TEST(TwinLoopTest, SetpointExperimentThesisGuidanceSettlesAlongTheHeading) {
 }
 
 TEST(TwinLoopTest, SetpointExperimentWithFinalApproachMeetsTheAcceptance) {
-  const sim::SetpointExperimentOptions o = Setpoint(true, kFinalApproachRadius);
+  const sim::SetpointExperimentOptions o = Setpoint(true, /*thesis_guidance=*/false);
+  ASSERT_EQ(o.guidance.final_approach_radius, kFinalApproachRadius);  // the default
   const auto m = sim::Summarize(sim::RunSetpointExperiment(o), o.command_time,
                                 kPositionTolerance, kHeadingTolerance);
   Print("setpoint, final approach", m);
@@ -193,7 +196,7 @@ TEST(TwinLoopTest, FinalApproachSettlesFromEveryDirection) {
   };
   for (const Case c : {Case{-1.0, 0.5, 0.0}, Case{0.0, 0.3, 0.0}, Case{-0.5, 0.0, 0.0},
                        Case{0.5, 0.0, 90.0}}) {
-    sim::SetpointExperimentOptions o = Setpoint(true, kFinalApproachRadius);
+    sim::SetpointExperimentOptions o = Setpoint(true, /*thesis_guidance=*/false);
     o.shift_x = c.x;
     o.shift_y = c.y;
     o.theta_desired = c.theta_deg * M_PI / 180.0;
@@ -210,7 +213,7 @@ TEST(TwinLoopTest, FinalApproachSettlesFromEveryDirection) {
 }
 
 TEST(TwinLoopTest, SetpointExperimentWithoutGovernorFailsOrViolatesLimits) {
-  const sim::SetpointExperimentOptions o = Setpoint(false, 0.0f);
+  const sim::SetpointExperimentOptions o = Setpoint(false, /*thesis_guidance=*/true);
   const auto m = sim::Summarize(sim::RunSetpointExperiment(o), o.command_time,
                                 kPositionTolerance, kHeadingTolerance);
   std::printf("setpoint without governor: max tilt %.1f deg, saturated steps %d\n",
