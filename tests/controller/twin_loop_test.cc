@@ -384,6 +384,53 @@ TEST(TwinLoopTest, TrajectoryExperimentOnTheReferenceTrajectory) {
   }
 }
 
+// The reference shifted at 41 s, on its fastest straight (v_d 0.34 m/s,
+// eta_L of the dynamic set 0.43 instead of 0.66 at 1 s): |e_C,d| follows the
+// safe level, not the trajectory. The peak per sqrt(eta_S) is the linear
+// loop's (as at 1 s on the figure eight), so the peak itself is lower
+// (0.151 m against 0.179 m at 1 s; docs/controller.md, the sweep over shift
+// times), and it stays within sqrt(eta_S (P^-1)_dd) at the largest eta_S
+// the dynamic set reached while the governor was active.
+TEST(TwinLoopTest, TrajectoryExperimentPeakFollowsTheSafeLevel) {
+  const trajectory::Trajectory r =
+      trajectory::ReadTrajectoryCsv(std::string(TWIP_SOURCE_DIR) + "/trajectory/reference/reference.csv");
+  sim::TrajectoryExperimentOptions o;
+  o.scene = Scene();
+  o.shift_time = 41.0;
+  o.duration = o.shift_time + kCatchUpWithin;
+  const auto log = sim::RunTrajectoryExperiment(r, o);
+  const auto m = sim::Summarize(log, o.shift_time, kTrackPosition, kTrackHeading);
+  const rt::DoaSet& dal = gen::kDoaTrajectoryDynamic;
+  const double q_dal = InverseDd(dal), q_sal = InverseDd(gen::kDoaTrajectoryStatic);
+  double eta_S_max = 0, peak_dal = 0;
+  for (const auto& smp : log) {
+    if (smp.state.t < o.shift_time || !smp.governor.active()) continue;
+    if (smp.traj.method == rt::Allocation::kDynamic) {
+      eta_S_max = std::max(eta_S_max, double{smp.governor.eta_S});
+      peak_dal = std::max(peak_dal, std::abs(double{smp.governor.e_C[rt::kD]}));
+    } else {
+      EXPECT_LE(std::abs(smp.governor.e_C[rt::kD]),
+                std::sqrt(smp.governor.V_T * q_sal) * (1 + 1e-3) + 1e-6);
+    }
+  }
+  const double linear =
+      LinearGovernedPeak(controller::DesignController(), dal, 1.5 * std::sqrt(2.0), 8.0)(rt::kD);
+  std::printf("reference shifted at 41 s: eta_L at the shift %.3f, largest eta_S while active "
+              "%.3f, max |e_C,d| %.3f m, per sqrt(eta_S) %.4f m (linear loop %.4f m), released "
+              "%.2f s after the shift\n",
+              log[std::lround(o.shift_time / gen::kDesignDt)].traj.dynamic_alloc.eta_L, eta_S_max,
+              m.max_e_C_d, m.max_e_C_d_per_sqrt_eta_S, linear, m.released_at - o.shift_time);
+  EXPECT_GT(m.max_e_d, 2.0);  // the shift happened
+  ASSERT_GT(eta_S_max, 0.0);
+  EXPECT_LT(eta_S_max, dal.k_S * 0.5);  // eta_L < 0.5 (nu > 0.29) throughout the activity
+  EXPECT_NEAR(m.max_e_C_d_per_sqrt_eta_S, linear, 0.02 * linear);
+  EXPECT_LE(peak_dal, std::sqrt(eta_S_max * q_dal) * (1 + 1e-3));
+  EXPECT_LE(m.max_V_T_over_eta_L, 1.0);
+  EXPECT_EQ(m.saturated_steps, 0);
+  ASSERT_GE(m.released_at, o.shift_time) << "the governor never let go";
+  EXPECT_LE(m.released_at - o.shift_time, kCatchUpWithin);
+}
+
 TEST(TwinLoopTest, TrajectoryExperimentRejectsWhatItCannotRun) {
   const controller::ControllerDesign d = controller::DesignController();
   controller::FigureEightOptions fo;
