@@ -130,15 +130,17 @@ constexpr double kCurrentLimit = 3.0;  // [A] driver limit (Section 2.3.2)
 // The thesis's near regime (5.13)-(5.15) comes to rest with a lateral
 // offset (docs/decisions.md): bounded by the near radius R.
 constexpr double kNearRadius = 0.1;  // [m]
-// The final approach of GuidanceParams (docs/decisions.md).
-constexpr float kFinalApproachRadius = 0.005f;  // [m]
+// The final approach of GuidanceParams, the set-point default (docs/decisions.md).
+constexpr float kFinalApproachRadius = rt::kSetpointFinalApproachRadius;  // [m]
 
-sim::SetpointExperimentOptions Setpoint(bool governor, float final_approach) {
+// The experiment's defaults (the final approach), the thesis's near regime
+// with thesis_guidance.
+sim::SetpointExperimentOptions Setpoint(bool governor, bool thesis_guidance) {
   sim::SetpointExperimentOptions o;
   o.scene = Scene();
   o.governor = governor;
   o.duration = o.command_time + kArriveWithin + 1.0;
-  o.guidance.final_approach_radius = final_approach;
+  if (thesis_guidance) o.guidance.final_approach_radius = 0.0f;
   return o;
 }
 
@@ -163,7 +165,7 @@ void Print(const char* what, const sim::ExperimentMetrics& m) {
 }
 
 TEST(TwinLoopTest, SetpointExperimentThesisGuidanceSettlesAlongTheHeading) {
-  const sim::SetpointExperimentOptions o = Setpoint(true, 0.0f);
+  const sim::SetpointExperimentOptions o = Setpoint(true, /*thesis_guidance=*/true);
   const auto m = sim::Summarize(sim::RunSetpointExperiment(o), o.command_time,
                                 kPositionTolerance, kHeadingTolerance);
   Print("setpoint, thesis guidance", m);
@@ -175,7 +177,8 @@ TEST(TwinLoopTest, SetpointExperimentThesisGuidanceSettlesAlongTheHeading) {
 }
 
 TEST(TwinLoopTest, SetpointExperimentWithFinalApproachMeetsTheAcceptance) {
-  const sim::SetpointExperimentOptions o = Setpoint(true, kFinalApproachRadius);
+  const sim::SetpointExperimentOptions o = Setpoint(true, /*thesis_guidance=*/false);
+  ASSERT_EQ(o.guidance.final_approach_radius, kFinalApproachRadius);  // the default
   const auto m = sim::Summarize(sim::RunSetpointExperiment(o), o.command_time,
                                 kPositionTolerance, kHeadingTolerance);
   Print("setpoint, final approach", m);
@@ -193,7 +196,7 @@ TEST(TwinLoopTest, FinalApproachSettlesFromEveryDirection) {
   };
   for (const Case c : {Case{-1.0, 0.5, 0.0}, Case{0.0, 0.3, 0.0}, Case{-0.5, 0.0, 0.0},
                        Case{0.5, 0.0, 90.0}}) {
-    sim::SetpointExperimentOptions o = Setpoint(true, kFinalApproachRadius);
+    sim::SetpointExperimentOptions o = Setpoint(true, /*thesis_guidance=*/false);
     o.shift_x = c.x;
     o.shift_y = c.y;
     o.theta_desired = c.theta_deg * M_PI / 180.0;
@@ -210,7 +213,7 @@ TEST(TwinLoopTest, FinalApproachSettlesFromEveryDirection) {
 }
 
 TEST(TwinLoopTest, SetpointExperimentWithoutGovernorFailsOrViolatesLimits) {
-  const sim::SetpointExperimentOptions o = Setpoint(false, 0.0f);
+  const sim::SetpointExperimentOptions o = Setpoint(false, /*thesis_guidance=*/true);
   const auto m = sim::Summarize(sim::RunSetpointExperiment(o), o.command_time,
                                 kPositionTolerance, kHeadingTolerance);
   std::printf("setpoint without governor: max tilt %.1f deg, saturated steps %d\n",
@@ -379,6 +382,53 @@ TEST(TwinLoopTest, TrajectoryExperimentOnTheReferenceTrajectory) {
       ASSERT_EQ(smp.traj.method, rt::Allocation::kDynamic) << smp.state.t;
     }
   }
+}
+
+// The reference shifted at 41 s, on its fastest straight (v_d 0.34 m/s,
+// eta_L of the dynamic set 0.43 instead of 0.66 at 1 s): |e_C,d| follows the
+// safe level, not the trajectory. The peak per sqrt(eta_S) is the linear
+// loop's (as at 1 s on the figure eight), so the peak itself is lower
+// (0.151 m against 0.179 m at 1 s; docs/controller.md, the sweep over shift
+// times), and it stays within sqrt(eta_S (P^-1)_dd) at the largest eta_S
+// the dynamic set reached while the governor was active.
+TEST(TwinLoopTest, TrajectoryExperimentPeakFollowsTheSafeLevel) {
+  const trajectory::Trajectory r =
+      trajectory::ReadTrajectoryCsv(std::string(TWIP_SOURCE_DIR) + "/trajectory/reference/reference.csv");
+  sim::TrajectoryExperimentOptions o;
+  o.scene = Scene();
+  o.shift_time = 41.0;
+  o.duration = o.shift_time + kCatchUpWithin;
+  const auto log = sim::RunTrajectoryExperiment(r, o);
+  const auto m = sim::Summarize(log, o.shift_time, kTrackPosition, kTrackHeading);
+  const rt::DoaSet& dal = gen::kDoaTrajectoryDynamic;
+  const double q_dal = InverseDd(dal), q_sal = InverseDd(gen::kDoaTrajectoryStatic);
+  double eta_S_max = 0, peak_dal = 0;
+  for (const auto& smp : log) {
+    if (smp.state.t < o.shift_time || !smp.governor.active()) continue;
+    if (smp.traj.method == rt::Allocation::kDynamic) {
+      eta_S_max = std::max(eta_S_max, double{smp.governor.eta_S});
+      peak_dal = std::max(peak_dal, std::abs(double{smp.governor.e_C[rt::kD]}));
+    } else {
+      EXPECT_LE(std::abs(smp.governor.e_C[rt::kD]),
+                std::sqrt(smp.governor.V_T * q_sal) * (1 + 1e-3) + 1e-6);
+    }
+  }
+  const double linear =
+      LinearGovernedPeak(controller::DesignController(), dal, 1.5 * std::sqrt(2.0), 8.0)(rt::kD);
+  std::printf("reference shifted at 41 s: eta_L at the shift %.3f, largest eta_S while active "
+              "%.3f, max |e_C,d| %.3f m, per sqrt(eta_S) %.4f m (linear loop %.4f m), released "
+              "%.2f s after the shift\n",
+              log[std::lround(o.shift_time / gen::kDesignDt)].traj.dynamic_alloc.eta_L, eta_S_max,
+              m.max_e_C_d, m.max_e_C_d_per_sqrt_eta_S, linear, m.released_at - o.shift_time);
+  EXPECT_GT(m.max_e_d, 2.0);  // the shift happened
+  ASSERT_GT(eta_S_max, 0.0);
+  EXPECT_LT(eta_S_max, dal.k_S * 0.5);  // eta_L < 0.5 (nu > 0.29) throughout the activity
+  EXPECT_NEAR(m.max_e_C_d_per_sqrt_eta_S, linear, 0.02 * linear);
+  EXPECT_LE(peak_dal, std::sqrt(eta_S_max * q_dal) * (1 + 1e-3));
+  EXPECT_LE(m.max_V_T_over_eta_L, 1.0);
+  EXPECT_EQ(m.saturated_steps, 0);
+  ASSERT_GE(m.released_at, o.shift_time) << "the governor never let go";
+  EXPECT_LE(m.released_at - o.shift_time, kCatchUpWithin);
 }
 
 TEST(TwinLoopTest, TrajectoryExperimentRejectsWhatItCannotRun) {
