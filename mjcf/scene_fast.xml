@@ -1,7 +1,7 @@
 <!-- The balancing scene at a 2.5 ms physics step (two per 5 ms firmware tick):
-     over 500x real time for batch rollouts, at the cost of about 8 % of the
-     peak current and 3 % of the tilt at voltage steps against a fine-step
-     reference (docs/validation.md). -->
+     over 500x real time for batch rollouts, at the cost of about 0.9 % of the
+     peak current, 2 % of the tilt and 5 % of x at voltage steps against a
+     fine-step reference (docs/validation.md, docs/decisions.md). -->
 <mujoco model="twip_scene_fast">
   <include file="scene.xml"/>
   <option timestep="0.0025"/>

@@ -80,6 +80,35 @@ std::optional<DcMotorConfig> DcMotorConfig::FromModel(const mjModel* m, int inst
   return c;
 }
 
+double DcMotorConfig::ImplicitDamping(double h) const {
+  const double tau = circuit.L / circuit.R;
+  return n * n * k_E * k_M / circuit.R * BackEmfRampFactors(tau, h).mean;
+}
+
+void HandBackEmfDampingToJoints(mjModel* m, std::string* error) {
+  for (int a = 0; a < m->nu; ++a) {
+    const int instance = m->actuator_plugin[a];
+    if (instance < 0) continue;
+    const mjpPlugin* plugin = mjp_getPluginAtSlot(m->plugin[instance]);
+    if (!plugin || std::string(plugin->name) != kDcMotorName) continue;
+    const auto config = DcMotorConfig::FromModel(m, instance, nullptr);
+    if (!config) continue;  // the load reports the bad attribute
+    const int joint = m->actuator_trnid[2 * a];
+    mjtNum& damping = m->dof_damping[m->jnt_dofadr[joint]];
+    if (error && damping != 0) {
+      const char* name = mj_id2name(m, mjOBJ_JOINT, joint);
+      if (!error->empty()) *error += "; ";
+      *error += std::string(kDcMotorName) + " on " + ActuatorLabel(m, a) + ": joint '" +
+                (name ? name : "?") + "' has damping=\"" + std::to_string(damping) +
+                "\"; the motor sets its joint's damping itself (the back-EMF's implicit part): "
+                "remove the attribute and put viscous wheel friction into twip.friction's "
+                "'viscous'";
+      continue;
+    }
+    damping = config->ImplicitDamping(m->opt.timestep);
+  }
+}
+
 DcMotor* DcMotor::Create(const mjModel* m, int instance) {
   std::string error;
   auto config = DcMotorConfig::FromModel(m, instance, &error);
@@ -87,7 +116,7 @@ DcMotor* DcMotor::Create(const mjModel* m, int instance) {
     mju_warning("%s", error.c_str());
     return nullptr;
   }
-  return new DcMotor(*config, ActuatorOf(m, instance));
+  return new DcMotor(*config, ActuatorOf(m, instance), instance);
 }
 
 CircuitStep DcMotor::Step(const mjModel* m, const mjData* d) const {
@@ -95,23 +124,52 @@ CircuitStep DcMotor::Step(const mjModel* m, const mjData* d) const {
   const double i0 = d->act[m->actuator_actadr[a]];
   // [rad/s] wheel relative to body; read from qvel (not actuator_velocity) so the
   // step is a function of the state alone, also between mj_step calls.
-  const double omega_delta = d->qvel[m->jnt_dofadr[m->actuator_trnid[2 * a]]];
+  const double omega_delta = d->qvel[dof(m)];
   const double e = config_.k_E * config_.n * omega_delta;  // back-EMF (3.67)
   return IntegrateCircuit(config_.circuit, i0, d->ctrl[a], e, d->time, m->opt.timestep);
 }
 
 void DcMotor::Compute(const mjModel* m, mjData* d) const {
   const CircuitStep s = Step(m, d);
+  const int j = dof(m);
+  mjtNum* start = d->plugin_state + m->plugin_stateadr[instance_];
+  start[kStateOmega] = d->qvel[j];
+  start[kStateCurrent] = d->act[m->actuator_actadr[actuator_id_]];
+  start[kStateTime] = d->time;
   // Torque n_WM k_M i on the wheel joint, mean over the step; the joint applies
-  // the reaction on the body.
-  d->actuator_force[actuator_id_] = config_.n * config_.k_M * s.q / m->opt.timestep;
+  // the reaction on the body. The joint's damping b (the handed-over back-EMF
+  // damping) takes b omega_end off in MuJoCo's implicit update; b omega_start
+  // here makes the total the circuit's torque, taken at the end-of-step speed.
+  d->actuator_force[actuator_id_] =
+      config_.n * config_.k_M * s.q / m->opt.timestep + m->dof_damping[j] * d->qvel[j];
+}
+
+CircuitStep DcMotor::AppliedStep(const mjModel* m, const mjData* d) const {
+  const mjtNum* start = d->plugin_state + m->plugin_stateadr[instance_];
+  const double h = m->opt.timestep;
+  const double tau = config_.circuit.L / config_.circuit.R;
+  const double ke_n = config_.k_E * config_.n;
+  const double e0 = ke_n * start[kStateOmega];
+  const double e1 = ke_n * d->qvel[dof(m)];
+  // A constant back-EMF moves the end current by (1 - E) / R per volt, the
+  // ramp e0 -> e1 by end / R (BackEmfRampFactors): the constant that gives the
+  // ramp's end current.
+  const double one_minus_E = tau > 0 ? -std::expm1(-h / tau) : 1.0;
+  const double e = e0 + BackEmfRampFactors(tau, h).end / one_minus_E * (e1 - e0);
+  return IntegrateCircuit(config_.circuit, start[kStateCurrent], d->ctrl[actuator_id_], e,
+                          start[kStateTime], h);
+}
+
+void DcMotor::Advance(const mjModel* m, mjData* d) const {
+  d->act[m->actuator_actadr[actuator_id_]] = AppliedStep(m, d).i_end;
 }
 
 void DcMotor::ActDot(const mjModel* m, mjData* d) const {
   const CircuitStep s = Step(m, d);
   const int adr = m->actuator_actadr[actuator_id_];
   // Secant slope: MuJoCo's explicit activation update act += h * act_dot then
-  // lands exactly on the end-of-step current of the closed-form solution.
+  // lands on the end-of-step current for the start-of-step speed; Advance
+  // moves it to the end-of-step speed's.
   d->act_dot[adr] = (s.i_end - d->act[adr]) / m->opt.timestep;
 }
 
@@ -131,9 +189,18 @@ void DcMotor::RegisterPlugin() {
   plugin.capabilityflags |= mjPLUGIN_ACTUATOR;
   plugin.nattribute = sizeof(kAttributes) / sizeof(kAttributes[0]);
   plugin.attributes = kAttributes;
-  SetImmutableLifecycle<DcMotor>(plugin);  // the state is the actuator's act
+  SetImmutableLifecycle<DcMotor>(plugin);  // the current is the actuator's act
+  // plugin_state: the step's start (speed, current, time), written by compute
+  // and read by advance; a function of qvel, act and time, never a state of its own.
+  plugin.nstate = +[](const mjModel*, int) { return DcMotor::kStateSize; };
+  plugin.reset = +[](const mjModel* m, mjtNum* state, void*, int instance) {
+    for (int k = 0; k < DcMotor::kStateSize; ++k) state[k] = 0;
+  };
   plugin.compute = +[](const mjModel* m, mjData* d, int instance, int capability_bit) {
     reinterpret_cast<DcMotor*>(d->plugin_data[instance])->Compute(m, d);
+  };
+  plugin.advance = +[](const mjModel* m, mjData* d, int instance) {
+    reinterpret_cast<DcMotor*>(d->plugin_data[instance])->Advance(m, d);
   };
   plugin.actuator_act_dot = +[](const mjModel* m, mjData* d, int instance) {
     reinterpret_cast<DcMotor*>(d->plugin_data[instance])->ActDot(m, d);

@@ -24,7 +24,25 @@ struct DcMotorConfig {
   // nullopt and sets `error` to a message naming the attribute.
   static std::optional<DcMotorConfig> FromModel(const mjModel* m, int instance,
                                                 std::string* error);
+
+  // [N m s/rad] The back-EMF's damping of the wheel joint that the motor hands
+  // to MuJoCo's implicit joint damping at step h: d torque / d omega of the
+  // step's mean current for a speed that ramps over the step,
+  // n^2 k_E k_M / R times BackEmfRampFactors(L / R, h).mean.
+  double ImplicitDamping(double h) const;
 };
+
+// Sets the damping of every twip.dcmotor's joint to the motor's
+// ImplicitDamping at the model's timestep (sim::LoadMjcf calls it; call it
+// again after changing opt.timestep). MuJoCo's Euler integrator integrates
+// joint damping implicitly, so the torque the wheel gets is the circuit's at
+// the end-of-step speed instead of the start-of-step one: the plugin adds
+// damping * omega_start to its force, the joint takes damping * omega_end off.
+// The motor's joint must carry no other damping (viscous wheel friction is the
+// twip.friction plugin's d_V). Without this call the motor works explicitly.
+// With `error` (a freshly compiled model): a motor joint that already has
+// damping from the MJCF is left as it is and reported there.
+void HandBackEmfDampingToJoints(mjModel* m, std::string* error = nullptr);
 
 class DcMotor {
  public:
@@ -38,17 +56,32 @@ class DcMotor {
   // drives both the actuator force (mean current) and act_dot (end current).
   CircuitStep Step(const mjModel* m, const mjData* d) const;
 
+  // Actuator force: n k_M times the step's mean current, plus the joint
+  // damping times the start-of-step speed (see HandBackEmfDampingToJoints).
+  // Keeps the step's start (speed, current, time) in plugin_state for Advance.
   void Compute(const mjModel* m, mjData* d) const;
   void ActDot(const mjModel* m, mjData* d) const;
+  // After the integration: the end-of-step current again, for the back-EMF
+  // ramping from the start-of-step to the end-of-step speed (BackEmfRampFactors),
+  // so that the current state follows the speed the step reached.
+  void Advance(const mjModel* m, mjData* d) const;
+  // After a step: the closed-form step Advance took the end current from (its
+  // integrals are the step's electrical energies, for tools and tests).
+  CircuitStep AppliedStep(const mjModel* m, const mjData* d) const;
+
+  // plugin_state layout: the step's start as Compute saw it.
+  static constexpr int kStateOmega = 0, kStateCurrent = 1, kStateTime = 2, kStateSize = 3;
 
   static void RegisterPlugin();
 
  private:
-  DcMotor(DcMotorConfig config, int actuator_id)
-      : config_(config), actuator_id_(actuator_id) {}
+  DcMotor(DcMotorConfig config, int actuator_id, int instance)
+      : config_(config), actuator_id_(actuator_id), instance_(instance) {}
+  int dof(const mjModel* m) const { return m->jnt_dofadr[m->actuator_trnid[2 * actuator_id_]]; }
 
   DcMotorConfig config_;
   int actuator_id_;
+  int instance_;
 };
 
 // The motor configuration behind actuator `actuator_id`, or null if that actuator

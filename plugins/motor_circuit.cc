@@ -121,4 +121,24 @@ CircuitStep IntegrateCircuit(const MotorCircuit& c, double i0, double u_cmd, dou
   return acc;
 }
 
+RampFactors BackEmfRampFactors(double tau, double h) {
+  RampFactors f;
+  if (tau <= 0) {
+    f.mean = 0.5;
+    f.end = 1.0;
+    return f;
+  }
+  const double r = h / tau;
+  if (r < 1e-2) {
+    // Series: the closed forms cancel to the last digits for short steps.
+    f.mean = r / 6 - r * r / 24 + r * r * r / 120 - r * r * r * r / 720;
+    f.end = r / 2 - r * r / 6 + r * r * r / 24 - r * r * r * r / 120;
+    return f;
+  }
+  const double one_minus_E = -std::expm1(-r);
+  f.mean = 0.5 - 1.0 / r + one_minus_E / (r * r);
+  f.end = 1.0 - one_minus_E / r;
+  return f;
+}
+
 }  // namespace twip::plugins

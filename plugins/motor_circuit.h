@@ -44,4 +44,19 @@ struct CircuitStep {
 CircuitStep IntegrateCircuit(const MotorCircuit& c, double i0, double u_cmd, double e, double t0,
                              double h);
 
+// How a back-EMF that ramps linearly over a step, e(t) = e0 + (e1 - e0) t / h
+// (the wheel speed changing steadily within the step), moves the step's
+// currents, for the driven circuit without the current limit:
+//   mean current = that of the constant e0 - mean * (e1 - e0) / R
+//   end current  = that of the constant e0 - end * (e1 - e0) / R
+// With r = h / tau, tau = L / R, E = exp(-r):
+//   mean = 1/2 - 1/r + (1 - E) / r^2,  end = 1 - (1 - E) / r
+// (1/2 and 1 for L = 0; r/6 and r/2 for h << tau). A constant back-EMF e
+// instead of e0 moves them by -(1 - 1/r (1 - E)) (e - e0) / R and -(1 - E) (e - e0) / R.
+struct RampFactors {
+  double mean = 0;
+  double end = 0;
+};
+RampFactors BackEmfRampFactors(double tau, double h);
+
 }  // namespace twip::plugins

@@ -9,6 +9,7 @@
 #include <mutex>
 #include <set>
 
+#include "plugins/dc_motor.h"
 #include "plugins/register.h"
 
 namespace twip::sim {
@@ -37,6 +38,9 @@ Loaded Finish(mjModel* m, const char* compile_error, const std::string& label,
   if (!data || !warnings.empty()) {
     throw LoadError(label + ": " + (warnings.empty() ? "mj_makeData failed" : warnings));
   }
+  std::string damping_error;
+  plugins::HandBackEmfDampingToJoints(m, &damping_error);
+  if (!damping_error.empty()) throw LoadError(label + ": " + damping_error);
   return {std::move(model), std::move(data)};
 }
 

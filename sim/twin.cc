@@ -90,6 +90,11 @@ void Twin::StepAfterForward() {
   }
 }
 
+void Twin::SetTimestep(double h) {
+  model_->opt.timestep = h;
+  plugins::HandBackEmfDampingToJoints(model_.get());
+}
+
 void Twin::ResetUpright(double alpha) {
   mj_resetData(model_.get(), data_.get());
   data_->qpos[layout_.alpha] = alpha;

@@ -53,6 +53,9 @@ class Twin {
   void StepAfterForward();
   double time() const { return data_->time; }
   double timestep() const { return model_->opt.timestep; }
+  // Sets the physics step [s] and the motors' implicit back-EMF damping for
+  // it (plugins::HandBackEmfDampingToJoints).
+  void SetTimestep(double h);
 
   // Sets tilt alpha [rad] (body about the axle, wheels kept where they are),
   // with zero velocities and currents, and recomputes derived quantities.

@@ -95,7 +95,7 @@ model::CModel::State StepC(const model::CModel& cm, model::CModel::State x, cons
 }
 
 void SetStep(Twin& t, double dt) {
-  if (dt > 0) t.model()->opt.timestep = dt;
+  if (dt > 0) t.SetTimestep(dt);
 }
 
 // ---- Check 1: linearization ------------------------------------------------

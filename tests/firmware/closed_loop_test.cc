@@ -105,9 +105,21 @@ TEST(FirmwareClosedLoop, PushesAreRejectedOrDetectedAsFalls) {
   EXPECT_GT(f.t_fall, 3.0);
   // The detector fired on the estimated tilt: the true tilt then is at the
   // limit within the estimate's error while falling after a push the model
-  // does not know (measured 34 deg for the 40 deg limit, docs/firmware.md).
-  constexpr double kFallingTiltError = 8.0 * M_PI / 180.0;
+  // does not know (32.1 deg for the 40 deg limit, docs/firmware.md; a false
+  // fall of a mistuned filter fired at 9 deg). The bound was 8 deg when the
+  // twin's explicit back-EMF coupling put the true tilt at 34 deg; the
+  // physics converged in the step (the same run at 0.25 ms: 32.2 deg; at
+  // 0.1 ms 31.8 deg) puts the estimate's error at 8 deg, so 9 deg.
+  constexpr double kFallingTiltError = 9.0 * M_PI / 180.0;
   EXPECT_NEAR(std::abs(f.alpha_at_fall), big.params.fall_tilt_limit, kFallingTiltError);
+  // The twin's step does not move the tilt at which the fall is detected: the
+  // same run at a quarter of the step agrees within 1 deg (with the back-EMF
+  // at the start-of-step speed alone it was 2 deg off).
+  RunScenario fine = big;
+  fine.mjcf_attributes.push_back({"", "<option", "timestep", "0.00025"});
+  const RunSummary ff = RunClosedLoop(fine, "");
+  EXPECT_TRUE(ff.firmware_fall);
+  EXPECT_NEAR(std::abs(f.alpha_at_fall), std::abs(ff.alpha_at_fall), 1.0 * M_PI / 180.0);
 
   RunScenario off = LoadRunScenario(kScenario, kScene, TWIP_MJCF_DIR);
   off.base.duration = 3.0;

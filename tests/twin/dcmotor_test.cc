@@ -4,6 +4,7 @@
 #include <string>
 
 #include "model/params.h"
+#include "plugins/motor_circuit.h"
 #include "tests/twin/mujoco_fixture.h"
 
 namespace twip::testing {
@@ -189,9 +190,12 @@ NativeDiff CompareWithNative(double dt) {
     d->ctrl[0] = d->ctrl[1] = u;
     const double i_native_start = d->act[1];
     mj_step(m, d);
-    // actuator_force holds the force of the step just taken (computed at its start).
+    // actuator_force holds the force of the step just taken (computed at its
+    // start); the joint's damping (the motor's back-EMF handed to MuJoCo's
+    // implicit update) takes damping * omega_end off it.
     const double native_mean = 0.5 * (i_native_start + d->act[1]);
-    r.mean_torque = std::max(r.mean_torque, std::abs(d->actuator_force[0] - K * native_mean));
+    const double torque = d->actuator_force[0] - m->dof_damping[0] * d->qvel[0];
+    r.mean_torque = std::max(r.mean_torque, std::abs(torque - K * native_mean));
     r.current = std::max(r.current, std::abs(d->act[0] - d->act[1]));
     r.speed = std::max(r.speed, std::abs(d->qvel[0] - d->qvel[1]));
     r.i_peak = std::max(r.i_peak, std::abs(d->act[0]));
@@ -204,14 +208,21 @@ TEST_F(DcMotorTest, AgreesWithMuJoCoNativeDcMotor) {
   const NativeDiff fine = CompareWithNative(1e-5);
   const NativeDiff coarse = CompareWithNative(1e-4);
   const double K = kN * kP.k_M;
+  std::printf("gap to MuJoCo's dcmotor at 10 us: current %.3g A, speed %.3g rad/s, torque %.3g N m; "
+              "at 100 us: %.3g A, %.3g rad/s, %.3g N m (peaks %.3g A, %.3g rad/s)\n",
+              fine.current, fine.speed, fine.mean_torque, coarse.current, coarse.speed,
+              coarse.mean_torque, fine.i_peak, fine.w_peak);
   // At 10 us (1/27 of L/R) the trajectories agree to 0.5 % of their peaks.
   constexpr double kAgree = 5e-3;
   EXPECT_LT(fine.current, kAgree * fine.i_peak);
   EXPECT_LT(fine.speed, kAgree * fine.w_peak);
   EXPECT_LT(fine.mean_torque, kAgree * K * fine.i_peak);
-  // First-order convergence toward each other: 10x the step, about 10x the gap.
-  EXPECT_GT(coarse.current / fine.current, 5.0);
-  EXPECT_LT(coarse.current / fine.current, 20.0);
+  // Convergence toward each other: the speeds at first order (10x the step,
+  // about 10x the gap); the currents at second order (86x), since our end
+  // current follows the end-of-step speed (the back-EMF ramped over the step,
+  // plugins/dc_motor.h) and no longer lags it by a step.
+  EXPECT_GT(coarse.current / fine.current, 50.0);
+  EXPECT_LT(coarse.current / fine.current, 200.0);
   EXPECT_GT(coarse.speed / fine.speed, 5.0);
   EXPECT_LT(coarse.speed / fine.speed, 20.0);
 }
@@ -237,9 +248,22 @@ TEST_F(DcMotorTest, CopyDataAndFiniteDifferences) {
   std::vector<mjtNum> A(nx * nx), B(nx * m->nu);
   mjd_transitionFD(m, d, 1e-6, 1, A.data(), B.data(), nullptr, nullptr);
   const int row_iR = 2 * m->nv + twin.layout().i_R;
-  // d i_R(t+h) / d u_R = (1 - exp(-h R / L)) / R at a step that is not limited.
-  EXPECT_NEAR(B[row_iR * m->nu + twin.layout().motor_R], (1 - std::exp(-1e-3 / kTau)) / kP.R_M, 1e-6);
-  EXPECT_NEAR(B[row_iR * m->nu + twin.layout().motor_L], 0.0, 1e-9);
+  const int row_wR = m->nv + twin.layout().wheel_R;
+  // At a step that is not limited, the end current is that of the closed form
+  // for the back-EMF k_E n (w0 + end / (1 - E) (w1 - w0)) (the ramp to the
+  // end-of-step speed w1, plugins/motor_circuit.h), E = exp(-h R / L):
+  //   d i_R(t+h) / d u = (1 - E) / R [du_R / du] - end k_E n / R d w1 / du,
+  // with d w1 / du from the same finite differences.
+  const double h = m->opt.timestep, E = std::exp(-h / kTau);
+  const double end = plugins::BackEmfRampFactors(kTau, h).end;
+  const double ke_n = kP.k_E * kN;
+  for (int u : {twin.layout().motor_R, twin.layout().motor_L}) {
+    const double direct = u == twin.layout().motor_R ? (1 - E) / kP.R_M : 0.0;
+    const double expected = direct - end * ke_n / kP.R_M * B[row_wR * m->nu + u];
+    EXPECT_NEAR(B[row_iR * m->nu + u], expected, 1e-6) << "input " << u;
+  }
+  // The direct term dominates: more current for more volts.
+  EXPECT_GT(B[row_iR * m->nu + twin.layout().motor_R], 0.9 * (1 - E) / kP.R_M);
   ExpectNoDataWarnings(d);
 }
 

@@ -5,6 +5,7 @@
 #include <sstream>
 
 #include "model/params.h"
+#include "plugins/motor_circuit.h"
 #include "tests/twin/mujoco_fixture.h"
 
 namespace twip::testing {
@@ -25,6 +26,21 @@ TEST_F(LoadTest, SceneLoadsWithNamedParts) {
   EXPECT_EQ(m->nu, 2);
   EXPECT_EQ(m->na, 2);
   EXPECT_EQ(m->nv, 7);
+  // The wheel joints carry the motors' implicit back-EMF damping for the
+  // scene's step, n^2 k_E k_M / R times the ramp's mean factor, and nothing else does.
+  const model::Params p;
+  const double b = p.n_WM * p.n_WM * p.k_E * p.k_M / p.R_M *
+                   plugins::BackEmfRampFactors(p.L_M / p.R_M, m->opt.timestep).mean;
+  for (int v = 0; v < m->nv; ++v) {
+    const bool wheel = v == twin.layout().wheel_R || v == twin.layout().wheel_L;
+    EXPECT_NEAR(m->dof_damping[v], wheel ? b : 0.0, 1e-12) << "dof " << v;
+  }
+  // A new step gets its own damping.
+  twin.SetTimestep(2.5e-3);
+  EXPECT_NEAR(m->dof_damping[twin.layout().wheel_R],
+              b / plugins::BackEmfRampFactors(p.L_M / p.R_M, 1e-3).mean *
+                  plugins::BackEmfRampFactors(p.L_M / p.R_M, 2.5e-3).mean,
+              1e-12);
   ExpectNoDataWarnings(twin.data());
 }
 
@@ -110,7 +126,10 @@ INSTANTIATE_TEST_SUITE_P(
         BadAttribute{R"(plugin="twip.dcmotor" actdim="1")", R"(plugin="twip.dcmotor" actdim="2")",
                      "actdim=\"1\""},
         BadAttribute{R"(key="vbattery" value="7.4")", R"(key="vbatery" value="7.4")",
-                     "vbatery"}));
+                     "vbatery"},
+        BadAttribute{R"(<joint name="wheel_R" type="hinge" axis="0 1 0"/>)",
+                     R"(<joint name="wheel_R" type="hinge" axis="0 1 0" damping="0.01"/>)",
+                     "motor_R.*joint 'wheel_R' has damping.*twip.friction's 'viscous'"}));
 
 }  // namespace
 }  // namespace twip::testing

@@ -158,5 +158,42 @@ TEST(MotorCircuit, CoastModeMatchesSwitchedCircuitSimulation) {
   EXPECT_NEAR(s.q / h, q / h, 2e-3);
 }
 
+// The ramp factors of the back-EMF (the motor's implicit coupling) against the
+// circuit driven by a back-EMF that ramps from e0 to e1 over the step,
+// resolved as 4000 pieces of constant back-EMF (each at its piece's middle):
+// the mean and end currents move from those of the constant e0 by
+// -mean (e1 - e0) / R and -end (e1 - e0) / R.
+TEST(MotorCircuit, BackEmfRampFactorsMatchARampResolvedFinely) {
+  MotorCircuit c = Thesis();
+  c.i_max = 100;  // limit out of the way
+  const double tau = c.L / c.R;
+  const double i0 = 0.4, u = 3.0, e0 = 0.5, e1 = 0.9;
+  for (double h : {2.5e-6, 2.5e-5, 1e-3, 2e-3, 2.5e-3, 5e-3}) {
+    const int n = 4000;
+    double i = i0, q = 0;
+    for (int k = 0; k < n; ++k) {
+      const double e = e0 + (e1 - e0) * (k + 0.5) / n;
+      const CircuitStep piece = IntegrateCircuit(c, i, u, e, h * k / n, h / n);
+      i = piece.i_end;
+      q += piece.q;
+    }
+    const CircuitStep constant = IntegrateCircuit(c, i0, u, e0, 0.0, h);
+    const double mean = -(q - constant.q) / h * c.R / (e1 - e0);
+    const double end = -(i - constant.i_end) * c.R / (e1 - e0);
+    const RampFactors f = BackEmfRampFactors(tau, h);
+    std::printf("h %g s: mean %.6f (ramp %.6f), end %.6f (ramp %.6f)\n", h, f.mean, mean, f.end, end);
+    EXPECT_NEAR(f.mean, mean, 1e-6 * f.mean + 1e-12);
+    EXPECT_NEAR(f.end, end, 1e-6 * f.end + 1e-12);
+  }
+  // The short-step series and the closed form meet at r = h / tau = 1e-2.
+  const RampFactors below = BackEmfRampFactors(tau, (1 - 1e-12) * 1e-2 * tau);
+  const RampFactors above = BackEmfRampFactors(tau, 1e-2 * tau);
+  EXPECT_NEAR(below.mean, above.mean, 1e-8 * above.mean);
+  EXPECT_NEAR(below.end, above.end, 1e-8 * above.end);
+  // Without inductance the current follows the back-EMF at once.
+  EXPECT_EQ(BackEmfRampFactors(0.0, 1e-3).mean, 0.5);
+  EXPECT_EQ(BackEmfRampFactors(0.0, 1e-3).end, 1.0);
+}
+
 }  // namespace
 }  // namespace twip::plugins

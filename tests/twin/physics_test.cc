@@ -98,9 +98,11 @@ TEST_F(PhysicsTest, FallsFromOneDegree) {
 // The electrical side is integrated in closed form (P_in, P_R, T_M and the
 // back-EMF power close exactly, motor_circuit_test). On the mechanical side a
 // force F_k of semi-implicit Euler does the work F_k . (v_k + v_{k+1}) / 2 h,
-// which matches the kinetic energy change for a constant mass matrix; what
-// remains is the integrator's O(h) energy error, mostly from the explicit
-// coupling of torque and back-EMF across a step.
+// which matches the kinetic energy change for a constant mass matrix. The
+// motors' back-EMF damping is handed to MuJoCo's implicit joint damping
+// (plugins/dc_motor.h): the damper in qfrc_passive is part of the motor, not
+// friction, and the electrical energies are those of the step the motor took
+// (DcMotor::AppliedStep). What remains is the integrator's energy error.
 struct PowerRun {
   double rms_in = 0, rms_residual = 0, E_in = 0, E_resistive = 0, E_friction = 0, E_contact = 0,
          dE_stored = 0, slip = 0, distance = 0;
@@ -109,7 +111,7 @@ struct PowerRun {
 PowerRun DrivenRun(const std::string& scene, double alpha_stop, double timestep = 0) {
   sim::Twin twin(scene);
   mjModel* m = twin.model();
-  if (timestep > 0) m->opt.timestep = timestep;
+  if (timestep > 0) twin.SetTimestep(timestep);
   mjData* d = twin.data();
   const auto& l = twin.layout();
   twin.ResetUpright(0.0);
@@ -127,19 +129,23 @@ PowerRun DrivenRun(const std::string& scene, double alpha_stop, double timestep 
     // Pulses of the kind a balancing controller sends: +-1.5 V, 40 ms each.
     const double u = (static_cast<int>(twin.time() / 0.04) % 2 ? -1.5 : 1.5) + 0.3;
     twin.SetVoltages(u, 0.8 * u);
+    std::vector<double> v0(d->qvel, d->qvel + m->nv);
+    twin.Step();
+    // The electrical energies of the step the motors took (the end current
+    // follows the end-of-step speed; plugins/dc_motor.h).
     double dE_in = 0, dE_R = 0;
     for (int s = 0; s < 2; ++s) {
-      const plugins::CircuitStep c = motors[s]->Step(m, d);
+      const plugins::CircuitStep c = motors[s]->AppliedStep(m, d);
       dE_in += c.energy_in;
       dE_R += motors[s]->config().circuit.R * c.i2;
     }
-    std::vector<double> v0(d->qvel, d->qvel + m->nv);
-    twin.Step();
 
+    // Friction: the passive force without the joint damper, which is the
+    // motors' back-EMF handed to MuJoCo (the motor plugin adds it back).
     double dE_fric = 0, dE_con = 0;
     for (int v = 0; v < m->nv; ++v) {
       const double v_mid = 0.5 * (v0[v] + d->qvel[v]);
-      dE_fric -= d->qfrc_passive[v] * v_mid * h;
+      dE_fric -= (d->qfrc_passive[v] - d->qfrc_damper[v]) * v_mid * h;
       dE_con -= d->qfrc_constraint[v] * v_mid * h;
     }
     const double E_now = twin.energies().stored();
@@ -165,25 +171,33 @@ PowerRun DrivenRun(const std::string& scene, double alpha_stop, double timestep 
 }
 
 TEST_F(PhysicsTest, PowerBalanceClosesWithinOnePercent) {
-  // The balance is checked at a quarter of the scene's 1 ms step, where the
-  // integrator's share is below 1 %; at the scene's own step it is about 1.6 %,
-  // at 2.5 ms about 4 % (docs/validation.md). Runs stop before the shell lands.
+  // The balance is checked at a quarter of the scene's 1 ms step and at the
+  // scene's step; 2 ms and 2.5 ms are printed (docs/validation.md). Runs stop
+  // before the shell lands.
   constexpr double kFineStep = 2.5e-4;  // [s]
   const PowerRun r = DrivenRun(Mjcf("scene.xml"), 60.0 * M_PI / 180, kFineStep);
-  const PowerRun coarse = DrivenRun(Mjcf("scene.xml"), 60.0 * M_PI / 180);
+  const PowerRun coarse = DrivenRun(Mjcf("scene.xml"), 60.0 * M_PI / 180, 1e-3);
   std::printf("dt %.4g s: E_in %.6f J = E_R %.6f + E_fric %.6f + E_contact %.3g + dE_stored %.6f "
               "(residual %.3g J); RMS residual power / RMS input power = %.3g\n",
               kFineStep, r.E_in, r.E_resistive, r.E_friction, r.E_contact, r.dE_stored,
               r.E_in - r.E_resistive - r.E_friction - r.E_contact - r.dE_stored,
               r.rms_residual / r.rms_in);
-  std::printf("dt 1 ms: RMS residual / RMS input = %.3g\n", coarse.rms_residual / coarse.rms_in);
+  std::printf("RMS residual / RMS input: 1 ms %.3g", coarse.rms_residual / coarse.rms_in);
+  for (double h : {2e-3, 2.5e-3}) {
+    const PowerRun p = DrivenRun(Mjcf("scene.xml"), 60.0 * M_PI / 180, h);
+    std::printf(", %g ms %.3g", h * 1e3, p.rms_residual / p.rms_in);
+  }
+  std::printf("\n");
   RecordProperty("contact_energy_J", std::to_string(r.E_contact));
   RecordProperty("residual_rms_ratio", std::to_string(r.rms_residual / r.rms_in));
   EXPECT_LT(r.rms_residual, 0.01 * r.rms_in);
-  // The residual is the integrator's: first order in the step (4x step, ~4x).
+  EXPECT_LT(coarse.rms_residual, 0.01 * coarse.rms_in);
+  // The residual is the integrator's and vanishes with the step: between
+  // first order (4x for 4x the step; the explicit coupling before the
+  // back-EMF damping went implicit) and second (16x).
   const double order = (coarse.rms_residual / coarse.rms_in) / (r.rms_residual / r.rms_in);
   EXPECT_GT(order, 2.5);
-  EXPECT_LT(order, 6.0);
+  EXPECT_LT(order, 16.0);
   EXPECT_GT(r.E_in, 0.0);
   // The soft contact dissipates (never generates), and little.
   EXPECT_GE(r.E_contact, 0.0);
@@ -243,26 +257,39 @@ namespace {
 // The closed-form current step lets the physics step exceed L/R = 0.27 ms: the
 // 1 ms scene matches a 25 us reference (L/R / 10, which resolves the current
 // explicitly) on currents and motion, sampled at the 5 ms ticks, and the error
-// is first order in the step (the 2.5 ms fast scene has about 2.5x of it).
+// is first order in the step (the 2.5 ms fast scene has about 3x of it).
 struct Trace {
   std::vector<double> i_R, alpha, x;
 };
 
-Trace PulseTrace(const std::string& scene, double timestep) {
+// Voltage pulses of +-1.5 V, 40 ms each, from upright; sampled every
+// `sample` seconds (the 5 ms ticks; 10 ms for a step that does not divide 5 ms).
+Trace PulseTrace(const std::string& scene, double timestep, double sample = 5e-3) {
   sim::Twin twin(scene);
-  twin.model()->opt.timestep = timestep;
+  twin.SetTimestep(timestep);
   twin.ResetUpright(0.0);
   Trace tr;
-  const long per_tick = std::lround(5e-3 / timestep);
-  for (int tick = 0; tick < 60; ++tick) {  // 0.3 s, before |alpha| reaches 30 deg
-    const double u = (tick / 8) % 2 ? -1.5 : 1.5;
+  const long per_pulse = std::lround(40e-3 / timestep), per_sample = std::lround(sample / timestep);
+  const long steps = std::lround(0.3 / timestep);  // before |alpha| reaches 30 deg
+  for (long k = 0; k < steps;) {
+    const double u = (k / per_pulse) % 2 ? -1.5 : 1.5;
     twin.SetVoltages(u, u);
-    for (long s = 0; s < per_tick; ++s) twin.Step();
+    for (long s = 0; s < per_sample; ++s, ++k) twin.Step();
     tr.i_R.push_back(twin.current_R());
     tr.alpha.push_back(twin.alpha());
     tr.x.push_back(twin.data()->qpos[twin.layout().x]);
   }
   return tr;
+}
+// Every second sample of a 5 ms trace: the 10 ms samples.
+Trace Every10ms(const Trace& t) {
+  Trace out;
+  for (size_t k = 1; k < t.i_R.size(); k += 2) {
+    out.i_R.push_back(t.i_R[k]);
+    out.alpha.push_back(t.alpha[k]);
+    out.x.push_back(t.x[k]);
+  }
+  return out;
 }
 
 double MaxAbs(const std::vector<double>& v) {
@@ -276,26 +303,41 @@ double MaxDiff(const std::vector<double>& a, const std::vector<double>& b) {
   return m;
 }
 
+struct StepErrors {
+  double current, alpha, x;  // max error / peak of the reference
+};
+StepErrors Errors(const Trace& t, const Trace& ref) {
+  const bool every10 = t.i_R.size() < ref.i_R.size();  // a 2 ms trace, 10 ms samples
+  const Trace r = every10 ? Every10ms(ref) : ref;
+  return {MaxDiff(t.i_R, r.i_R) / MaxAbs(ref.i_R), MaxDiff(t.alpha, r.alpha) / MaxAbs(ref.alpha),
+          MaxDiff(t.x, r.x) / MaxAbs(ref.x)};
+}
+
 TEST_F(PhysicsTest, CoarseStepMatchesFineStepReference) {
   const Trace ref = PulseTrace(Mjcf("scene.xml"), 2.5e-5);
-  const Trace coarse = PulseTrace(Mjcf("scene.xml"), 1e-3);
-  const Trace fast = PulseTrace(Mjcf("scene.xml"), 2.5e-3);
-  const double e_i = MaxDiff(coarse.i_R, ref.i_R) / MaxAbs(ref.i_R);
-  const double e_a = MaxDiff(coarse.alpha, ref.alpha) / MaxAbs(ref.alpha);
-  const double e_x = MaxDiff(coarse.x, ref.x) / MaxAbs(ref.x);
-  const double e_i_fast = MaxDiff(fast.i_R, ref.i_R) / MaxAbs(ref.i_R);
-  std::printf("1 ms vs 25 us, max error / peak: current %.3g, alpha %.3g, x %.3g; 2.5 ms current %.3g\n",
-              e_i, e_a, e_x, e_i_fast);
-  RecordProperty("current_error_1ms", std::to_string(e_i));
+  const StepErrors e = Errors(PulseTrace(Mjcf("scene.xml"), 1e-3), ref);
+  const StepErrors e2 = Errors(PulseTrace(Mjcf("scene.xml"), 2e-3, 10e-3), ref);
+  const StepErrors fast = Errors(PulseTrace(Mjcf("scene.xml"), 2.5e-3), ref);
+  for (const auto& [h, v] : {std::pair{1.0, e}, std::pair{2.0, e2}, std::pair{2.5, fast}}) {
+    std::printf("%.1f ms vs 25 us, max error / peak: current %.3g, alpha %.3g, x %.3g\n", h,
+                v.current, v.alpha, v.x);
+  }
+  RecordProperty("current_error_1ms", std::to_string(e.current));
   // 3 % of the peak at 1 ms (3.75 electrical time constants per step): the
   // cross-validation budget of docs/validation.md is 2 % RMS.
   constexpr double kCoarseTol = 0.03;
-  EXPECT_LT(e_i, kCoarseTol);
-  EXPECT_LT(e_a, kCoarseTol);
-  EXPECT_LT(e_x, kCoarseTol);
+  EXPECT_LT(e.current, kCoarseTol);
+  EXPECT_LT(e.alpha, kCoarseTol);
+  EXPECT_LT(e.x, kCoarseTol);
+  // The back-EMF coupled over the step (the motor's implicit damping and its
+  // end current at the end-of-step speed): the current's error was 2.7 % at
+  // 1 ms and 8.5 % at 2.5 ms with the start-of-step speed alone.
+  EXPECT_LT(e.current, 0.01);
+  EXPECT_LT(fast.current, kCoarseTol);
+  EXPECT_LT(fast.alpha, kCoarseTol);
   // First order: 2.5x the step, 2x to 4x the error.
-  EXPECT_GT(e_i_fast / e_i, 2.0);
-  EXPECT_LT(e_i_fast / e_i, 4.0);
+  EXPECT_GT(fast.current / e.current, 2.0);
+  EXPECT_LT(fast.current / e.current, 4.0);
 }
 
 }  // namespace
