@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include "plugins/dc_motor.h"
 #include "plugins/register.h"
 #include "sim/twin.h"
 #include "tests/twin/mujoco_fixture.h"
@@ -30,6 +31,8 @@ mjModel* WithoutMeshGeoms(const std::string& path) {
   mjModel* m = mj_compile(spec, nullptr);
   EXPECT_NE(m, nullptr) << mjs_getError(spec);
   mj_deleteSpec(spec);
+  // What sim::LoadMjcf does after compiling: the motors' implicit damping.
+  if (m) plugins::HandBackEmfDampingToJoints(m);
   return m;
 }
 
