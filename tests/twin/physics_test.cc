@@ -262,17 +262,19 @@ struct Trace {
   std::vector<double> i_R, alpha, x;
 };
 
-// Voltage pulses of +-1.5 V, 40 ms each, from upright; sampled every
-// `sample` seconds (the 5 ms ticks; 10 ms for a step that does not divide 5 ms).
-Trace PulseTrace(const std::string& scene, double timestep, double sample = 5e-3) {
+// Voltage pulses of +-amplitude, 40 ms each, from upright, for `duration`;
+// sampled every `sample` seconds (the 5 ms ticks; 10 ms for a step that does
+// not divide 5 ms).
+Trace PulseTrace(const std::string& scene, double timestep, double sample = 5e-3,
+                 double amplitude = 1.5, double duration = 0.3) {
   sim::Twin twin(scene);
   twin.SetTimestep(timestep);
   twin.ResetUpright(0.0);
   Trace tr;
   const long per_pulse = std::lround(40e-3 / timestep), per_sample = std::lround(sample / timestep);
-  const long steps = std::lround(0.3 / timestep);  // before |alpha| reaches 30 deg
+  const long steps = std::lround(duration / timestep);  // before |alpha| reaches 30 deg
   for (long k = 0; k < steps;) {
-    const double u = (k / per_pulse) % 2 ? -1.5 : 1.5;
+    const double u = (k / per_pulse) % 2 ? -amplitude : amplitude;
     twin.SetVoltages(u, u);
     for (long s = 0; s < per_sample; ++s, ++k) twin.Step();
     tr.i_R.push_back(twin.current_R());
@@ -338,6 +340,19 @@ TEST_F(PhysicsTest, CoarseStepMatchesFineStepReference) {
   // First order: 2.5x the step, 2x to 4x the error.
   EXPECT_GT(fast.current / e.current, 2.0);
   EXPECT_LT(fast.current / e.current, 4.0);
+
+  // Full battery voltage: the driver holds the current at its 3 A limit for
+  // whole steps, where the circuit's torque does not depend on the speed and
+  // the handed-over damping is an error of its own (docs/decisions.md). The
+  // errors stay those of the unlimited pulses (0.15 s, before the fall).
+  const Trace ref_hard = PulseTrace(Mjcf("scene.xml"), 2.5e-5, 5e-3, 7.4, 0.15);
+  ASSERT_GT(MaxAbs(ref_hard.i_R), 2.999);  // the limit is reached
+  const StepErrors hard = Errors(PulseTrace(Mjcf("scene.xml"), 1e-3, 5e-3, 7.4, 0.15), ref_hard);
+  std::printf("7.4 V pulses, 1 ms vs 25 us: current %.3g, alpha %.3g, x %.3g\n", hard.current,
+              hard.alpha, hard.x);
+  EXPECT_LT(hard.current, 0.01);
+  EXPECT_LT(hard.alpha, kCoarseTol);
+  EXPECT_LT(hard.x, kCoarseTol);
 }
 
 }  // namespace
