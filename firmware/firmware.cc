@@ -136,7 +136,9 @@ void Firmware::Estimate() {
   for (int i = 0; i < n_rx_tracker_; ++i) {
     clock_.AddTrackerSample(k, rx_tracker_[i].T_k, rx_tracker_[i].theta);
   }
-  if (p_.clock_estimation) {
+  if (p_.clock_given.valid) {
+    clock_params_ = p_.clock_given;
+  } else if (p_.clock_estimation) {
     clock_params_ = clock_.Step(k, heading_rate);
   } else if (!clock_params_.valid && n_rx_tracker_ > 0) {
     clock_params_ = ert::ClockFromFirstPacket(ert::ClockModel{}, rx_tracker_[0].T_k, k,

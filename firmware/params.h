@@ -5,6 +5,8 @@
 
 #include <stdint.h>
 
+#include "estimator/runtime/clock.h"
+
 namespace twip::estimator::rt {
 struct CqlkfParams;
 }
@@ -31,6 +33,11 @@ struct FirmwareParams {
   const estimator::rt::CqlkfParams* cqlkf = nullptr;  // null: the generated design
                                                       // (estimator/generated/runtime_params.h)
   bool clock_estimation = true;  // false: clock parameters fixed from the first packet (7.6.2)
+  // Clock parameters handed in from outside, used from the first tick on
+  // instead of either of the above when valid: the comparison setting of the
+  // thesis's simulation (6.4, "accurate clock parameters"); a robot has no
+  // such source (the harness sets it from its true clocks, "clock": "exact").
+  estimator::rt::ClockParams clock_given;
   float marker_x = 0.0f;  // [m] marker origin in body frame B, forward
   float marker_z = 0.0f;  // [m] marker origin in body frame B, up the body
 

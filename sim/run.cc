@@ -178,13 +178,18 @@ RunScenario ParseRunScenario(const std::string& text, const std::string& path,
             static_cast<uint8_t>(std::lround(ms / 1000.0 / r.params.dt));
       } else if (it.key() == "clock") {
         const std::string v = it->is_string() ? it->get<std::string>() : it->dump();
+        r.clock_exact = false;
         if (v == "estimated") {
           r.params.clock_estimation = true;
         } else if (v == "first_packet") {
           r.params.clock_estimation = false;
+        } else if (v == "exact") {
+          r.params.clock_estimation = false;
+          r.clock_exact = true;
         } else {
-          Fail(path, f, "must be \"estimated\" (Chapter 7) or \"first_packet\" (fixed from the "
-                        "first packet) (got " + it->dump() + ")");
+          Fail(path, f, "must be \"estimated\" (Chapter 7), \"first_packet\" (fixed from the "
+                        "first packet) or \"exact\" (the true parameters, the comparison setting "
+                        "of thesis 6.4) (got " + it->dump() + ")");
         }
       } else if (it.key() == "telemetry_every") {
         const double n = Num(path, f, *it, 0, 1000, "ticks");
@@ -333,6 +338,17 @@ struct Outgoing {
 
 }  // namespace
 
+estimator::rt::ClockParams ExactClockParams(const RobotClock& robot, const TrackerConfig& tracker) {
+  const estimator::rt::ClockModel m;
+  const double R_m = m.R_m;  // the firmware's nominal step, as it converts
+  const double T_m = tracker.sample_time * R_m / robot.true_period();
+  const double T_o = static_cast<double>(tracker.offset) + robot.start / tracker.sample_time;
+  const double T_o_int = std::floor(T_o);
+  return estimator::rt::MakeClockParams(static_cast<float>(T_m - m.ratio * R_m),
+                                        static_cast<int32_t>(T_o_int),
+                                        static_cast<float>(T_o - T_o_int));
+}
+
 RunSummary RunClosedLoop(const RunScenario& rs, const std::string& dir,
                           const std::vector<RunObserver*>& observers) {
   namespace fs = std::filesystem;
@@ -350,7 +366,9 @@ RunSummary RunClosedLoop(const RunScenario& rs, const std::string& dir,
 
   FirmwareHal hal(&twin);
   firmware::Firmware fw;
-  fw.Init(&hal, rs.params, rs.boot);
+  firmware::FirmwareParams params = rs.params;
+  if (rs.clock_exact) params.clock_given = ExactClockParams(sc.clock, sc.tracker);
+  fw.Init(&hal, params, rs.boot);
   Tracker tracker(sc.tracker);
   PcLink link(sc.link);
   FrameParser pc_rx;  // the PC's decoder of the telemetry (robot -> PC is not delayed here)
@@ -718,6 +736,8 @@ RunSummary RunClosedLoop(const RunScenario& rs, const std::string& dir,
                         {"settled_position_max_mm", sum.est_pos_max_settled * 1e3}}},
         {"estimator", {{"delay_mode", int(rs.params.delay_mode)},
                        {"clock_estimation", rs.params.clock_estimation},
+                       {"clock", rs.clock_exact ? "exact"
+                                 : rs.params.clock_estimation ? "estimated" : "first_packet"},
                        {"cqlkf_counters", {{"applied", sum.cqlkf.applied},
                                            {"out_of_order", sum.cqlkf.out_of_order},
                                            {"too_old", sum.cqlkf.too_old},

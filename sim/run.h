@@ -64,7 +64,19 @@ struct RunScenario {
   // stages recomputed) instead of Twin::StepAfterForward. Same bits, slower:
   // for the test that the two agree (tests/firmware/closed_loop_test.cc).
   bool full_step_at_ticks = false;
+  // "firmware": {"clock": "exact"}: the firmware gets the true clock
+  // parameters (ExactClockParams of base.clock and base.tracker, for the
+  // robot this run simulates) instead of estimating them: the comparison
+  // setting of the thesis's simulation (6.4), not something a robot can do.
+  bool clock_exact = false;
 };
+
+// The clock parameters of (6.1)-(6.3) that put tracker image T_k at its true
+// robot step: the image is taken at t = T_m (T_k - T_o) (sim/tracker.h) and
+// robot tick R at t = start + R R_m,true (sim/robot_clock.h), so in the
+// firmware's model R = (T_m' / R_m)(T_k - T_o') (estimator/runtime/clock.h,
+// R_m nominal) T_m' = T_m R_m / R_m,true and T_o' = T_o + start / T_m.
+estimator::rt::ClockParams ExactClockParams(const RobotClock& robot, const TrackerConfig& tracker);
 
 // Reads `path`: the fields of sim/scenario.h plus mode, setpoints, commands,
 // pushes, settle_time and firmware; every field checked, errors name file and field

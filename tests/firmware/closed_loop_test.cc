@@ -224,6 +224,47 @@ TEST(FirmwareClosedLoop, ClockEstimationCorrectsTheTimeConversion) {
   EXPECT_LT(est.est_rms_settled.pos, first.est_rms_settled.pos);
 }
 
+// "clock": "exact" (the comparison setting of thesis 6.4): the parameters of
+// ExactClockParams put every tracker image at its true robot step through the
+// firmware's single-precision time conversion (6.3), for a fast and a slow
+// crystal, a late start and a different tracker period, over an hour of
+// images; and in a run the time conversion error the harness measures is
+// zero to float precision while no clock optimization runs.
+TEST(FirmwareClosedLoop, ExactClockParametersGiveTheTrueRobotStep) {
+  const estimator::rt::ClockModel model;
+  for (const double ppm : {25.0, -30.0, 0.0}) {
+    for (const double start : {0.0, 0.3127}) {
+      for (const double T_m : {0.020006, 0.0199}) {
+        RobotClock robot;
+        robot.ppm = ppm;
+        robot.start = start;
+        TrackerConfig tracker;
+        tracker.sample_time = T_m;
+        tracker.offset = 1000;
+        const estimator::rt::ClockParams p = ExactClockParams(robot, tracker);
+        ASSERT_TRUE(p.valid);
+        for (int64_t n = 0; n <= 180000; n += 997) {  // images of the first hour
+          const uint32_t T_k = static_cast<uint32_t>(n + tracker.offset);
+          int32_t whole = 0;
+          const float rest = estimator::rt::TrackerSampleInRobotSteps(model, p, T_k, &whole);
+          const double truth = (T_m * static_cast<double>(n) - start) / robot.true_period();
+          EXPECT_NEAR(static_cast<double>(whole) + rest, truth, 2e-3)
+              << "ppm " << ppm << ", start " << start << ", T_m " << T_m << ", n " << n;
+        }
+      }
+    }
+  }
+  RunScenario rs = LoadRunScenario(std::string(TWIP_SOURCE_DIR) + "/scenarios/reference_exact_clock.json",
+                                   kScene, TWIP_MJCF_DIR);
+  ASSERT_TRUE(rs.clock_exact);
+  rs.base.duration = 5.0;
+  const RunSummary r = RunClosedLoop(rs, "");
+  EXPECT_FALSE(r.fell);
+  EXPECT_EQ(r.clock_optimizations, 0u);
+  EXPECT_LT(r.clock_error_max, 1e-6);  // [s]
+  EXPECT_EQ(r.cqlkf.no_clock, 0u);
+}
+
 // The speed factor for viewing: simulated time never runs ahead of
 // speed x wall time (a lower bound on the wall time; no upper bound is
 // checked on this shared machine).
@@ -254,6 +295,12 @@ TEST(FirmwareClosedLoop, ScenarioErrorsNameTheFileAndField) {
             std::string::npos);
   EXPECT_NE(error(R"({"duration": 1, "firmware": {"fall_tilt": 30}})").find("field 'firmware.fall_tilt'"),
             std::string::npos);
+  EXPECT_NE(error(R"({"duration": 1, "firmware": {"clock": "true"}})")
+                .find("field 'firmware.clock' must be \"estimated\""),
+            std::string::npos);
+  EXPECT_TRUE(ParseRunScenario(R"({"duration": 1, "firmware": {"clock": "exact"}})", "runs/x.json",
+                               kScene, TWIP_MJCF_DIR)
+                  .clock_exact);
   EXPECT_NE(error(R"({"duration": 1, "input": {"voltage": [1, 1]}})").find("field 'input'"),
             std::string::npos);
   EXPECT_NE(error(R"({"duration": 1, "pushes": [[0.1, 0.1, 500, 0]]})").find("field 'pushes[0][2]'"),
@@ -365,6 +412,7 @@ TEST(FirmwareClosedLoop, ScenarioErrorsNameTheFileAndField) {
   EXPECT_EQ(ok.params.delay_mode, 2);
   EXPECT_EQ(ok.params.constant_delay_steps, 20);
   EXPECT_FALSE(ok.params.clock_estimation);
+  EXPECT_FALSE(ok.clock_exact);
   ASSERT_NE(ok.params.cqlkf, nullptr);
   EXPECT_EQ(ok.params.cqlkf, ok.cqlkf.get());
 }
