@@ -338,6 +338,11 @@ struct Outgoing {
 
 }  // namespace
 
+double PhysicsStepForTicks(double step, const RobotClock& clock) {
+  const double n = std::max(1.0, std::round(clock.true_period() / step));
+  return clock.true_period() / n;
+}
+
 estimator::rt::ClockParams ExactClockParams(const RobotClock& robot, const TrackerConfig& tracker) {
   const estimator::rt::ClockModel m;
   const double R_m = m.R_m;  // the firmware's nominal step, as it converts
@@ -360,6 +365,9 @@ RunSummary RunClosedLoop(const RunScenario& rs, const std::string& dir,
   mjModel* m = twin.model();
   mjData* d = twin.data();
   const TwipLayout& L = twin.layout();
+  // Physics steps that divide the robot's true tick (PhysicsStepForTicks), so
+  // that every tick reads its registers at its own instant.
+  m->opt.timestep = PhysicsStepForTicks(m->opt.timestep, sc.clock);
   ResetToStart(sc, twin);
   plugins::ReseedSensors(m, d, sc.sensor_seed);
   mj_forward(m, d);
@@ -458,6 +466,7 @@ RunSummary RunClosedLoop(const RunScenario& rs, const std::string& dir,
   const double R_M = model::Params{}.R_M;
   double d_est_offset = 0;  // the estimate's d starts at its own zero
   bool have_d_offset = false;
+  double prev_omega_R = 0, prev_omega_L = 0;  // [rad/s] the last tick's estimated wheel speeds
   int64_t tick = 0;
   std::vector<TrackerSample> images;
   size_t sent_images = 0;
@@ -552,9 +561,13 @@ RunSummary RunClosedLoop(const RunScenario& rs, const std::string& dir,
             sq_vd += ev * ev;
             sq_vt += (e.v_theta - s.v_theta) * (e.v_theta - s.v_theta);
             // The observer's currents are those of u_O = u - u_F (6.10): the
-            // friction compensation's share u_F / R_M is added back (3.67).
-            const double iR = e.i_R + kp.u_coulomb * std::tanh(kp.d_0 * e.omega_delta_R) / R_M;
-            const double iL = e.i_L + kp.u_coulomb * std::tanh(kp.d_0 * e.omega_delta_L) / R_M;
+            // friction compensation's share u_F / R_M is added back (3.67),
+            // the share of the voltage that drove the current to this tick,
+            // u_F at the previous tick's estimate (the one the controller and
+            // the observer's u_O used), not this tick's (near zero wheel speed
+            // the two differ by up to 2 u_coulomb / R_M = 0.35 A).
+            const double iR = e.i_R + kp.u_coulomb * std::tanh(kp.d_0 * prev_omega_R) / R_M;
+            const double iL = e.i_L + kp.u_coulomb * std::tanh(kp.d_0 * prev_omega_L) / R_M;
             sq_i += 0.5 * ((iR - s.i_R) * (iR - s.i_R) + (iL - s.i_L) * (iL - s.i_L));
             sum.est_pos_max_settled = std::max(sum.est_pos_max_settled, std::hypot(ex, ey));
             ++n_est_settled;
@@ -594,6 +607,8 @@ RunSummary RunClosedLoop(const RunScenario& rs, const std::string& dir,
               << fw.desired().theta << ',' << fw.desired().alpha << '\n';
         }
         for (RunObserver* ob : obs) ob->OnTick(tick, t_tick, twin, fw);
+        prev_omega_R = e.omega_delta_R;
+        prev_omega_L = e.omega_delta_L;
         ++tick;
       }
     }

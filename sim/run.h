@@ -71,6 +71,18 @@ struct RunScenario {
   bool clock_exact = false;
 };
 
+// The physics step of a run: the scene's `step` changed to the nearest
+// divisor of the robot's true tick R_m,true (sim/robot_clock.h), 0.999975 ms
+// for 1 ms and a 25 ppm crystal. With the scene's step the tick instants slide
+// along the physics grid: each tick read its registers at the next grid
+// instant, up to one step late, and once every step / (ppm 1e-6 R_m) ticks
+// (40 s at 1 ms and 25 ppm) the interval between two reads was a step shorter
+// (or longer): the encoder increments of that tick 20 % off, a 37 mm/s spike
+// in v_d at 0.2 m/s. Tick k then falls on a physics instant when
+// robot_clock.start is a multiple of the step (0 by default); otherwise every
+// tick reads the same fraction of a step late.
+double PhysicsStepForTicks(double step, const RobotClock& clock);
+
 // The clock parameters of (6.1)-(6.3) that put tracker image T_k at its true
 // robot step: the image is taken at t = T_m (T_k - T_o) (sim/tracker.h) and
 // robot tick R at t = start + R R_m,true (sim/robot_clock.h), so in the

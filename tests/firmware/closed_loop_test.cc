@@ -4,6 +4,7 @@
 // lossy PC link with bit errors), and the scenario format of `twip run`.
 #include "sim/run.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -13,6 +14,8 @@
 
 #include <gtest/gtest.h>
 
+#include "estimator/generated/runtime_params.h"
+#include "model/params.h"
 #include "trajectory/trajectory_file.h"
 #include "sim/run_observer.h"
 
@@ -263,6 +266,100 @@ TEST(FirmwareClosedLoop, ExactClockParametersGiveTheTrueRobotStep) {
   EXPECT_EQ(r.clock_optimizations, 0u);
   EXPECT_LT(r.clock_error_max, 1e-6);  // [s]
   EXPECT_EQ(r.cqlkf.no_clock, 0u);
+}
+
+// Each tick reads its registers at its own instant: with the physics step
+// of PhysicsStepForTicks the robot's tick instants (crystal error +-1000 ppm,
+// where the slide along a 1 ms grid wrapped every 200 ticks) are physics
+// instants, so every interval between two reads is one true tick (with the
+// scene's 1 ms step a read came up to 1 ms late, and one interval in 200 was
+// 4 or 6 ms long).
+class TickInstants : public RunObserver {
+ public:
+  void OnTick(int64_t, double t_tick, const Twin& twin, const firmware::Firmware&) override {
+    max_late = std::max(max_late, std::abs(twin.data()->time - t_tick));
+    if (have_last) {
+      min_gap = std::min(min_gap, twin.data()->time - last);
+      max_gap = std::max(max_gap, twin.data()->time - last);
+    }
+    last = twin.data()->time;
+    have_last = true;
+  }
+  double max_late = 0, last = 0, min_gap = 1, max_gap = 0;
+  bool have_last = false;
+};
+
+TEST(FirmwareClosedLoop, TicksReadTheRegistersAtTheirOwnInstants) {
+  for (const double ppm : {1000.0, -1000.0, 25.0}) {
+    RobotClock c;
+    c.ppm = ppm;
+    const double h = PhysicsStepForTicks(0.001, c);
+    EXPECT_NEAR(h, c.true_period() / 5, 1e-18);
+    EXPECT_NEAR(PhysicsStepForTicks(0.0025, c), c.true_period() / 2, 1e-18);
+    RunScenario rs = LoadRunScenario(kScenario, kScene, TWIP_MJCF_DIR);
+    rs.base.clock.ppm = ppm;
+    rs.base.duration = 2.0;
+    TickInstants ticks;
+    const RunSummary r = RunClosedLoop(rs, "", {&ticks});
+    EXPECT_FALSE(r.fell);
+    EXPECT_LT(ticks.max_late, 1e-9) << ppm << " ppm";
+    EXPECT_NEAR(ticks.min_gap, c.true_period(), 1e-9) << ppm << " ppm";
+    EXPECT_NEAR(ticks.max_gap, c.true_period(), 1e-9) << ppm << " ppm";
+  }
+}
+
+// What the estimation metric pairs: the current the twin has at tick k was
+// driven by the voltage applied at tick k - 1 (its L/R = 0.27 ms settles
+// within the tick: i = (u - k_E n_WM omega_delta) / R_M to a few mA), and
+// that voltage carried the friction compensation u_F at tick k - 1's
+// estimate, which the observer's u_O (6.10) took out. So summary.json's
+// current error adds back u_F of the previous tick's estimate: on the drive
+// of the square, where the wheels reverse, the error so paired stays below
+// u_coulomb / R_M = 0.17 A at every tick, the same-tick pairing does not.
+class CurrentPairing : public RunObserver {
+ public:
+  void OnTick(int64_t, double t_tick, const Twin& twin, const firmware::Firmware& fw) override {
+    const model::Params p;
+    const auto& kp = estimator::gen::kCqlkf;
+    const double n_WM = p.n_WM, R = p.R_M;
+    const double w = twin.data()->qvel[twin.layout().wheel_R];
+    const firmware::StateEstimate& e = fw.estimate();
+    const bool armed = fw.mode() == firmware::Mode::kBalancing ||
+                       fw.mode() == firmware::Mode::kSetpoint;
+    if (armed && have_prev && t_tick > 3.0) {
+      const double model_i = (u_prev - p.k_E * n_WM * w) / R;
+      sq += (twin.current_R() - model_i) * (twin.current_R() - model_i);
+      ++n;
+      const double prev = e.i_R + kp.u_coulomb * std::tanh(kp.d_0 * w_est_prev) / R;
+      const double same = e.i_R + kp.u_coulomb * std::tanh(kp.d_0 * e.omega_delta_R) / R;
+      max_prev = std::max(max_prev, std::abs(prev - twin.current_R()));
+      max_same = std::max(max_same, std::abs(same - twin.current_R()));
+    }
+    u_prev = fw.output().u.u_R;
+    w_est_prev = e.omega_delta_R;
+    have_prev = true;
+  }
+  double u_prev = 0, w_est_prev = 0, sq = 0, max_prev = 0, max_same = 0;
+  size_t n = 0;
+  bool have_prev = false;
+};
+
+TEST(FirmwareClosedLoop, CurrentErrorPairsTheCurrentWithTheVoltageThatDroveIt) {
+  RunScenario rs = LoadRunScenario(std::string(TWIP_SOURCE_DIR) + "/scenarios/square_2m.json",
+                                   kScene, TWIP_MJCF_DIR);
+  rs.base.duration = 12.0;
+  CurrentPairing c;
+  const RunSummary r = RunClosedLoop(rs, "", {&c});
+  ASSERT_FALSE(r.fell);
+  ASSERT_GT(c.n, 1000u);
+  const double rms = std::sqrt(c.sq / static_cast<double>(c.n));
+  std::printf("current vs (u[k-1] - k_E n omega) / R_M: rms %.2f mA over %zu ticks; metric error "
+              "max %.0f mA (previous tick's u_F), %.0f mA (same tick's)\n",
+              rms * 1e3, c.n, c.max_prev * 1e3, c.max_same * 1e3);
+  EXPECT_LT(rms, 0.005);  // [A]
+  const double u_F_share = estimator::gen::kCqlkf.u_coulomb / model::Params{}.R_M;
+  EXPECT_LT(c.max_prev, u_F_share);
+  EXPECT_GT(c.max_same, u_F_share);  // the pairing the metric used before
 }
 
 // The speed factor for viewing: simulated time never runs ahead of

@@ -176,18 +176,22 @@ TEST(TuneCost, MatchesTheSumOverTheLoggedEstimationErrors) {
   const auto& kp = estimator::gen::kCqlkf;
   double sum = 0;
   size_t n = 0;
+  double wR = 0, wL = 0;  // [rad/s] estimated wheel speeds of the row before
   while (std::getline(in, line)) {
     std::vector<double> v;
     std::stringstream ls(line);
     std::string cell;
     while (std::getline(ls, cell, ',')) v.push_back(std::stod(cell));
     auto c = [&](const char* name) { return v.at(col.at(name)); };
+    // The friction compensation's share of the current: u_F of the voltage
+    // applied since the last tick, at the last tick's estimated wheel speeds.
+    const double wR_prev = wR, wL_prev = wL;
+    wR = c("est_v_d") / p.r_W + p.d_W / p.r_W * c("est_v_theta") - c("est_v_alpha");
+    wL = c("est_v_d") / p.r_W - p.d_W / p.r_W * c("est_v_theta") - c("est_v_alpha");
     if (!Armed(static_cast<int>(c("mode")))) continue;
     const double dth = std::remainder(c("est_theta") - c("theta"), 2 * M_PI);
-    const double wR = c("est_v_d") / p.r_W + p.d_W / p.r_W * c("est_v_theta") - c("est_v_alpha");
-    const double wL = c("est_v_d") / p.r_W - p.d_W / p.r_W * c("est_v_theta") - c("est_v_alpha");
-    const double iR = c("est_i_R") + kp.u_coulomb * std::tanh(kp.d_0 * wR) / p.R_M;
-    const double iL = c("est_i_L") + kp.u_coulomb * std::tanh(kp.d_0 * wL) / p.R_M;
+    const double iR = c("est_i_R") + kp.u_coulomb * std::tanh(kp.d_0 * wR_prev) / p.R_M;
+    const double iL = c("est_i_L") + kp.u_coulomb * std::tanh(kp.d_0 * wL_prev) / p.R_M;
     const double e[9] = {c("est_x") - c("x"),         c("est_y") - c("y"),     dth,
                          c("est_alpha") - c("alpha"), c("est_v_alpha") - c("v_alpha"),
                          c("est_v_d") - c("v_d"),     c("est_v_theta") - c("v_theta"),
