@@ -169,13 +169,18 @@ RunScenario ParseRunScenario(const std::string& text, const std::string& path,
             static_cast<uint8_t>(std::lround(ms / 1000.0 / r.params.dt));
       } else if (it.key() == "clock") {
         const std::string v = it->is_string() ? it->get<std::string>() : it->dump();
+        r.clock_exact = false;
         if (v == "estimated") {
           r.params.clock_estimation = true;
         } else if (v == "first_packet") {
           r.params.clock_estimation = false;
+        } else if (v == "exact") {
+          r.params.clock_estimation = false;
+          r.clock_exact = true;
         } else {
-          FailField(path, f, "must be \"estimated\" (Chapter 7) or \"first_packet\" (fixed from the "
-                        "first packet) (got " + it->dump() + ")");
+          FailField(path, f, "must be \"estimated\" (Chapter 7), \"first_packet\" (fixed from the "
+                        "first packet) or \"exact\" (the true parameters, the comparison setting "
+                        "of thesis 6.4) (got " + it->dump() + ")");
         }
       } else if (it.key() == "telemetry_every") {
         const double n = Num(path, f, *it, 0, 1000, "ticks");
@@ -324,6 +329,22 @@ struct Outgoing {
 
 }  // namespace
 
+double PhysicsStepForTicks(double step, const RobotClock& clock) {
+  const double n = std::max(1.0, std::round(clock.true_period() / step));
+  return clock.true_period() / n;
+}
+
+estimator::rt::ClockParams ExactClockParams(const RobotClock& robot, const TrackerConfig& tracker) {
+  const estimator::rt::ClockModel m;
+  const double R_m = m.R_m;  // the firmware's nominal step, as it converts
+  const double T_m = tracker.sample_time * R_m / robot.true_period();
+  const double T_o = static_cast<double>(tracker.offset) + robot.start / tracker.sample_time;
+  const double T_o_int = std::floor(T_o);
+  return estimator::rt::MakeClockParams(static_cast<float>(T_m - m.ratio * R_m),
+                                        static_cast<int32_t>(T_o_int),
+                                        static_cast<float>(T_o - T_o_int));
+}
+
 RunSummary RunClosedLoop(const RunScenario& rs, const std::string& dir,
                           const std::vector<RunObserver*>& observers) {
   namespace fs = std::filesystem;
@@ -335,13 +356,18 @@ RunSummary RunClosedLoop(const RunScenario& rs, const std::string& dir,
   mjModel* m = twin.model();
   mjData* d = twin.data();
   const TwipLayout& L = twin.layout();
+  // Physics steps that divide the robot's true tick (PhysicsStepForTicks), so
+  // that every tick reads its registers at its own instant.
+  m->opt.timestep = PhysicsStepForTicks(m->opt.timestep, sc.clock);
   ResetToStart(sc, twin);
   plugins::ReseedSensors(m, d, sc.sensor_seed);
   mj_forward(m, d);
 
   FirmwareHal hal(&twin);
   firmware::Firmware fw;
-  fw.Init(&hal, rs.params, rs.boot);
+  firmware::FirmwareParams params = rs.params;
+  if (rs.clock_exact) params.clock_given = ExactClockParams(sc.clock, sc.tracker);
+  fw.Init(&hal, params, rs.boot);
   Tracker tracker(sc.tracker);
   PcLink link(sc.link);
   FrameParser pc_rx;  // the PC's decoder of the telemetry (robot -> PC is not delayed here)
@@ -431,6 +457,7 @@ RunSummary RunClosedLoop(const RunScenario& rs, const std::string& dir,
   const double R_M = model::Params{}.R_M;
   double d_est_offset = 0;  // the estimate's d starts at its own zero
   bool have_d_offset = false;
+  double prev_omega_R = 0, prev_omega_L = 0;  // [rad/s] the last tick's estimated wheel speeds
   int64_t tick = 0;
   std::vector<TrackerSample> images;
   size_t sent_images = 0;
@@ -525,9 +552,13 @@ RunSummary RunClosedLoop(const RunScenario& rs, const std::string& dir,
             sq_vd += ev * ev;
             sq_vt += (e.v_theta - s.v_theta) * (e.v_theta - s.v_theta);
             // The observer's currents are those of u_O = u - u_F (6.10): the
-            // friction compensation's share u_F / R_M is added back (3.67).
-            const double iR = e.i_R + kp.u_coulomb * std::tanh(kp.d_0 * e.omega_delta_R) / R_M;
-            const double iL = e.i_L + kp.u_coulomb * std::tanh(kp.d_0 * e.omega_delta_L) / R_M;
+            // friction compensation's share u_F / R_M is added back (3.67),
+            // the share of the voltage that drove the current to this tick,
+            // u_F at the previous tick's estimate (the one the controller and
+            // the observer's u_O used), not this tick's (near zero wheel speed
+            // the two differ by up to 2 u_coulomb / R_M = 0.35 A).
+            const double iR = e.i_R + kp.u_coulomb * std::tanh(kp.d_0 * prev_omega_R) / R_M;
+            const double iL = e.i_L + kp.u_coulomb * std::tanh(kp.d_0 * prev_omega_L) / R_M;
             sq_i += 0.5 * ((iR - s.i_R) * (iR - s.i_R) + (iL - s.i_L) * (iL - s.i_L));
             sum.est_pos_max_settled = std::max(sum.est_pos_max_settled, std::hypot(ex, ey));
             ++n_est_settled;
@@ -567,6 +598,8 @@ RunSummary RunClosedLoop(const RunScenario& rs, const std::string& dir,
               << fw.desired().theta << ',' << fw.desired().alpha << '\n';
         }
         for (RunObserver* ob : obs) ob->OnTick(tick, t_tick, twin, fw);
+        prev_omega_R = e.omega_delta_R;
+        prev_omega_L = e.omega_delta_L;
         ++tick;
       }
     }
@@ -709,6 +742,8 @@ RunSummary RunClosedLoop(const RunScenario& rs, const std::string& dir,
                         {"settled_position_max_mm", sum.est_pos_max_settled * 1e3}}},
         {"estimator", {{"delay_mode", int(rs.params.delay_mode)},
                        {"clock_estimation", rs.params.clock_estimation},
+                       {"clock", rs.clock_exact ? "exact"
+                                 : rs.params.clock_estimation ? "estimated" : "first_packet"},
                        {"cqlkf_counters", {{"applied", sum.cqlkf.applied},
                                            {"out_of_order", sum.cqlkf.out_of_order},
                                            {"too_old", sum.cqlkf.too_old},
