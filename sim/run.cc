@@ -357,8 +357,9 @@ RunSummary RunClosedLoop(const RunScenario& rs, const std::string& dir,
   mjData* d = twin.data();
   const TwipLayout& L = twin.layout();
   // Physics steps that divide the robot's true tick (PhysicsStepForTicks), so
-  // that every tick reads its registers at its own instant.
-  m->opt.timestep = PhysicsStepForTicks(m->opt.timestep, sc.clock);
+  // that every tick reads its registers at its own instant; through
+  // SetTimestep, so the motors' handed-over damping is that of the new step.
+  twin.SetTimestep(PhysicsStepForTicks(m->opt.timestep, sc.clock));
   ResetToStart(sc, twin);
   plugins::ReseedSensors(m, d, sc.sensor_seed);
   mj_forward(m, d);
