@@ -36,6 +36,7 @@ void AddRenderCommand(CLI::App& app);  // twip render, twip render-bench (cmd_re
 void AddReportCommand(CLI::App& app);  // twip report (cmd_report.cc)
 void AddMeshCommand(CLI::App& app);    // twip mesh (cmd_mesh.cc)
 void AddDemoCommands(CLI::App& app);   // twip demo, twip bench-loop (cmd_demo.cc)
+void AddClockCommand(CLI::App& app);    // twip clock: the clock estimation of 7.6.1 (cmd_clock.cc)
 void AddTrajoptCommand(CLI::App& app);  // twip trajopt, twip trajslice (cmd_trajopt.cc, with CasADi)
 
 // `twip run --video` (cmd_render.cc): adds --video and the video options to

@@ -21,6 +21,7 @@ int main(int argc, char** argv) {
   twip::apps::AddRunCommand(app);
   twip::apps::AddRolloutCommand(app);
   twip::apps::AddTuneCommand(app);
+  twip::apps::AddClockCommand(app);
   twip::apps::AddDemoCommands(app);
   twip::apps::AddDesignCommand(app);
   twip::apps::AddExperimentCommand(app);

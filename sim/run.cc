@@ -17,6 +17,7 @@
 #include "estimator/generated/runtime_params.h"
 #include "model/params.h"
 #include "plugins/encoder_sensor.h"
+#include "sim/clock_log.h"
 #include "sim/control_sender.h"
 #include "sim/firmware_hal.h"
 #include "sim/ideal_loop.h"
@@ -338,9 +339,10 @@ RunSummary RunClosedLoop(const RunScenario& rs, const std::string& dir,
   namespace fs = std::filesystem;
   const Scenario& sc = rs.base;
   const auto wall0 = std::chrono::steady_clock::now();
-  Twin twin = rs.mjcf_attributes.empty()
+  Twin twin = rs.mjcf_attributes.empty() && rs.mjcf_edits.empty()
                   ? Twin(sc.model)
-                  : Twin(LoadMjcfVariant(sc.model, {}, rs.mjcf_attributes), sc.model + " (perturbed)");
+                  : Twin(LoadMjcfVariant(sc.model, rs.mjcf_edits, rs.mjcf_attributes),
+                         sc.model + " (perturbed)");
   mjModel* m = twin.model();
   mjData* d = twin.data();
   const TwipLayout& L = twin.layout();
@@ -486,11 +488,7 @@ RunSummary RunClosedLoop(const RunScenario& rs, const std::string& dir,
         for (; clock_checked < images.size(); ++clock_checked) {
           const TrackerSample& im = images[clock_checked];
           if (!fw.clock().valid || im.t < rs.settle_time) continue;
-          int32_t whole = 0;
-          const double rest = estimator::rt::TrackerSampleInRobotSteps(
-              estimator::rt::ClockModel{}, fw.clock(), im.index, &whole);
-          const double truth = (im.t - sc.clock.start) / sc.clock.true_period();
-          const double err = (static_cast<double>(whole) + rest - truth) * sc.clock.nominal_period;
+          const double err = TimeConversionError(fw.clock(), im, sc.clock);  // sim/clock_log.h
           clock_sq += err * err;
           ++n_clock;
           sum.clock_error_max = std::max(sum.clock_error_max, std::abs(err));

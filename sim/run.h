@@ -57,6 +57,9 @@ struct RunScenario {
   // robot of `twip rollout`, sim/rollout.h); the firmware's parameters stay
   // nominal: the robot's program does not know how its robot differs.
   std::vector<MjcfAttribute> mjcf_attributes;
+  // Text edits of the model's files before the attributes (sim/load.h), e.g.
+  // the noise-free gyro of `twip clock` (sim/clock_log.h).
+  std::vector<MjcfEdit> mjcf_edits;
   // "estimator_weights": the CQLKF designed from these weights (Table C.2
   // overridden) instead of the generated header; params.cqlkf points here.
   std::shared_ptr<const estimator::rt::CqlkfParams> cqlkf;

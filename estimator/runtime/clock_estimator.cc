@@ -80,20 +80,36 @@ void ClockEstimator::AddTrackerSample(int32_t k, uint32_t T_k, float theta) {
   if (!recording_) return;  // Algorithm 1: no recording while optimizing
   // An old or repeated tracker index is not for the filter (it needs time order).
   if (have_tracker_ && static_cast<int32_t>(T_k - last_T_k_) <= 0) return;
+  const float th = have_tracker_ ? theta_unwrapped_ + Wrap(theta - last_theta_raw_) : theta;
   if (have_tracker_ && T_k != last_T_k_ + 1u) {
-    ++status_.tracker_restarts;
-    sg_tracker_.Reset();
-    k_R_delay_.Reset();
-    have_tracker_ = false;
+    const uint32_t missing = T_k - last_T_k_ - 1u;
+    if (missing <= static_cast<uint32_t>(c_.tracker_fill_max)) {
+      // A few lost packets: the filter gets the heading interpolated linearly
+      // over the gap (received, for the penalty (7.8), in this step).
+      ++status_.tracker_filled;
+      const float th0 = theta_unwrapped_;
+      for (uint32_t j = 1; j <= missing; ++j) {
+        FilterTracker(k, last_T_k_ + j,
+                      th0 + (th - th0) * static_cast<float>(j) / static_cast<float>(missing + 1u));
+      }
+    } else {
+      ++status_.tracker_restarts;
+      sg_tracker_.Reset();
+      k_R_delay_.Reset();
+    }
   }
-  theta_unwrapped_ = have_tracker_ ? theta_unwrapped_ + Wrap(theta - last_theta_raw_) : theta;
+  theta_unwrapped_ = th;
   last_theta_raw_ = theta;
   last_T_k_ = T_k;
   have_tracker_ = true;
+  FilterTracker(k, T_k, th);
+}
+
+void ClockEstimator::FilterTracker(int32_t k, uint32_t T_k, float theta_unwrapped) {
   float d = 0.0f;
   int32_t k_R = 0;
   const bool delayed = k_R_delay_.Push(k, &k_R);
-  if (!(sg_tracker_.Push(theta_unwrapped_, &d) && delayed)) return;
+  if (!(sg_tracker_.Push(theta_unwrapped, &d) && delayed)) return;
   if (k < break_end_) return;
   ClockStorage& s = storage_[cur_];
   if (s.state != 1 || s.n_t >= kTrackerSets || k - s.start_step < c_.start_delay_steps) return;

@@ -8,8 +8,9 @@
 //   N_D = 7 samples behind, so the robot step of the gyro sample is
 //   k - 7, the tracker index T_k - 7, and the receive step of the tracker
 //   sample comes out of a 7-deep FIFO. The tracker heading is unwrapped
-//   before filtering; a gap in the tracker indices (a lost packet) restarts
-//   the tracker filter, since the filter assumes equally spaced samples.
+//   before filtering. The filter assumes equally spaced samples: a gap of up
+//   to tracker_fill_max lost packets is filled by linear interpolation of the
+//   heading, a longer one restarts the tracker filter.
 // Storage (7.3.2, 7.5.2): N_S = 8 structures, each 100 gyro sets (every
 //   second filter output) and 50 tracker sets; Welford's variance of the
 //   stored gyro rates; a full structure is kept if the variance exceeds
@@ -46,6 +47,9 @@ struct ClockEstimatorConfig {
   int32_t tracker_grace_steps = 50;   // [steps] after the gyro buffer is full, the tracker one may
                                       // take this much longer (lost packets), then the structure
                                       // is judged with what it has (an implementation choice)
+  int32_t tracker_fill_max = 3;       // [samples] a gap of at most this many lost tracker samples
+                                      // is filled by linear interpolation of the heading instead of
+                                      // restarting the tracker filter (an implementation choice)
   float alpha_p = 0.05f;              // [1/s^2 -> rad/s per s] penalty weight (7.9)
   NelderMeadOptions nm;               // 40 iterations, area 1e-7 (7.5.3)
   float simplex_step_T_m_ms = 1e-3f;  // [ms] initial simplex edge in T_m (an implementation choice)
@@ -79,7 +83,8 @@ struct ClockEstimatorStatus {
   uint32_t optimizations = 0;     // finished
   uint32_t rejected = 0;          // structures cleared for low variance
   uint32_t kept = 0;              // structures kept
-  uint32_t tracker_restarts = 0;  // tracker filter restarts (index gaps)
+  uint32_t tracker_restarts = 0;  // tracker filter restarts (gaps longer than tracker_fill_max)
+  uint32_t tracker_filled = 0;    // gaps of at most tracker_fill_max samples interpolated
   int last_iterations = 0;        // of the last optimization
   int last_evaluations = 0;
   float last_cost = 0.0f;
@@ -116,6 +121,8 @@ class ClockEstimator {
 
  private:
   void Record(int32_t k, float gyro_rate);
+  // Tracker filter and storage of one (received or interpolated) sample.
+  void FilterTracker(int32_t k, uint32_t T_k, float theta_unwrapped);
   void StartOptimization();
   void OptimizationStep();
   ClockParams FromSimplex(const float x[2]) const;

@@ -8,6 +8,8 @@
 #include <cmath>
 #include <cstdio>
 #include <random>
+#include <utility>
+#include <vector>
 
 #include "estimator/generated/runtime_params.h"
 
@@ -34,10 +36,12 @@ double TimeError(const ClockParams& p, uint32_t T_k) {
 }
 
 struct Sim {
+  explicit Sim(const ClockEstimatorConfig& c = ClockEstimatorConfig{}) : est(c, gen::kSgSmooth, gen::kSgDerivative) {}
   double theta_noise = 0.0;  // [rad] std dev of the tracker heading
   double rate_scale = 1.0;
+  uint32_t drop_every = 0;   // lose every n-th packet (0: none)
   uint32_t seed = 1;
-  ClockEstimator est{ClockEstimatorConfig{}, gen::kSgSmooth, gen::kSgDerivative};
+  ClockEstimator est;
   std::mt19937 rng{seed};
   uint32_t next_T_k = 1000;  // first image at t = 0
   int32_t k = 0;
@@ -56,6 +60,10 @@ struct Sim {
         if (!in_flight.empty()) arrival = std::max(arrival, in_flight.back().first);
         arrival = std::max(arrival, last_arrival);
         const double th = Heading(t_img) * rate_scale + theta_noise * noise(rng);
+        if (drop_every > 0 && next_T_k % drop_every == 0) {  // lost on the link
+          ++next_T_k;
+          continue;
+        }
         in_flight.push_back({arrival, {next_T_k, static_cast<float>(std::remainder(th, 2 * kPi))}});
         ++next_T_k;
       }
@@ -153,6 +161,41 @@ TEST(ClockEstimator, NoisyTrackerTimeErrorBelowTenMilliseconds) {
       1e3 * std::fabs(TimeError(first, s.next_T_k)));
   EXPECT_LT(worst, kThesisTimeError);
   EXPECT_GE(s.est.status().optimizations, 2u);
+}
+
+// A lost packet (a gap of one tracker index) is bridged by interpolating the
+// heading instead of restarting the 15-sample filter, which would lose 15
+// samples (300 ms) of tracker sets per gap; the estimate stays as good as
+// without losses.
+TEST(ClockEstimator, LostPacketsAreBridgedNotRestarted) {
+  auto run = [](int fill_max, uint32_t drop_every, int* tracker_sets) {
+    ClockEstimatorConfig c;
+    c.tracker_fill_max = fill_max;
+    Sim s(c);
+    s.drop_every = drop_every;
+    while (!s.est.status().optimizing) s.RunTo(s.k + 20);
+    *tracker_sets = 0;
+    for (int i = 0; i < kStructures; ++i) *tracker_sets += s.est.storage(i).n_t;
+    while (s.est.status().optimizations < 2) s.RunTo(s.k + 200);
+    return std::make_pair(s.est.status(), TimeError(s.est.params(), s.next_T_k));
+  };
+  int sets_lossless = 0, sets_filled = 0, sets_restarted = 0;
+  const auto lossless = run(3, 0, &sets_lossless);
+  const auto filled = run(3, 23, &sets_filled);      // about 2 gaps per second
+  const auto restarted = run(0, 23, &sets_restarted);
+  EXPECT_EQ(lossless.first.tracker_filled + lossless.first.tracker_restarts, 0u);
+  EXPECT_GT(filled.first.tracker_filled, 100u);
+  EXPECT_EQ(filled.first.tracker_restarts, 0u);
+  EXPECT_GT(restarted.first.tracker_restarts, 100u);
+  std::printf("tracker sets in the 8 structures: lossless %d, 1 in 23 lost and bridged %d, "
+              "restarted %d; time error after the second optimization %.3f / %.3f / %.3f ms\n",
+              sets_lossless, sets_filled, sets_restarted, 1e3 * lossless.second,
+              1e3 * filled.second, 1e3 * restarted.second);
+  // Bridged: the structures hold (all but the lost) tracker sets; restarted: a third fewer.
+  EXPECT_GE(sets_filled, sets_lossless - 8);
+  EXPECT_LT(sets_restarted, sets_lossless * 3 / 4);
+  constexpr double kNoiseFreeTimeTol = 0.005;  // [s] one robot step, as above
+  EXPECT_LT(std::fabs(filled.second), kNoiseFreeTimeTol);
 }
 
 }  // namespace

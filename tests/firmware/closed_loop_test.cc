@@ -14,6 +14,7 @@
 #include <gtest/gtest.h>
 
 #include "trajectory/trajectory_file.h"
+#include "sim/clock_log.h"
 #include "sim/run_observer.h"
 
 namespace twip::sim {
@@ -207,21 +208,80 @@ TEST(FirmwareClosedLoop, ReferenceTrajectorySliceWithinTables51And52) {
 // 25 ppm robot clock and T_m = 20.006 ms: the clock estimation optimizes, and
 // its time conversion (6.3) ends within the thesis's 10 ms, where the
 // parameters fixed from the first packet are off by tens of ms.
+// Chapter 7 on the twin, turning on the spot (scenarios/spin_clock.json: T_m
+// = 20.006 ms, T_o = 1000 as in 7.6.1, a 25 ppm robot clock, the full link),
+// on scene_fast.xml (2.5 ms physics) for the suite's time. The 7.6.1 setting
+// itself (4700 s on the reference trajectory) is `twip clock` with
+// scenarios/clock_761.json (docs/estimator.md).
 TEST(FirmwareClosedLoop, ClockEstimationCorrectsTheTimeConversion) {
   const std::string spin = std::string(TWIP_SOURCE_DIR) + "/scenarios/spin_clock.json";
   RunScenario rs = LoadRunScenario(spin, kScene, TWIP_MJCF_DIR);
+  rs.base.model = std::string(TWIP_MJCF_DIR) + "/scene_fast.xml";
   ASSERT_TRUE(rs.params.clock_estimation);
-  const RunSummary est = RunClosedLoop(rs, "");
-  rs.params.clock_estimation = false;
-  const RunSummary first = RunClosedLoop(rs, "");
+  ClockLog est_log, free_log, first_log;
+  const RunSummary est = RunClosedLoop(ClockVariantScenario(rs, ClockVariant::kNoisy), "", {&est_log});
+  const RunSummary free =
+      RunClosedLoop(ClockVariantScenario(rs, ClockVariant::kNoiseFree), "", {&free_log});
+  const RunSummary first =
+      RunClosedLoop(ClockVariantScenario(rs, ClockVariant::kFirstPacket), "", {&first_log});
   ASSERT_FALSE(est.fell);
+  ASSERT_FALSE(free.fell);
   ASSERT_FALSE(first.fell);
-  EXPECT_GE(est.clock_optimizations, 1u);
+  ASSERT_GE(est.clock_optimizations, 2u);
+  ASSERT_GE(free_log.optimizations().size(), 2u);
   EXPECT_EQ(first.clock_optimizations, 0u);
+  // The log and the run's own check convert the same images with the same parameters.
+  EXPECT_DOUBLE_EQ(est_log.last_error(), est.clock_error_last);
   constexpr double kThesisTimeError = 0.010;  // [s] 7.6.1: below 10 ms after the first optimization
-  EXPECT_LT(std::abs(est.clock_error_last), kThesisTimeError);
+  const double t1 = est_log.optimizations().front().t;
+  EXPECT_LT(est_log.MaxErrorFrom(t1), kThesisTimeError);
   EXPECT_GT(std::abs(first.clock_error_last), 2 * kThesisTimeError);
   EXPECT_LT(est.est_rms_settled.pos, first.est_rms_settled.pos);
+  // Against the parameters fixed from the first packet, over the same
+  // interval (from the first optimization on): 7.6.2's experiment kept the
+  // error below 3.9 % of the fixed parameters'.
+  constexpr double kThesisErrorShare = 0.039;
+  EXPECT_LT(est_log.MaxErrorFrom(t1), kThesisErrorShare * first_log.MaxErrorFrom(t1));
+  // Without noise (7.6.1: "exact after the second optimization"): from the
+  // second optimization on, every image lands within half a robot step of
+  // its true time, so (6.3) rounds it to its true step. Not to float
+  // precision as on synthetic data: the two Savitzky-Golay filters (70 ms of
+  // gyro, 280 ms of tracker samples) pass the turns' fast parts differently,
+  // and the cost at the true parameters is above the optimum's (printed).
+  const ClockLog::Optimization& o2 = free_log.optimizations()[1];
+  const TrueClockParameters& truth = free_log.truth();
+  std::printf("spin, no noise, after the 2nd optimization (%.1f s): T_m - true %.1f ns, T_o - true "
+              "%.4f, cost %.4f (at the truth %.4f), max time error after it %.3f ms; noisy: max "
+              "after the 1st %.3f ms; first packet: %.1f ms\n",
+              o2.t, 1e9 * (o2.T_m - truth.T_m), o2.T_o - truth.T_o, o2.cost, o2.cost_at_truth,
+              1e3 * free_log.MaxErrorFrom(o2.t), 1e3 * est_log.MaxErrorFrom(t1),
+              1e3 * first_log.MaxErrorFrom(t1));
+  EXPECT_LT(free_log.MaxErrorFrom(o2.t), 0.5 * rs.base.clock.nominal_period);
+}
+
+// The true clock parameters in the firmware's frame (sim/clock_log.h) against
+// the image-by-image error of the run's check: two routes to one number.
+TEST(ClockLog, TrueParametersGiveNoTimeErrorAndBothRoutesAgree) {
+  RobotClock robot;
+  robot.ppm = 25;
+  robot.start = 0.37;
+  TrackerConfig tracker;  // T_m = 20.006 ms, T_o = 1000 (7.6.1)
+  const TrueClockParameters truth = TrueClock(robot, tracker);
+  EXPECT_NEAR(truth.T_m, 0.020006 * (1 + 25e-6), 1e-15);
+  EXPECT_NEAR(truth.T_o, 1000 + 0.37 / 0.020006, 1e-9);
+  const estimator::rt::ClockParams exact = ToClockParams(truth);
+  const estimator::rt::ClockParams off = estimator::rt::MakeClockParams(7e-6f, 1000, 0.25f);
+  for (int64_t n : {0L, 50000L, 235000L}) {  // up to 4700 s
+    TrackerSample im;
+    im.index = static_cast<uint32_t>(n + tracker.offset);
+    im.t = tracker.sample_time * static_cast<double>(n);
+    if (im.t < robot.start) continue;
+    // float parameters: dT_m to ~1e-12 s, times 235000 samples
+    constexpr double kFloatParams = 1e-6;  // [s]
+    EXPECT_LT(std::abs(TimeConversionError(exact, im, robot)), kFloatParams);
+    EXPECT_NEAR(TimeConversionError(off, im, robot), TimeConversionError(off, im.index, truth),
+                kFloatParams);
+  }
 }
 
 // The speed factor for viewing: simulated time never runs ahead of
