@@ -5,13 +5,16 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <functional>
 #include <random>
 #include <utility>
 #include <vector>
 
 #include "estimator/generated/runtime_params.h"
+#include "trajectory/trajectory_file.h"
 
 namespace twip::estimator::rt {
 namespace {
@@ -39,6 +42,8 @@ struct Sim {
   explicit Sim(const ClockEstimatorConfig& c = ClockEstimatorConfig{}) : est(c, gen::kSgSmooth, gen::kSgDerivative) {}
   double theta_noise = 0.0;  // [rad] std dev of the tracker heading
   double rate_scale = 1.0;
+  // The robot's heading rate [rad/s] and heading [rad] at time t [s].
+  std::function<double(double)> rate = Rate, heading = Heading;
   uint32_t drop_every = 0;   // lose every n-th packet (0: none)
   uint32_t seed = 1;
   ClockEstimator est;
@@ -59,7 +64,7 @@ struct Sim {
         int32_t arrival = static_cast<int32_t>(std::ceil((t_img + delay(rng)) / 0.005));
         if (!in_flight.empty()) arrival = std::max(arrival, in_flight.back().first);
         arrival = std::max(arrival, last_arrival);
-        const double th = Heading(t_img) * rate_scale + theta_noise * noise(rng);
+        const double th = heading(t_img) * rate_scale + theta_noise * noise(rng);
         if (drop_every > 0 && next_T_k % drop_every == 0) {  // lost on the link
           ++next_T_k;
           continue;
@@ -73,7 +78,7 @@ struct Sim {
         last_arrival = in_flight[used].first;
       }
       in_flight.erase(in_flight.begin(), in_flight.begin() + static_cast<long>(used));
-      est.Step(k, static_cast<float>(Rate(t) * rate_scale));
+      est.Step(k, static_cast<float>(rate(t) * rate_scale));
     }
   }
 };
@@ -196,6 +201,46 @@ TEST(ClockEstimator, LostPacketsAreBridgedNotRestarted) {
   EXPECT_LT(sets_restarted, sets_lossless * 3 / 4);
   constexpr double kNoiseFreeTimeTol = 0.005;  // [s] one robot step, as above
   EXPECT_LT(std::fabs(filled.second), kNoiseFreeTimeTol);
+}
+
+// The reference trajectory's own heading and heading rate (its repeatable
+// section repeated, as scenarios/clock_761.json drives it), exact: the
+// filters and the optimization on the turns the twin is asked to drive.
+// Without noise the first optimization's parameters put the images within a
+// tenth of a robot step, so (6.3) rounds them to their true step: not to
+// float precision (the two filters pass the turns' fast parts differently),
+// and far below the twin's +2 ms on the same trajectory (docs/estimator.md:
+// the closed loop's heading wobbles at 2-4 Hz).
+TEST(ClockEstimator, ReferenceTrajectorySignalsWithoutNoise) {
+  const trajectory::Trajectory ref =
+      trajectory::ReadTrajectoryCsv(std::string(TWIP_SOURCE_DIR) + "/trajectory/reference/reference.csv");
+  ASSERT_TRUE(ref.repeat.has_value());
+  const trajectory::Trajectory t =
+      trajectory::RepeatSlice(ref, ref.repeat->k_begin, ref.repeat->k_end, 10, true, 1e-6);
+  // Rows of (5.8)/(6.8): x_B, y_B, theta, alpha, v_alpha, v_d, v_theta, ...
+  constexpr int kTheta = 2, kVTheta = 6;
+  const int k_check = t.rows() / 2;
+  ASSERT_NEAR((t.X(kTheta, k_check + 1) - t.X(kTheta, k_check - 1)) / (2 * t.dt), t.X(kVTheta, k_check),
+              0.02);
+  auto at = [&t](int row, double time) {
+    const double x = std::clamp(time / t.dt, 0.0, t.rows() - 1.001);
+    const int i = static_cast<int>(x);
+    return t.X(row, i) + (x - i) * (t.X(row, i + 1) - t.X(row, i));
+  };
+  Sim s;
+  s.rate = [&](double time) { return at(kVTheta, time); };
+  s.heading = [&](double time) { return at(kTheta, time); };
+  const int32_t end = static_cast<int32_t>(t.rows()) - 100;
+  while (s.est.status().optimizations < 1 && s.k < end) s.RunTo(s.k + 200);
+  ASSERT_GE(s.est.status().optimizations, 1u);
+  const ClockParams& p = s.est.params();
+  const double dT_m = ClockEstimator::SampleTime(ClockModel{}, p) - kTrueTm;
+  std::printf("reference trajectory, exact signals: first optimization at %.1f s: T_m - true %.2f ns, "
+              "T_o - true %.4f, cost %.4f, time error now %.3f ms\n",
+              0.005 * s.k, 1e9 * dT_m, ClockEstimator::Offset(p) - kTrueTo, s.est.status().last_cost,
+              1e3 * TimeError(p, s.next_T_k));
+  constexpr double kTenthStep = 0.1 * 0.005;  // [s]
+  EXPECT_LT(std::fabs(TimeError(p, s.next_T_k)), kTenthStep);
 }
 
 }  // namespace
