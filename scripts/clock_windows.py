@@ -8,6 +8,15 @@ refilled at once), for the file as it is and with its repeatable section
 repeated (as a scenario's "repeat").
 
     .venv/bin/python scripts/clock_windows.py trajectory/reference/reference.csv [--repeat 98]
+
+With --run DIR (a `twip run --out DIR` of that trajectory) it also prints how
+much faster than the trajectory the closed loop turns: the rms of the true
+v_theta minus its 285 ms moving average (the span of the tracker's
+derivative filter, 15 x 20 ms), per interval of --interval seconds, beside
+the trajectory's own.
+
+    build/twip run --scenario scenarios/clock_761.json --duration 260 --out out/run260 --no-report
+    .venv/bin/python scripts/clock_windows.py trajectory/reference/reference.csv --run out/run260
 """
 import argparse
 import statistics
@@ -49,10 +58,33 @@ def rule(v):
     return kept, rejected
 
 
+def fast_part_rms(v, n=57):
+    """rms of v minus its centred n-sample moving average (edges left out)."""
+    out = []
+    for i in range(n, len(v) - n):
+        w = v[i - n // 2:i + n // 2 + 1]
+        out.append(v[i] - sum(w) / len(w))
+    return statistics.fmean(x * x for x in out) ** 0.5 if out else float("nan")
+
+
+def read_run(path):
+    t, v = [], []
+    with open(path) as f:
+        header = f.readline().strip().split(",")
+        it, iv = header.index("t_tick"), header.index("v_theta")
+        for line in f:
+            c = line.split(",")
+            t.append(float(c[it]))
+            v.append(float(c[iv]))
+    return t, v
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("trajectory")
     ap.add_argument("--repeat", type=int, default=1)
+    ap.add_argument("--run", help="a `twip run --out` directory (its run.csv)")
+    ap.add_argument("--interval", type=float, default=60.0)
     a = ap.parse_args()
     v, repeat_k = read(a.trajectory)
     n = 2 * GYRO_SETS
@@ -74,6 +106,15 @@ def main():
         first = kept[STRUCTURES - 1] * 0.005 + 1 if len(kept) >= STRUCTURES else None
         print(f"repeated x{a.repeat} ({len(full) * 0.005:.0f} s): {len(kept)} kept, {rejected} rejected, "
               f"one every {min(gaps):.0f}-{max(gaps):.0f} s; the 8th complete at {first} s")
+    if a.run:
+        print(f"fast part (minus a 285 ms average) of v_theta: trajectory {fast_part_rms(v):.3f} rad/s rms")
+        t, vr = read_run(a.run + "/run.csv")
+        a0 = 0.0
+        while a0 < t[-1]:
+            seg = [x for x, tt in zip(vr, t) if a0 <= tt < a0 + a.interval]
+            if len(seg) > 200:
+                print(f"  run {a0:.0f}-{a0 + a.interval:.0f} s: {fast_part_rms(seg):.3f} rad/s rms")
+            a0 += a.interval
 
 
 if __name__ == "__main__":

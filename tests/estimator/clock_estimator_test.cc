@@ -210,7 +210,7 @@ TEST(ClockEstimator, LostPacketsAreBridgedNotRestarted) {
 // tenth of a robot step, so (6.3) rounds them to their true step: not to
 // float precision (the two filters pass the turns' fast parts differently),
 // and far below the twin's +2 ms on the same trajectory (docs/estimator.md:
-// the closed loop's heading wobbles at 2-4 Hz).
+// the closed loop turns with faster parts than the trajectory).
 TEST(ClockEstimator, ReferenceTrajectorySignalsWithoutNoise) {
   const trajectory::Trajectory ref =
       trajectory::ReadTrajectoryCsv(std::string(TWIP_SOURCE_DIR) + "/trajectory/reference/reference.csv");
