@@ -17,6 +17,7 @@
 #include "estimator/generated/runtime_params.h"
 #include "model/params.h"
 #include "plugins/encoder_sensor.h"
+#include "sim/clock_log.h"
 #include "sim/control_sender.h"
 #include "sim/firmware_hal.h"
 #include "sim/ideal_loop.h"
@@ -334,25 +335,15 @@ double PhysicsStepForTicks(double step, const RobotClock& clock) {
   return clock.true_period() / n;
 }
 
-estimator::rt::ClockParams ExactClockParams(const RobotClock& robot, const TrackerConfig& tracker) {
-  const estimator::rt::ClockModel m;
-  const double R_m = m.R_m;  // the firmware's nominal step, as it converts
-  const double T_m = tracker.sample_time * R_m / robot.true_period();
-  const double T_o = static_cast<double>(tracker.offset) + robot.start / tracker.sample_time;
-  const double T_o_int = std::floor(T_o);
-  return estimator::rt::MakeClockParams(static_cast<float>(T_m - m.ratio * R_m),
-                                        static_cast<int32_t>(T_o_int),
-                                        static_cast<float>(T_o - T_o_int));
-}
-
 RunSummary RunClosedLoop(const RunScenario& rs, const std::string& dir,
                           const std::vector<RunObserver*>& observers) {
   namespace fs = std::filesystem;
   const Scenario& sc = rs.base;
   const auto wall0 = std::chrono::steady_clock::now();
-  Twin twin = rs.mjcf_attributes.empty()
+  Twin twin = rs.mjcf_attributes.empty() && rs.mjcf_edits.empty()
                   ? Twin(sc.model)
-                  : Twin(LoadMjcfVariant(sc.model, {}, rs.mjcf_attributes), sc.model + " (perturbed)");
+                  : Twin(LoadMjcfVariant(sc.model, rs.mjcf_edits, rs.mjcf_attributes),
+                         sc.model + " (perturbed)");
   mjModel* m = twin.model();
   mjData* d = twin.data();
   const TwipLayout& L = twin.layout();
@@ -367,7 +358,7 @@ RunSummary RunClosedLoop(const RunScenario& rs, const std::string& dir,
   FirmwareHal hal(&twin);
   firmware::Firmware fw;
   firmware::FirmwareParams params = rs.params;
-  if (rs.clock_exact) params.clock_given = ExactClockParams(sc.clock, sc.tracker);
+  if (rs.clock_exact) params.clock_given = ToClockParams(TrueClock(sc.clock, sc.tracker));
   fw.Init(&hal, params, rs.boot);
   Tracker tracker(sc.tracker);
   PcLink link(sc.link);
@@ -505,11 +496,7 @@ RunSummary RunClosedLoop(const RunScenario& rs, const std::string& dir,
         for (; clock_checked < images.size(); ++clock_checked) {
           const TrackerSample& im = images[clock_checked];
           if (!fw.clock().valid || im.t < rs.settle_time) continue;
-          int32_t whole = 0;
-          const double rest = estimator::rt::TrackerSampleInRobotSteps(
-              estimator::rt::ClockModel{}, fw.clock(), im.index, &whole);
-          const double truth = (im.t - sc.clock.start) / sc.clock.true_period();
-          const double err = (static_cast<double>(whole) + rest - truth) * sc.clock.nominal_period;
+          const double err = TimeConversionError(fw.clock(), im, sc.clock);  // sim/clock_log.h
           clock_sq += err * err;
           ++n_clock;
           sum.clock_error_max = std::max(sum.clock_error_max, std::abs(err));

@@ -57,6 +57,9 @@ struct RunScenario {
   // robot of `twip rollout`, sim/rollout.h); the firmware's parameters stay
   // nominal: the robot's program does not know how its robot differs.
   std::vector<MjcfAttribute> mjcf_attributes;
+  // Text edits of the model's files before the attributes (sim/load.h), e.g.
+  // the noise-free gyro of `twip clock` (sim/clock_log.h).
+  std::vector<MjcfEdit> mjcf_edits;
   // "estimator_weights": the CQLKF designed from these weights (Table C.2
   // overridden) instead of the generated header; params.cqlkf points here.
   std::shared_ptr<const estimator::rt::CqlkfParams> cqlkf;
@@ -65,9 +68,10 @@ struct RunScenario {
   // for the test that the two agree (tests/firmware/closed_loop_test.cc).
   bool full_step_at_ticks = false;
   // "firmware": {"clock": "exact"}: the firmware gets the true clock
-  // parameters (ExactClockParams of base.clock and base.tracker, for the
-  // robot this run simulates) instead of estimating them: the comparison
-  // setting of the thesis's simulation (6.4), not something a robot can do.
+  // parameters of the robot this run simulates (ToClockParams(TrueClock(
+  // base.clock, base.tracker)), sim/clock_log.h) instead of estimating them:
+  // the comparison setting of the thesis's simulation (6.4), not something a
+  // robot can do.
   bool clock_exact = false;
 };
 
@@ -83,12 +87,6 @@ struct RunScenario {
 // tick reads the same fraction of a step late.
 double PhysicsStepForTicks(double step, const RobotClock& clock);
 
-// The clock parameters of (6.1)-(6.3) that put tracker image T_k at its true
-// robot step: the image is taken at t = T_m (T_k - T_o) (sim/tracker.h) and
-// robot tick R at t = start + R R_m,true (sim/robot_clock.h), so in the
-// firmware's model R = (T_m' / R_m)(T_k - T_o') (estimator/runtime/clock.h,
-// R_m nominal) T_m' = T_m R_m / R_m,true and T_o' = T_o + start / T_m.
-estimator::rt::ClockParams ExactClockParams(const RobotClock& robot, const TrackerConfig& tracker);
 
 // Reads `path`: the fields of sim/scenario.h plus mode, setpoints, commands,
 // pushes, settle_time and firmware; every field checked, errors name file and field

@@ -5,11 +5,16 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <functional>
 #include <random>
+#include <utility>
+#include <vector>
 
 #include "estimator/generated/runtime_params.h"
+#include "trajectory/trajectory_file.h"
 
 namespace twip::estimator::rt {
 namespace {
@@ -34,10 +39,14 @@ double TimeError(const ClockParams& p, uint32_t T_k) {
 }
 
 struct Sim {
+  explicit Sim(const ClockEstimatorConfig& c = ClockEstimatorConfig{}) : est(c, gen::kSgSmooth, gen::kSgDerivative) {}
   double theta_noise = 0.0;  // [rad] std dev of the tracker heading
   double rate_scale = 1.0;
+  // The robot's heading rate [rad/s] and heading [rad] at time t [s].
+  std::function<double(double)> rate = Rate, heading = Heading;
+  uint32_t drop_every = 0;   // lose every n-th packet (0: none)
   uint32_t seed = 1;
-  ClockEstimator est{ClockEstimatorConfig{}, gen::kSgSmooth, gen::kSgDerivative};
+  ClockEstimator est;
   std::mt19937 rng{seed};
   uint32_t next_T_k = 1000;  // first image at t = 0
   int32_t k = 0;
@@ -55,7 +64,11 @@ struct Sim {
         int32_t arrival = static_cast<int32_t>(std::ceil((t_img + delay(rng)) / 0.005));
         if (!in_flight.empty()) arrival = std::max(arrival, in_flight.back().first);
         arrival = std::max(arrival, last_arrival);
-        const double th = Heading(t_img) * rate_scale + theta_noise * noise(rng);
+        const double th = heading(t_img) * rate_scale + theta_noise * noise(rng);
+        if (drop_every > 0 && next_T_k % drop_every == 0) {  // lost on the link
+          ++next_T_k;
+          continue;
+        }
         in_flight.push_back({arrival, {next_T_k, static_cast<float>(std::remainder(th, 2 * kPi))}});
         ++next_T_k;
       }
@@ -65,7 +78,7 @@ struct Sim {
         last_arrival = in_flight[used].first;
       }
       in_flight.erase(in_flight.begin(), in_flight.begin() + static_cast<long>(used));
-      est.Step(k, static_cast<float>(Rate(t) * rate_scale));
+      est.Step(k, static_cast<float>(rate(t) * rate_scale));
     }
   }
 };
@@ -153,6 +166,81 @@ TEST(ClockEstimator, NoisyTrackerTimeErrorBelowTenMilliseconds) {
       1e3 * std::fabs(TimeError(first, s.next_T_k)));
   EXPECT_LT(worst, kThesisTimeError);
   EXPECT_GE(s.est.status().optimizations, 2u);
+}
+
+// A lost packet (a gap of one tracker index) is bridged by interpolating the
+// heading instead of restarting the 15-sample filter, which would lose 15
+// samples (300 ms) of tracker sets per gap; the estimate stays as good as
+// without losses.
+TEST(ClockEstimator, LostPacketsAreBridgedNotRestarted) {
+  auto run = [](int fill_max, uint32_t drop_every, int* tracker_sets) {
+    ClockEstimatorConfig c;
+    c.tracker_fill_max = fill_max;
+    Sim s(c);
+    s.drop_every = drop_every;
+    while (!s.est.status().optimizing) s.RunTo(s.k + 20);
+    *tracker_sets = 0;
+    for (int i = 0; i < kStructures; ++i) *tracker_sets += s.est.storage(i).n_t;
+    while (s.est.status().optimizations < 2) s.RunTo(s.k + 200);
+    return std::make_pair(s.est.status(), TimeError(s.est.params(), s.next_T_k));
+  };
+  int sets_lossless = 0, sets_filled = 0, sets_restarted = 0;
+  const auto lossless = run(3, 0, &sets_lossless);
+  const auto filled = run(3, 23, &sets_filled);      // about 2 gaps per second
+  const auto restarted = run(0, 23, &sets_restarted);
+  EXPECT_EQ(lossless.first.tracker_filled + lossless.first.tracker_restarts, 0u);
+  EXPECT_GT(filled.first.tracker_filled, 100u);
+  EXPECT_EQ(filled.first.tracker_restarts, 0u);
+  EXPECT_GT(restarted.first.tracker_restarts, 100u);
+  std::printf("tracker sets in the 8 structures: lossless %d, 1 in 23 lost and bridged %d, "
+              "restarted %d; time error after the second optimization %.3f / %.3f / %.3f ms\n",
+              sets_lossless, sets_filled, sets_restarted, 1e3 * lossless.second,
+              1e3 * filled.second, 1e3 * restarted.second);
+  // Bridged: the structures hold (all but the lost) tracker sets; restarted: a third fewer.
+  EXPECT_GE(sets_filled, sets_lossless - 8);
+  EXPECT_LT(sets_restarted, sets_lossless * 3 / 4);
+  constexpr double kNoiseFreeTimeTol = 0.005;  // [s] one robot step, as above
+  EXPECT_LT(std::fabs(filled.second), kNoiseFreeTimeTol);
+}
+
+// The reference trajectory's own heading and heading rate (its repeatable
+// section repeated, as scenarios/clock_761.json drives it), exact: the
+// filters and the optimization on the turns the twin is asked to drive.
+// Without noise the first optimization's parameters put the images within a
+// tenth of a robot step, so (6.3) rounds them to their true step: not to
+// float precision (the two filters pass the turns' fast parts differently),
+// and far below the twin's +2 ms on the same trajectory (docs/estimator.md:
+// the closed loop turns with faster parts than the trajectory).
+TEST(ClockEstimator, ReferenceTrajectorySignalsWithoutNoise) {
+  const trajectory::Trajectory ref =
+      trajectory::ReadTrajectoryCsv(std::string(TWIP_SOURCE_DIR) + "/trajectory/reference/reference.csv");
+  ASSERT_TRUE(ref.repeat.has_value());
+  const trajectory::Trajectory t =
+      trajectory::RepeatSlice(ref, ref.repeat->k_begin, ref.repeat->k_end, 10, true, 1e-6);
+  // Rows of (5.8)/(6.8): x_B, y_B, theta, alpha, v_alpha, v_d, v_theta, ...
+  constexpr int kTheta = 2, kVTheta = 6;
+  const int k_check = t.rows() / 2;
+  ASSERT_NEAR((t.X(kTheta, k_check + 1) - t.X(kTheta, k_check - 1)) / (2 * t.dt), t.X(kVTheta, k_check),
+              0.02);
+  auto at = [&t](int row, double time) {
+    const double x = std::clamp(time / t.dt, 0.0, t.rows() - 1.001);
+    const int i = static_cast<int>(x);
+    return t.X(row, i) + (x - i) * (t.X(row, i + 1) - t.X(row, i));
+  };
+  Sim s;
+  s.rate = [&](double time) { return at(kVTheta, time); };
+  s.heading = [&](double time) { return at(kTheta, time); };
+  const int32_t end = static_cast<int32_t>(t.rows()) - 100;
+  while (s.est.status().optimizations < 1 && s.k < end) s.RunTo(s.k + 200);
+  ASSERT_GE(s.est.status().optimizations, 1u);
+  const ClockParams& p = s.est.params();
+  const double dT_m = ClockEstimator::SampleTime(ClockModel{}, p) - kTrueTm;
+  std::printf("reference trajectory, exact signals: first optimization at %.1f s: T_m - true %.2f ns, "
+              "T_o - true %.4f, cost %.4f, time error now %.3f ms\n",
+              0.005 * s.k, 1e9 * dT_m, ClockEstimator::Offset(p) - kTrueTo, s.est.status().last_cost,
+              1e3 * TimeError(p, s.next_T_k));
+  constexpr double kTenthStep = 0.1 * 0.005;  // [s]
+  EXPECT_LT(std::fabs(TimeError(p, s.next_T_k)), kTenthStep);
 }
 
 }  // namespace
