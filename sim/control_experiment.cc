@@ -50,12 +50,16 @@ std::vector<ControlSample> RunSetpointExperiment(const SetpointExperimentOptions
   IdealLoopOptions lo;
   lo.duration = o.duration;
   lo.dt_control = gen::kDesignDt;
+  rt::GuidanceLatch latch;  // the final approach's memory, reset by the command
+  bool was_moved = false;
   RunIdealLoop(
       twin,
       [&](const TrueState& s) {
         ControlSample smp;
         smp.state = s;
         const bool moved = s.t >= o.command_time - 1e-9;
+        if (moved != was_moved) latch = rt::GuidanceLatch{};
+        was_moved = moved;
         smp.x_des = moved ? o.shift_x : 0.0;
         smp.y_des = moved ? o.shift_y : 0.0;
         smp.theta_des = moved ? o.theta_desired : 0.0;
@@ -64,7 +68,7 @@ std::vector<ControlSample> RunSetpointExperiment(const SetpointExperimentOptions
         desired.y = static_cast<float>(smp.y_des);
         desired.theta = static_cast<float>(smp.theta_des);
         float e[rt::kStates];
-        smp.guidance = rt::TrackingError(o.guidance, desired, Estimated(s), e);
+        smp.guidance = rt::TrackingError(o.guidance, desired, Estimated(s), e, &latch);
         for (int i = 0; i < rt::kStates; ++i) smp.e[i] = e[i];
         const float* e_C = e;
         if (o.governor) {

@@ -7,7 +7,7 @@
 namespace twip::controller::rt {
 
 GuidanceResult Guidance(const GuidanceParams& p, const PlanarPose& desired,
-                        const PlanarPose& estimated, float v_d) {
+                        const PlanarPose& estimated, float v_d, GuidanceLatch* latch) {
   GuidanceResult r;
   const float e_x = desired.x - estimated.x;
   const float e_y = desired.y - estimated.y;
@@ -16,6 +16,7 @@ GuidanceResult Guidance(const GuidanceParams& p, const PlanarPose& desired,
   r.delta_theta = std::atan2(e_y, e_x);
   constexpr float kHalfPi = 0.5f * kPi;
   if (r.delta_d >= p.R) {
+    if (latch != nullptr) latch->align = false;
     r.e_theta = WrapAngle(r.delta_theta - estimated.theta);  // (5.11)
     if (std::fabs(r.e_theta) <= kHalfPi) {                   // (5.12)
       r.e_d = r.delta_d;
@@ -31,7 +32,14 @@ GuidanceResult Guidance(const GuidanceParams& p, const PlanarPose& desired,
     // robot's own axis, so driving and turning never fight.
     const float psi = WrapAngle(r.delta_theta - estimated.theta);
     r.e_d = std::cos(psi) * r.delta_d;
-    if (r.delta_d >= p.final_approach_radius) {
+    bool align = r.delta_d < p.final_approach_radius;  // entry band
+    if (latch != nullptr) {
+      // Hysteresis: once turning, keep turning until Delta_d >= r_X.
+      const float r_X = std::fmax(p.final_approach_exit_radius, p.final_approach_radius);
+      if (latch->align) align = r.delta_d < r_X;
+      latch->align = align;
+    }
+    if (!align) {
       r.regime = GuidanceRegime::kApproach;
       // Point the axis (either end) at the target: fold psi into [-pi/2, pi/2).
       r.e_theta = psi >= kHalfPi ? psi - kPi : (psi < -kHalfPi ? psi + kPi : psi);

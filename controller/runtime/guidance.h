@@ -40,15 +40,30 @@ struct GuidanceParams {
   // Only for a desired pose at rest: for a moving reference (trajectories)
   // the thesis's rule is the right one.
   float final_approach_radius = 0.0f;  // [m] r_F, 0 or in (0, R)
+  // Exit radius r_X of the turn in place, in [r_F, R) (with a GuidanceLatch):
+  // the turn is entered at Delta_d < r_F and left only at Delta_d >= r_X, so
+  // the position the turn itself moves (up to r_X - r_F) does not flip the
+  // heading target back by up to 90 deg at every tick (docs/decisions.md,
+  // "a latched turn in place"). Without a latch the switch is at r_F both ways.
+  float final_approach_exit_radius = 0.0f;  // [m] r_X
+};
+
+// The final approach's memory: which of its two inner rules is active. Reset
+// (a default-constructed latch) for every new desired pose; Guidance() also
+// clears it whenever Delta_d >= R.
+struct GuidanceLatch {
+  bool align = false;  // turning in place (kAlign) since Delta_d < r_F
 };
 
 // r_F for a desired pose at rest: the set-point experiment's default
 // (docs/decisions.md, "setpoint lateral offset"): issue 5 asks for 1 cm,
 // the thesis's near regime stops up to R beside the point.
 inline constexpr float kSetpointFinalApproachRadius = 0.005f;  // [m]
+inline constexpr float kSetpointFinalApproachExitRadius = 0.020f;  // [m] r_X = 4 r_F
 inline GuidanceParams SetpointGuidance() {
   GuidanceParams p;
   p.final_approach_radius = kSetpointFinalApproachRadius;
+  p.final_approach_exit_radius = kSetpointFinalApproachExitRadius;
   return p;
 }
 
@@ -74,8 +89,11 @@ struct GuidanceResult {
   GuidanceRegime regime = GuidanceRegime::kNear;
 };
 
-// v_d: estimated forward velocity [m/s].
+// v_d: estimated forward velocity [m/s]. latch: the final approach's state,
+// updated here (null: no memory, the inner switch at r_F both ways; ignored
+// by the thesis's rule, final_approach_radius = 0).
 GuidanceResult Guidance(const GuidanceParams& p, const PlanarPose& desired,
-                        const PlanarPose& estimated, float v_d);
+                        const PlanarPose& estimated, float v_d,
+                        GuidanceLatch* latch = nullptr);
 
 }  // namespace twip::controller::rt

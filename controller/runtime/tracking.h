@@ -21,10 +21,13 @@ struct CState {
 // e (5.8) in the c-d order (d, theta, alpha, v_alpha, v_d, v_theta, i_R,
 // i_L): e_d, e_theta from the guidance with the estimated v_d, the others
 // desired - estimated. Returns the guidance's result (regime, Delta_d, ...).
+// latch: the final approach's state (Guidance()).
 inline GuidanceResult TrackingError(const GuidanceParams& p, const CState& desired,
-                                    const CState& estimated, float e[kStates]) {
+                                    const CState& estimated, float e[kStates],
+                                    GuidanceLatch* latch = nullptr) {
   const GuidanceResult g = Guidance(p, {desired.x, desired.y, desired.theta},
-                                    {estimated.x, estimated.y, estimated.theta}, estimated.v_d);
+                                    {estimated.x, estimated.y, estimated.theta}, estimated.v_d,
+                                    latch);
   e[kD] = g.e_d;
   e[kTheta] = g.e_theta;
   e[kAlpha] = desired.alpha - estimated.alpha;

@@ -257,6 +257,80 @@ TEST(GuidanceFinalApproachTest, TurnsInPlaceInsideTheFinalRadius) {
   EXPECT_NEAR(r.e_theta, 0.3f, kFloatTol);
 }
 
+// The latched turn in place (GuidanceParams::final_approach_exit_radius,
+// GuidanceLatch): entered below r_F = 5 mm, left only at r_X = 20 mm.
+// Target at the origin with desired heading 1.2, the robot at (0, -dist)
+// heading 0.3: Delta_theta = pi/2, psi = pi/2 - 0.3 = 1.2707963 (no fold),
+// e_d = cos(psi) dist = sin(0.3) dist = 0.2955202 dist in both inner rules;
+// e_theta = 1.2707963 approaching, 1.2 - 0.3 = 0.9 turning in place.
+GuidanceResult L(float dist, GuidanceLatch* latch) {
+  return Guidance(SetpointGuidance(), {0.0f, 0.0f, 1.2f}, {0.0f, -dist, 0.3f}, 0.0f, latch);
+}
+
+TEST(GuidanceFinalApproachTest, LatchedTurnEntersBelowRfAndLeavesAtRx) {
+  ASSERT_EQ(SetpointGuidance().final_approach_radius, 0.005f);
+  ASSERT_EQ(SetpointGuidance().final_approach_exit_radius, 0.020f);
+  struct Step {
+    float dist;
+    GuidanceRegime regime;
+  };
+  const GuidanceRegime A = GuidanceRegime::kApproach, T = GuidanceRegime::kAlign;
+  // Down to r_F approaching, into the turn below it, held out to just
+  // below r_X, out at r_X (r_X belongs to the approach), not back in until
+  // below r_F again.
+  const Step seq[] = {{0.008f, A}, {0.0051f, A}, {0.0049f, T}, {0.012f, T}, {0.0199f, T},
+                      {0.020f, A}, {0.007f, A},  {0.005f, A},  {0.0042f, T}};
+  GuidanceLatch latch;
+  for (const Step& st : seq) {
+    const GuidanceResult r = L(st.dist, &latch);
+    SCOPED_TRACE(st.dist);
+    EXPECT_EQ(r.regime, st.regime);
+    EXPECT_EQ(latch.align, st.regime == T);
+    EXPECT_NEAR(r.e_d, 0.2955202f * st.dist, kHandTol);
+    EXPECT_NEAR(r.e_theta, st.regime == T ? 0.9f : 1.2707963f, kHandTol);
+  }
+  // Without a latch 7 mm is the approach (the switch at r_F both ways).
+  EXPECT_EQ(L(0.007f, nullptr).regime, A);
+  // Leaving R clears the latch: back inside at 7 mm it approaches.
+  latch.align = true;
+  EXPECT_EQ(L(0.2f, &latch).regime, GuidanceRegime::kFar);
+  EXPECT_FALSE(latch.align);
+  EXPECT_EQ(L(0.007f, &latch).regime, A);
+  // An exit radius below r_F (unset) is taken as r_F: no switch back and
+  // forth at one distance.
+  GuidanceParams p = SetpointGuidance();
+  p.final_approach_exit_radius = 0.0f;
+  latch.align = true;
+  EXPECT_EQ(Guidance(p, {0.0f, 0.0f, 1.2f}, {0.0f, -0.0049f, 0.3f}, 0.0f, &latch).regime, T);
+  EXPECT_EQ(Guidance(p, {0.0f, 0.0f, 1.2f}, {0.0f, -0.0051f, 0.3f}, 0.0f, &latch).regime, A);
+  // The thesis's rule ignores the latch.
+  latch.align = true;
+  EXPECT_EQ(Guidance(GuidanceParams{}, {0.0f, 0.0f, 1.2f}, {0.0f, -0.003f, 0.3f}, 0.0f, &latch).regime,
+            GuidanceRegime::kNear);
+}
+
+TEST(GuidanceFinalApproachTest, LatchedTurnDoesNotChatterWhereTheDistanceWandersAcrossRf) {
+  // A scripted distance that wanders across r_F, as the turn in place moves
+  // the axle: 4.5 mm + 3 mm sin(0.7 k), 1.5-7.5 mm, below r_X. The
+  // memoryless switch flips 46 times (counted by hand in double, twice a
+  // period of 9 ticks), the latch once.
+  GuidanceLatch latch;
+  int flips_latched = 0, flips_memoryless = 0;
+  GuidanceRegime last_latched = L(0.02f, &latch).regime;
+  GuidanceRegime last_memoryless = L(0.02f, nullptr).regime;
+  for (int k = 0; k < 200; ++k) {
+    const float dist = 0.0045f + 0.003f * std::sin(0.7f * static_cast<float>(k));
+    const GuidanceRegime a = L(dist, &latch).regime, b = L(dist, nullptr).regime;
+    flips_latched += a != last_latched;
+    flips_memoryless += b != last_memoryless;
+    last_latched = a;
+    last_memoryless = b;
+  }
+  EXPECT_EQ(flips_latched, 1);
+  EXPECT_EQ(last_latched, GuidanceRegime::kAlign);
+  EXPECT_GE(flips_memoryless, 44);
+}
+
 TEST(GuidanceTest, ThesisNearRegimeAtRestBesideTheTargetIsAnEquilibrium) {
   // docs/decisions.md: at v_d = 0 with the desired heading reached, (5.13)
   // and (5.15) give e_d = 0 and e_theta = 0 anywhere on the line through the

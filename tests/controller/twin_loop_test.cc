@@ -206,7 +206,12 @@ TEST(TwinLoopTest, FinalApproachSettlesFromEveryDirection) {
                  std::to_string(c.theta_deg) + " deg");
     ASSERT_GE(m.settled_at, o.command_time);
     EXPECT_LE(m.settled_at - o.command_time, kArriveWithin);
-    EXPECT_LT(std::hypot(m.final_along, m.final_lateral), kFinalApproachRadius);
+    // The latched turn in place holds the error along the robot's axis, not
+    // sideways: what a fast turn (up to 11 rad/s, 180 deg from straight
+    // behind) throws the axle sideways stays, so the bound is the
+    // acceptance, not r_F (docs/decisions.md, "a latched turn in place").
+    EXPECT_LT(std::hypot(m.final_along, m.final_lateral), kPositionTolerance);
+    EXPECT_LT(std::abs(m.final_heading), kHeadingTolerance);
     EXPECT_LT(m.max_alpha, M_PI / 6);
     EXPECT_EQ(m.saturated_steps, 0);
   }
