@@ -52,6 +52,7 @@ void Firmware::Init(Hal* hal, const FirmwareParams& params, Boot boot) {
   counters_ = Counters();
   out_ = StepOutput();
   setpoint_ = Setpoint();
+  latch_ = rt::GuidanceLatch{};
   for (bool& h : traj_have_) h = false;
   traj_started_ = false;
   desired_ = TrajectoryPoint();
@@ -250,6 +251,7 @@ void Firmware::HandlePacket(const Packet& pkt) {
       }
       if (!NewControl(pkt)) return;  // a re-sent copy: already applied
       setpoint_ = sp;
+      latch_ = rt::GuidanceLatch{};  // a new desired pose: approach it afresh
       ++counters_.setpoints;
       if (mode_ == Mode::kBalancing || mode_ == Mode::kSetpoint) mode_ = Mode::kSetpoint;
       return;
@@ -450,7 +452,12 @@ void Firmware::Control() {
                                        ? rt::PlanarPose{hold_x_, hold_y_, hold_theta_}
                                        : rt::PlanarPose{setpoint_.x, setpoint_.y, setpoint_.theta};
     const rt::PlanarPose estimated{s.x, s.y, s.theta};
-    const rt::GuidanceResult g = rt::Guidance(rt::GuidanceParams{}, desired, estimated, s.v_d);
+    // Set points: the final approach (rt::SetpointGuidance(), latched) unless
+    // the thesis's rule is asked for; holding (balancing) keeps the thesis's.
+    const bool final_approach = mode_ == Mode::kSetpoint && p_.setpoint_final_approach;
+    const rt::GuidanceResult g =
+        final_approach ? rt::Guidance(rt::SetpointGuidance(), desired, estimated, s.v_d, &latch_)
+                       : rt::Guidance(rt::GuidanceParams{}, desired, estimated, s.v_d);
     e[rt::kD] = g.e_d;
     e[rt::kTheta] = g.e_theta;
   }

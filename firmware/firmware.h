@@ -19,6 +19,7 @@
 #include <stdint.h>
 
 #include "controller/runtime/command_governor.h"
+#include "controller/runtime/guidance.h"
 #include "estimator/runtime/clock_estimator.h"
 #include "estimator/runtime/cqlkf.h"
 #include "firmware/hal.h"
@@ -152,6 +153,7 @@ class Firmware {
   bool traj_started_ = false;
   TrajectoryPoint desired_;
   float hold_x_ = 0, hold_y_ = 0, hold_theta_ = 0;  // balancing: where it holds
+  controller::rt::GuidanceLatch latch_;  // set-point mode's final approach (reset per set point)
   uint32_t last_tracker_tick_ = 0;
   uint32_t last_tracker_index_ = 0;
   bool have_tracker_ = false;

@@ -34,6 +34,13 @@ struct FirmwareParams {
   float marker_x = 0.0f;  // [m] marker origin in body frame B, forward
   float marker_z = 0.0f;  // [m] marker origin in body frame B, up the body
 
+  // Guidance (controller/runtime/guidance.h, docs/decisions.md "a final
+  // approach"). true: set points use the final approach with its latched turn
+  // in place (rt::SetpointGuidance()); false: the thesis's near regime
+  // (5.13)-(5.15), which may stop up to R = 10 cm beside the point. Holding
+  // (balancing) and trajectories always use the thesis's rule.
+  bool setpoint_final_approach = true;
+
   // Safety.
   float arm_tilt_limit = 0.35f;   // [rad] 20 deg: arming only closer to upright than this
   float fall_tilt_limit = 0.70f;  // [rad] 40 deg: beyond it the motors are cut (the largest

@@ -177,13 +177,24 @@ RunScenario ParseRunScenario(const std::string& text, const std::string& path,
           FailField(path, f, "must be \"estimated\" (Chapter 7) or \"first_packet\" (fixed from the "
                         "first packet) (got " + it->dump() + ")");
         }
+      } else if (it.key() == "setpoint_guidance") {
+        const std::string v = it->is_string() ? it->get<std::string>() : it->dump();
+        if (v == "final_approach") {
+          r.params.setpoint_final_approach = true;
+        } else if (v == "thesis") {
+          r.params.setpoint_final_approach = false;
+        } else {
+          FailField(path, f, "must be \"final_approach\" (the default: drive to the point, turn in "
+                        "place, docs/decisions.md) or \"thesis\" (the near regime (5.13)-(5.15)) "
+                        "(got " + it->dump() + ")");
+        }
       } else if (it.key() == "telemetry_every") {
         const double n = Num(path, f, *it, 0, 1000, "ticks");
         if (n != std::floor(n)) FailField(path, f, "must be an integer number of ticks");
         r.params.telemetry_every = static_cast<uint16_t>(n);
       } else {
         FailField(path, f, "is not known here (known: arm_tilt_deg, clock, constant_delay_ms, "
-                      "estimator, fall_tilt_deg, telemetry_every)");
+                      "estimator, fall_tilt_deg, setpoint_guidance, telemetry_every)");
       }
     }
   }
@@ -427,6 +438,8 @@ RunSummary RunClosedLoop(const RunScenario& rs, const std::string& dir,
   size_t n_est_settled = 0;
   size_t clock_checked = 0, n_clock = 0;
   double clock_sq = 0;
+  double setpoint_last_outside = -1;  // [s] last tick after the last set point outside the band
+  bool setpoint_outside_at_end = false;
   const estimator::rt::CqlkfParams& kp = rs.params.cqlkf ? *rs.params.cqlkf : estimator::gen::kCqlkf;
   const double R_M = model::Params{}.R_M;
   double d_est_offset = 0;  // the estimate's d starts at its own zero
@@ -532,6 +545,13 @@ RunSummary RunClosedLoop(const RunScenario& rs, const std::string& dir,
             sum.est_pos_max_settled = std::max(sum.est_pos_max_settled, std::hypot(ex, ey));
             ++n_est_settled;
           }
+        }
+        if (!rs.setpoints.empty() && t_tick >= rs.setpoints.back().t) {
+          const TimedSetpoint& sp = rs.setpoints.back();
+          const bool outside = std::hypot(s.x - sp.x, s.y - sp.y) >= kArrivePosition ||
+                               std::abs(WrapAngle(s.theta - sp.theta)) >= kArriveHeading;
+          if (outside) setpoint_last_outside = t_tick;
+          setpoint_outside_at_end = outside;
         }
         if (t_tick >= rs.settle_time) {
           const double r = std::hypot(s.x - x0, s.y - y0);
@@ -665,6 +685,11 @@ RunSummary RunClosedLoop(const RunScenario& rs, const std::string& dir,
   if (!rs.setpoints.empty()) {
     const TimedSetpoint& s = rs.setpoints.back();
     sum.setpoint_error = std::hypot(d->qpos[L.x] - s.x, d->qpos[L.y] - s.y);
+    sum.setpoint_heading_error = WrapAngle(d->qpos[L.theta] - s.theta);
+    if (!setpoint_outside_at_end) {
+      sum.setpoint_settled_after =
+          setpoint_last_outside < 0 ? 0.0 : setpoint_last_outside + rs.params.dt - s.t;
+    }
   }
   sum.wall_time = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   sum.real_time_factor = sum.wall_time > 0 ? d->time / sum.wall_time : 0;
@@ -723,6 +748,9 @@ RunSummary RunClosedLoop(const RunScenario& rs, const std::string& dir,
                                                      {"max", sum.clock_error_max * 1e3},
                                                      {"last", sum.clock_error_last * 1e3}}}}},
         {"setpoint_final_error_m", sum.setpoint_error},
+        {"setpoint_final_heading_error_deg", sum.setpoint_heading_error * deg},
+        {"setpoint_settled_after_s", sum.setpoint_settled_after},
+        {"setpoint_guidance", rs.params.setpoint_final_approach ? "final_approach" : "thesis"},
         {"trajectory_tracking", {{"ticks", sum.tracking.ticks},
                                  {"max", {{"x_mm", sum.tracking.x_max * 1e3},
                                           {"y_mm", sum.tracking.y_max * 1e3},

@@ -27,6 +27,10 @@ struct TimedSetpoint {
   double t = 0;                    // [s] the PC sends it (ready for its software) at t
   double x = 0, y = 0, theta = 0;  // [m, m, rad]
 };
+// Issue 5's acceptance of a set point (Section 5.7.2): position within 1 cm,
+// heading within 1 deg (RunSummary::setpoint_settled_after).
+inline constexpr double kArrivePosition = 0.01;            // [m]
+inline constexpr double kArriveHeading = 3.14159265358979323846 / 180.0;  // [rad]
 struct TimedCommand {
   double t = 0;     // [s]
   uint8_t command;  // firmware::Command
@@ -107,6 +111,11 @@ struct RunSummary {
   } tracking;
   uint32_t clock_optimizations = 0;
   double setpoint_error = -1;  // [m] final distance to the last set point (if any)
+  double setpoint_heading_error = 0;  // [rad] final true heading - the last set point's, wrapped
+  // [s] after the last set point was sent, from when the true pose stays
+  // within kArrivePosition and kArriveHeading of it to the end; -1 if it is
+  // outside at the end (or there is no set point).
+  double setpoint_settled_after = -1;
   size_t telemetry_frames = 0;
   // The PC's control channel (set points, commands; sim/control_sender.h).
   struct {

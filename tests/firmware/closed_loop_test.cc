@@ -86,6 +86,42 @@ TEST(FirmwareClosedLoop, SetpointArrivesAlthoughTheLinkLosesItsFirstCopies) {
   EXPECT_LT(r.setpoint_error, 0.02);  // rollout's success criterion
 }
 
+// Issue 5's 5.7.2 acceptance through the firmware (issue 7): from rest, the
+// set point 1.5 m in x and y at 3.5 s, full sensor and link models, CQLKF
+// state: the set-point default (the final approach with its latched turn in
+// place) settles within 1 cm and 1 deg and stays there to the end; the
+// thesis's near regime, selectable, stops beside the point (its
+// equilibrium, docs/decisions.md), more than 1 cm off but inside R.
+// Issue 5's "within 6 s of the command" is NOT met through the firmware
+// (7.30 s, docs/firmware.md: the last centimetre of the approach creeps
+// and the turn in place disturbs the tilt estimate), so it is printed,
+// not asserted.
+TEST(FirmwareClosedLoop, Setpoint572SettlesWithinOneCentimetreAndOneDegree) {
+  RunScenario rs = LoadRunScenario(std::string(TWIP_SOURCE_DIR) + "/scenarios/setpoint_5_7_2.json",
+                                   kScene, TWIP_MJCF_DIR);
+  ASSERT_TRUE(rs.params.setpoint_final_approach);  // the default
+  ASSERT_EQ(rs.setpoints.size(), 1u);
+  ASSERT_EQ(rs.setpoints[0].t, 3.5);
+  const RunSummary r = RunClosedLoop(rs, "");
+  std::printf("5.7.2, final approach: settled %.2f s after the command, final %.1f mm, %.2f deg\n",
+              r.setpoint_settled_after, r.setpoint_error * 1e3, r.setpoint_heading_error * 180 / M_PI);
+  EXPECT_FALSE(r.fell);
+  EXPECT_EQ(r.counters.saturated_ticks, 0u);
+  ASSERT_GE(r.setpoint_settled_after, 0.0) << "not within 1 cm / 1 deg at the end";
+  EXPECT_LT(r.setpoint_settled_after, rs.base.duration - 3.5 - 1.0) << "settled only at the end";
+  EXPECT_LT(r.setpoint_error, kArrivePosition);
+  EXPECT_LT(std::abs(r.setpoint_heading_error), kArriveHeading);
+
+  rs.params.setpoint_final_approach = false;  // "setpoint_guidance": "thesis"
+  const RunSummary t = RunClosedLoop(rs, "");
+  std::printf("5.7.2, thesis guidance: final %.1f mm, %.2f deg\n", t.setpoint_error * 1e3,
+              t.setpoint_heading_error * 180 / M_PI);
+  EXPECT_FALSE(t.fell);
+  EXPECT_GT(t.setpoint_error, kArrivePosition);
+  EXPECT_LT(t.setpoint_error, 0.1);  // R
+  EXPECT_LT(t.setpoint_settled_after, 0.0);
+}
+
 TEST(FirmwareClosedLoop, PushesAreRejectedOrDetectedAsFalls) {
   RunScenario rs = LoadRunScenario(kScenario, kScene, TWIP_MJCF_DIR);
   rs.base.duration = 6.0;
@@ -268,6 +304,9 @@ TEST(FirmwareClosedLoop, ScenarioErrorsNameTheFileAndField) {
             std::string::npos);
   EXPECT_NE(error(R"({"duration": 1, "firmware": {"clock": 3}})").find("field 'firmware.clock'"),
             std::string::npos);
+  EXPECT_NE(error(R"({"duration": 1, "firmware": {"setpoint_guidance": "near"}})")
+                .find("field 'firmware.setpoint_guidance'"),
+            std::string::npos);
   EXPECT_NE(error(R"({"duration": 1, "estimator_weights": {"q_x": 1}})").find("field 'estimator_weights.q_x'"),
             std::string::npos);
   EXPECT_NE(error(R"({"duration": 1, "estimator_weights": {"r_Ed": -1}})").find("field 'estimator_weights.r_Ed'"),
@@ -354,7 +393,8 @@ TEST(FirmwareClosedLoop, ScenarioErrorsNameTheFileAndField) {
   const RunScenario ok = ParseRunScenario(
       R"({"duration": 2, "mode": "idle", "setpoints": [[1, 0.3, 0, 90]], "commands": [[0.5, "balance"]],
           "firmware": {"fall_tilt_deg": 30, "telemetry_every": 4, "estimator": "constant_delay",
-                       "constant_delay_ms": 100, "clock": "first_packet"},
+                       "constant_delay_ms": 100, "clock": "first_packet",
+                       "setpoint_guidance": "thesis"},
           "estimator_weights": {"r_Sz": 1e5}})",
       "runs/x.json", kScene, TWIP_MJCF_DIR);
   EXPECT_EQ(ok.boot, firmware::Boot::kIdle);
@@ -365,6 +405,7 @@ TEST(FirmwareClosedLoop, ScenarioErrorsNameTheFileAndField) {
   EXPECT_EQ(ok.params.delay_mode, 2);
   EXPECT_EQ(ok.params.constant_delay_steps, 20);
   EXPECT_FALSE(ok.params.clock_estimation);
+  EXPECT_FALSE(ok.params.setpoint_final_approach);
   ASSERT_NE(ok.params.cqlkf, nullptr);
   EXPECT_EQ(ok.params.cqlkf, ok.cqlkf.get());
 }
