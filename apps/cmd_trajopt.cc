@@ -7,6 +7,7 @@
 #include <iomanip>
 #include <iostream>
 #include <optional>
+#include <stdexcept>
 
 #include <nlohmann/json.hpp>
 
@@ -44,6 +45,10 @@ void RunTrajopt(const TrajoptArgs& a) {
                         {"scheme", {{"c_model", s}}}};
     p.c_scheme = trajectory::ParseProblem(j, "--scheme").c_scheme;
   } else if (a.substeps > 0) {
+    if (p.c_scheme.variational) {
+      throw std::runtime_error("--substeps: " + p.source +
+                               " uses the variational scheme, which takes one step per dt");
+    }
     p.c_scheme.substeps = a.substeps;
   }
   trajectory::SolveOptions o;
@@ -56,7 +61,7 @@ void RunTrajopt(const TrajoptArgs& a) {
   std::cout << "trajopt: " << p.source << ": " << p.steps << " steps of " << p.dt << " s ("
             << p.duration() << " s), " << p.checkpoints.size() << " checkpoints, "
             << p.equality.size() << " equality groups, c-model "
-            << trajectory::SchemeName(p.c_scheme.scheme) << "x" << p.c_scheme.substeps << "\n";
+            << trajectory::DiscretizationName(p.c_scheme) << "\n";
   const trajectory::Solution s = trajectory::Solve(p, o);
   const trajectory::Residuals r = trajectory::CheckSolution(p, s.X, s.U);
   const trajectory::Trajectory traj = trajectory::MakeTrajectory(p, s.X, s.U);
@@ -69,7 +74,7 @@ void RunTrajopt(const TrajoptArgs& a) {
   rep["problem"] = {{"name", p.name}, {"file", p.source},       {"steps", p.steps},
                     {"dt_s", p.dt},   {"duration_s", p.duration()}, {"checkpoints", p.checkpoints.size()},
                     {"equality_groups", p.equality.size()}};
-  rep["c_scheme"] = trajectory::SchemeName(p.c_scheme.scheme) + "x" + std::to_string(p.c_scheme.substeps);
+  rep["c_scheme"] = trajectory::DiscretizationName(p.c_scheme);
   rep["stages"] = nlohmann::json::array();
   for (const auto& st : s.stages) rep["stages"].push_back(st.ToJson());
   rep["solver_options"] = s.solver_options;
@@ -145,7 +150,7 @@ void AddTrajoptCommand(CLI::App& app) {
   c->add_option("--out", args->out, "trajectory file to write (CSV)")->required();
   c->add_option("--report", args->report, "report (JSON); default: --out with .json");
   c->add_option("--scheme", args->scheme, "override the c-model scheme")
-      ->check(CLI::IsMember({"rk1", "rk2", "rk4"}));
+      ->check(CLI::IsMember({"rk1", "rk2", "rk4", "variational"}));
   c->add_option("--substeps", args->substeps, "override the substeps per 5 ms")->check(CLI::Range(1, 1000));
   c->add_option("--init", args->init, "c-model start: g-model (two-stage) or zero")
       ->check(CLI::IsMember({"g-model", "zero"}));

@@ -1,7 +1,12 @@
 // CheckSolution: the constraints of (4.4) recomputed in double precision with
-// model::CModel and model::RkStep, independently of the symbolic copy.
+// model::CModel and model::RkStep (or model::VariationalIntegrator),
+// independently of the symbolic copy.
 #include <algorithm>
 #include <cmath>
+#include <optional>
+
+#include "model/energy.h"  // gq::
+#include "model/variational.h"
 
 #include "trajectory/optimizer.h"
 
@@ -41,16 +46,28 @@ Residuals CheckSolution(const Problem& p, const Eigen::MatrixXd& X, const Eigen:
     dz(C::kStates) = m.InputPower(x, u);
     return dz;
   };
+  // The variational scheme: Newton's method on the full discrete equations
+  // (8 coordinates, 3 multipliers), started afresh from each x[k] (wheel
+  // angles and charges 0); the charge increments give the energy.
+  std::optional<model::VariationalIntegrator> vi;
+  if (p.c_scheme.variational) vi.emplace(params, mo, p.dt);
   Residuals r;
   const TrajectoryLimits& l = p.limits;
   const double du_max = l.du_max_per_s * p.dt;
   for (int k = 0; k < N; ++k) {
-    Aug z = Aug::Zero();
-    z.head<C::kStates>() = X.col(k);
-    const Aug z1 = model::RkStep(p.c_scheme.scheme, f_aug, z, Eigen::Vector2d(U.col(k)), p.dt,
-                                 p.c_scheme.substeps);
-    r.dynamics = std::max(r.dynamics, (z1.head<C::kStates>() - X.col(k + 1)).cwiseAbs().maxCoeff());
-    r.energy_J += z1(C::kStates);
+    const Eigen::Vector2d u = U.col(k);
+    if (vi) {
+      const model::VariationalIntegrator::DiscreteState s1 = vi->Step(vi->Initialize(X.col(k)), u);
+      r.dynamics = std::max(r.dynamics, (vi->ToState(s1) - X.col(k + 1)).cwiseAbs().maxCoeff());
+      r.energy_J += u(0) * s1.q(model::gq::kQR) + u(1) * s1.q(model::gq::kQL);
+    } else {
+      Aug z = Aug::Zero();
+      z.head<C::kStates>() = X.col(k);
+      const Aug z1 = model::RkStep(p.c_scheme.scheme, f_aug, z, u, p.dt, p.c_scheme.substeps);
+      r.dynamics =
+          std::max(r.dynamics, (z1.head<C::kStates>() - X.col(k + 1)).cwiseAbs().maxCoeff());
+      r.energy_J += z1(C::kStates);
+    }
     r.input = std::max({r.input, Excess(U(0, k), l.u_max), Excess(U(1, k), l.u_max)});
     const Eigen::Vector2d prev = k > 0 ? Eigen::Vector2d(U.col(k - 1)) : Eigen::Vector2d::Zero();
     r.input_rate = std::max({r.input_rate, Excess(U(0, k) - prev(0), du_max),

@@ -40,6 +40,33 @@ Sparsity BlockDiagonal(const Sparsity& block, int N, int rows_after, int cols_af
                             Sparsity(rows_after, cols_after)});
 }
 
+// N blocks of pattern `block` (mapped side by side in `blocks`), block k
+// placed at row k row_step and column k col_step of a rows x cols matrix;
+// entries where blocks overlap are summed. The scatter is a product with a
+// constant sparse 0/1 matrix (one nonzero per block nonzero).
+MX Assemble(const MX& blocks, const Sparsity& block, int N, int row_step, int col_step, int rows,
+            int cols) {
+  const std::vector<casadi_int> br = block.get_row(), bc = block.get_col();
+  const casadi_int nnz = block.nnz();
+  std::vector<casadi_int> r, c;
+  r.reserve(nnz * N);
+  c.reserve(nnz * N);
+  for (int k = 0; k < N; ++k) {
+    for (casadi_int l = 0; l < nnz; ++l) {
+      r.push_back(k * row_step + br[l]);
+      c.push_back(k * col_step + bc[l]);
+    }
+  }
+  std::vector<casadi_int> mapping;  // triplet -> nonzero of the global pattern
+  const Sparsity global = Sparsity::triplet(rows, cols, r, c, mapping, true);
+  std::vector<casadi_int> src(mapping.size());
+  for (size_t i = 0; i < src.size(); ++i) src[i] = static_cast<casadi_int>(i);
+  const DM scatter = DM::triplet(mapping, src, DM::ones(static_cast<casadi_int>(src.size()), 1),
+                                 global.nnz(), static_cast<casadi_int>(src.size()));
+  const MX nz = MX::sparsity_cast(blocks, Sparsity::dense(nnz * N, 1));
+  return MX::sparsity_cast(densify(mtimes(MX(scatter), nz)), global);
+}
+
 // FNV-1a, 64 bit: a stable name for the generated source (std::hash is not
 // specified to be stable across builds).
 std::uint64_t Fnv1a(const std::string& s) {
@@ -111,30 +138,53 @@ StageNlp BuildStageNlp(ModelKind kind, const Problem& pb, const model::Params& p
   nlp.layout = Layout{c ? model::CModel::kStates : model::GModel::kStates, 2, pb.steps};
   const Layout& L = nlp.layout;
   const int nx = L.nx, nu = L.nu, N = L.N, nv = nx + nu;
-  nlp.scheme = SchemeName(d.scheme) + "x" + std::to_string(d.substeps);
+  nlp.scheme = DiscretizationName(d);
   const TrajectoryLimits& lim = pb.limits;
 
-  // ---- One step: x[k], u[k] -> (F_dis, e, path constraints) and derivatives.
-  nlp.step = MakeStepFunction(kind, prm, mo, d.scheme, d.substeps, pb.dt);
-  const SX xs = SX::sym("x", nx), us = SX::sym("u", nu);
-  const std::vector<SX> fx = nlp.step(std::vector<SX>{xs, us});
-  // (c-iii) for the g-model: the static currents (3.68); the c-model bounds
-  // its current states instead.
-  const SX path = c ? SX(0, 1) : GStaticCurrentsSx(prm, xs, us);
-  nlp.n_path = static_cast<int>(path.size1());
-  const int nc = nx + nlp.n_path;  // nonlinear constraints per step
-  const SX v = vertcat(xs, us);
-  const SX cons = vertcat(fx[0], path);
-  const SX e = fx[1];
-  const casadi::Function step_values("step_values", {xs, us}, {cons, e}, {"x", "u"}, {"c", "e"});
-  casadi::Function step_gradient("step_gradient", {xs, us}, {gradient(e, v)}, {"x", "u"},
+  // ---- One step and its derivatives. Explicit schemes: x[k], u[k] ->
+  // (F_dis, e, path constraints), the dynamics F_dis - x[k+1]. The
+  // variational scheme: x[k], u[k], x[k+1] -> (r, e), the dynamics r = 0
+  // (implicit; its blocks overlap in x[k+1], see Assemble below).
+  const bool implicit = c && d.variational;
+  if (d.variational && !c) {
+    throw std::invalid_argument("BuildStageNlp: the variational scheme is for the c-model only");
+  }
+  const SX xs = SX::sym("x", nx), us = SX::sym("u", nu), xns = SX::sym("x_next", nx);
+  SX cons, e, v;
+  std::vector<SX> step_in{xs, us};
+  std::vector<std::string> step_in_names{"x", "u"};
+  if (implicit) {
+    nlp.step = MakeVariationalStepFunction(prm, mo, pb.dt);
+    const std::vector<SX> fx = nlp.step(std::vector<SX>{xs, us, xns});
+    cons = fx[0];
+    e = fx[1];
+    step_in.push_back(xns);
+    step_in_names.push_back("x_next");
+    v = vertcat(std::vector<SX>{xs, us, xns});
+  } else {
+    nlp.step = MakeStepFunction(kind, prm, mo, d.scheme, d.substeps, pb.dt);
+    const std::vector<SX> fx = nlp.step(std::vector<SX>{xs, us});
+    // (c-iii) for the g-model: the static currents (3.68); the c-model bounds
+    // its current states instead.
+    const SX path = c ? SX(0, 1) : GStaticCurrentsSx(prm, xs, us);
+    cons = vertcat(fx[0], path);
+    e = fx[1];
+    v = vertcat(xs, us);
+  }
+  const int nc = static_cast<int>(cons.size1());  // nonlinear constraints per step
+  nlp.n_path = nc - nx;
+  const casadi::Function step_values("step_values", step_in, {cons, e}, step_in_names, {"c", "e"});
+  casadi::Function step_gradient("step_gradient", step_in, {gradient(e, v)}, step_in_names,
                                  {"grad_e"});
   nlp.step_derivatives =
-      casadi::Function("step_jacobian", {xs, us}, {jacobian(cons, v)}, {"x", "u"}, {"jac_c"});
+      casadi::Function("step_jacobian", step_in, {jacobian(cons, v)}, step_in_names, {"jac_c"});
   const SX sigma = SX::sym("sigma"), lam = SX::sym("lam", nc);
   const SX H = triu(hessian(sigma * e + dot(lam, cons), v));
-  nlp.step_hessian =
-      casadi::Function("step_hessian", {xs, us, sigma, lam}, {H}, {"x", "u", "sigma", "lam"}, {"H"});
+  std::vector<SX> hess_in = step_in;
+  std::vector<std::string> hess_in_names = step_in_names;
+  hess_in.insert(hess_in.end(), {sigma, lam});
+  hess_in_names.insert(hess_in_names.end(), {"sigma", "lam"});
+  nlp.step_hessian = casadi::Function("step_hessian", hess_in, {H}, hess_in_names, {"H"});
   if (compiled) *compiled = false;
   if (!jit.dir.empty()) {
     const std::vector<casadi::Function> cf =
@@ -158,13 +208,20 @@ StageNlp BuildStageNlp(ModelKind kind, const Problem& pb, const model::Params& p
   const MX Uk = V(Slice(nx, nv), Slice());
   const MX xN = w(Slice(nv * N, L.size()));
   const MX X_next = horzcat(Xk(Slice(), Slice(1, N)), xN);
-  const std::vector<MX> vr = step_values.map(N, "serial")(std::vector<MX>{Xk, Uk});
+  std::vector<MX> map_in{Xk, Uk};
+  if (implicit) map_in.push_back(X_next);
+  const std::vector<MX> vr = step_values.map(N, "serial")(map_in);
   const MX& C = vr[0];  // nc x N
   nlp.f = sum2(vr[1]);  // (4.4): the sum of e[k+1]
 
-  // Nonlinear block: per step (F_dis - x[k+1], path).
-  const MX dyn = C(Slice(0, nx), Slice()) - X_next;
-  std::vector<MX> g_blocks{vec(nlp.n_path > 0 ? vertcat(dyn, C(Slice(nx, nc), Slice())) : dyn)};
+  // Nonlinear block: per step (F_dis - x[k+1], path), or r of the variational step.
+  std::vector<MX> g_blocks;
+  if (implicit) {
+    g_blocks.push_back(vec(C));
+  } else {
+    const MX dyn = C(Slice(0, nx), Slice()) - X_next;
+    g_blocks.push_back(vec(nlp.n_path > 0 ? vertcat(dyn, C(Slice(nx, nc), Slice())) : dyn));
+  }
   nlp.lbg.assign(static_cast<size_t>(nc) * N, 0.0);
   nlp.ubg.assign(static_cast<size_t>(nc) * N, 0.0);
   for (int k = 0; k < N; ++k) {
@@ -177,11 +234,13 @@ StageNlp BuildStageNlp(ModelKind kind, const Problem& pb, const model::Params& p
   std::vector<casadi_int> jr, jc;
   std::vector<double> jv;
   int row = nc * N;
-  for (int k = 0; k < N; ++k) {  // -x[k+1] in the dynamics
-    for (int i = 0; i < nx; ++i) {
-      jr.push_back(k * nc + i);
-      jc.push_back(L.X(k + 1, i));
-      jv.push_back(-1.0);
+  if (!implicit) {
+    for (int k = 0; k < N; ++k) {  // -x[k+1] in the dynamics
+      for (int i = 0; i < nx; ++i) {
+        jr.push_back(k * nc + i);
+        jc.push_back(L.X(k + 1, i));
+        jv.push_back(-1.0);
+      }
     }
   }
   // (c-ii): |u[k] - u[k-1]| <= du_max dt, with the rest input 0 V before
@@ -228,22 +287,35 @@ StageNlp BuildStageNlp(ModelKind kind, const Problem& pb, const model::Params& p
 
   // ---- Derivatives from the per-step blocks.
   const MX p = MX::sym("p", 0, 1);
-  const MX J_blocks = nlp.step_derivatives.map(N, "serial")(std::vector<MX>{Xk, Uk})[0];
-  const MX G_blocks = step_gradient.map(N, "serial")(std::vector<MX>{Xk, Uk})[0];
-  // grad f: the per-step gradients, then 0 for x[N].
-  const MX grad = densify(vertcat(vec(G_blocks), MX::zeros(nx, 1)));
-  nlp.grad_f = casadi::Function("nlp_grad_f", {w, p}, {nlp.f, grad}, {"x", "p"}, {"f", "grad_f_x"});
-  // jac g: the mapped per-step Jacobians (nc x nv blocks side by side) are the
-  // nonzeros of the block-diagonal part; plus the constant linear part.
-  const MX J_steps = MX::sparsity_cast(J_blocks, BlockDiagonal(sp_jac, N, n_linear_rows, nx));
+  const MX J_blocks = nlp.step_derivatives.map(N, "serial")(map_in)[0];
+  const MX G_blocks = step_gradient.map(N, "serial")(map_in)[0];
+  const MX lam_f = MX::sym("lam_f"), lam_g = MX::sym("lam_g", ng);
+  const MX Lam = reshape(lam_g(Slice(0, nc * N)), nc, N);
+  std::vector<MX> hess_map_in = map_in;
+  hess_map_in.insert(hess_map_in.end(), {lam_f, Lam});
+  const MX H_blocks = nlp.step_hessian.map(N, "serial")(hess_map_in)[0];
   const DM J_linear = DM::triplet(jr, jc, DM(jv), ng, L.size());
+  MX grad, J_steps, H_all;
+  if (implicit) {
+    // Step k's blocks cover (x[k], u[k], x[k+1]), columns k nv .. k nv + 2 nx + nu - 1
+    // of w: neighbouring steps share x[k+1], so their Hessian and gradient
+    // entries there add up. Assemble scatters the blocks' nonzeros into the
+    // global pattern with a constant 0/1 matrix (sums where blocks overlap).
+    grad = densify(Assemble(G_blocks, step_gradient.sparsity_out(0), N, nv, 0, L.size(), 1));
+    J_steps = Assemble(J_blocks, sp_jac, N, nc, nv, ng, L.size());
+    H_all = Assemble(H_blocks, sp_hess, N, nv, nv, L.size(), L.size());
+  } else {
+    // The per-step gradients, then 0 for x[N].
+    grad = densify(vertcat(vec(G_blocks), MX::zeros(nx, 1)));
+    // The mapped per-step Jacobians (nc x nv blocks side by side) are the
+    // nonzeros of the block-diagonal part.
+    J_steps = MX::sparsity_cast(J_blocks, BlockDiagonal(sp_jac, N, n_linear_rows, nx));
+    H_all = MX::sparsity_cast(H_blocks, BlockDiagonal(sp_hess, N, nx, nx));
+  }
+  nlp.grad_f = casadi::Function("nlp_grad_f", {w, p}, {nlp.f, grad}, {"x", "p"}, {"f", "grad_f_x"});
   nlp.jac_g = casadi::Function("nlp_jac_g", {w, p}, {nlp.g, J_steps + MX(J_linear)}, {"x", "p"},
                                {"g", "jac_g_x"});
   // Hessian of lam_f f + lam_g' g: only the per-step terms are nonlinear.
-  const MX lam_f = MX::sym("lam_f"), lam_g = MX::sym("lam_g", ng);
-  const MX Lam = reshape(lam_g(Slice(0, nc * N)), nc, N);
-  const MX H_blocks = nlp.step_hessian.map(N, "serial")(std::vector<MX>{Xk, Uk, lam_f, Lam})[0];
-  const MX H_all = MX::sparsity_cast(H_blocks, BlockDiagonal(sp_hess, N, nx, nx));
   nlp.hess_lag = casadi::Function("nlp_hess_l", {w, p, lam_f, lam_g}, {H_all},
                                   {"x", "p", "lam_f", "lam_g"}, {"hess_gamma_x_x"});
 

@@ -98,16 +98,20 @@ class Reader {
     OnlyKeys(obj, field, {"method", "substeps"});
     if (obj.contains("method")) {
       const json& m = obj.at("method");
-      if (!m.is_string()) Fail(field + ".method", "must be a string (rk1, rk2, rk4)");
+      if (!m.is_string()) Fail(field + ".method", "must be a string (rk1, rk2, rk4, variational)");
       const std::string s = m.get<std::string>();
-      if (s == "rk1") {
+      d.variational = false;
+      if (s == "variational") {
+        d.variational = true;
+        d.substeps = 1;
+      } else if (s == "rk1") {
         d.scheme = model::RkScheme::kRk1;
       } else if (s == "rk2") {
         d.scheme = model::RkScheme::kRk2;
       } else if (s == "rk4") {
         d.scheme = model::RkScheme::kRk4;
       } else {
-        Fail(field + ".method", "unknown method '" + s + "' (rk1, rk2, rk4)");
+        Fail(field + ".method", "unknown method '" + s + "' (rk1, rk2, rk4, variational)");
       }
     }
     if (obj.contains("substeps")) {
@@ -116,6 +120,10 @@ class Reader {
         Fail(field + ".substeps", "must be an integer in [1, 1000]");
       }
       d.substeps = v.get<int>();
+      if (d.variational && d.substeps != 1) {
+        Fail(field + ".substeps",
+             "the variational integrator takes one step per dt (leave substeps out)");
+      }
     }
     return d;
   }
@@ -136,6 +144,11 @@ void CheckStateWithinLimits(const Reader& r, const model::CModel::State& x,
 }
 
 }  // namespace
+
+std::string DiscretizationName(const Discretization& d) {
+  return d.variational ? std::string("variational")
+                       : SchemeName(d.scheme) + "x" + std::to_string(d.substeps);
+}
 
 std::string SchemeName(model::RkScheme s) {
   switch (s) {
@@ -266,7 +279,14 @@ Problem ParseProblem(const json& j, const std::string& source) {
       }
       p.c_scheme = r.Scheme(s.at("c_model"), "scheme.c_model", d);
     }
-    if (s.contains("g_model")) p.g_scheme = r.Scheme(s.at("g_model"), "scheme.g_model", p.g_scheme);
+    if (s.contains("g_model")) {
+      p.g_scheme = r.Scheme(s.at("g_model"), "scheme.g_model", p.g_scheme);
+      if (p.g_scheme.variational) {
+        r.Fail("scheme.g_model.method",
+               "the variational integrator is a c-model scheme; the g-model stage uses rk1, rk2 "
+               "or rk4 (Section 4.2: rk1 with one step)");
+      }
+    }
   }
 
   if (j.contains("solver")) {

@@ -41,8 +41,13 @@ struct Discretization {
   model::RkScheme scheme = model::RkScheme::kRk4;
   int substeps = 7;  // per dt; 10 for RK1/RK2 and 7 for RK4 keep -lambda_8 h inside the
                      // stability region at 5 ms (Section 4.2)
+  // The variational integrator (VarInt, Section 4.2; model/variational.h):
+  // one implicit step per dt (substeps 1, `scheme` unused). c-model only.
+  bool variational = false;
 };
 std::string SchemeName(model::RkScheme s);  // "rk1", "rk2", "rk4"
+// "rk1x10", "rk4x7", ... or "variational".
+std::string DiscretizationName(const Discretization& d);
 
 struct Checkpoint {
   int k = 0;  // step index, t = k dt

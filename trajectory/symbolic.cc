@@ -169,6 +169,18 @@ SX ProjectedAcceleration(const SX& M, const SX& S, const SX& S_dot, const SX& nu
   return -SolveSpd(M_nu, rhs);
 }
 
+// The Lagrangian (3.1) L = T - V of (3.48)-(3.49) at (q, qdot), from the
+// templated energy terms of model/energy.h (the same code the model's
+// variational integrator differentiates), evaluated with SX scalars.
+SX LagrangianSx(const model::Params& p, const SX& q, const SX& dq) {
+  std::array<casadi::SXElem, gq::kSize> qa, va;
+  for (int i = 0; i < gq::kSize; ++i) {
+    qa[i] = q.nonzeros().at(i);
+    va[i] = dq.nonzeros().at(i);
+  }
+  return SX(model::ComputeEnergyTerms(p, qa, va).L());
+}
+
 void RequireShape(const SX& x, int rows, const char* what) {
   if (x.size1() != rows || x.size2() != 1) {
     throw std::invalid_argument(std::string("twip::trajectory: ") + what + " must be " +
@@ -268,6 +280,69 @@ casadi::Function MakeStepFunction(ModelKind kind, const model::Params& p,
                            SchemeName(scheme) + "x" + std::to_string(substeps);
   return casadi::Function(name, {x, u}, {z1(casadi::Slice(0, nx)), z1(nx)}, {"x", "u"},
                           {"x_next", "e"});
+}
+
+casadi::Function MakeVariationalStepFunction(const model::Params& p, const model::ModelOptions& o,
+                                             double h) {
+  using M = model::CModel;
+  if (p.I_Wxx != p.I_Wzz) {
+    throw std::invalid_argument(
+        "twip::trajectory: the variational scheme needs I_Wxx = I_Wzz (the c-model state has no "
+        "wheel angles)");
+  }
+  if (!(h > 0.0)) throw std::invalid_argument("twip::trajectory: dt must be positive");
+  const SX x = SX::sym("x", M::kStates), u = SX::sym("u", 2), xn = SX::sym("x_next", M::kStates);
+  // dL/dq and dL/dqdot as one function, called at the three points below.
+  const SX qs = SX::sym("q", gq::kSize), vs = SX::sym("qdot", gq::kSize);
+  const SX Ls = LagrangianSx(p, qs, vs);
+  const casadi::Function dL("dL", {qs, vs}, {gradient(Ls, qs), gradient(Ls, vs)});
+  auto L_q = [&](const SX& q, const SX& v) { return dL(std::vector<SX>{densify(q), densify(v)})[0]; };
+  auto L_v = [&](const SX& q, const SX& v) { return dL(std::vector<SX>{densify(q), densify(v)})[1]; };
+
+  const SX th0 = x(M::kTheta), th1 = xn(M::kTheta), th_mid = 0.5 * (th0 + th1);
+  const SX d_x = xn(M::kXB) - x(M::kXB), d_y = xn(M::kYB) - x(M::kYB), d_th = th1 - th0;
+  const SX forward = cos(th_mid) * d_x + sin(th_mid) * d_y;
+  SX dq = SX::zeros(gq::kSize, 1);
+  dq(gq::kXB) = d_x;
+  dq(gq::kYB) = d_y;
+  dq(gq::kTheta) = d_th;
+  dq(gq::kAlpha) = xn(M::kAlpha) - x(M::kAlpha);
+  dq(gq::kPhiR) = (forward + p.d_W * d_th) / p.r_W;  // (3.52) at the midpoint
+  dq(gq::kPhiL) = (forward - p.d_W * d_th) / p.r_W;
+  dq(gq::kQR) = 0.5 * h * (x(M::kIR) + xn(M::kIR));
+  dq(gq::kQL) = 0.5 * h * (x(M::kIL) + xn(M::kIL));
+  SX q0 = SX::zeros(gq::kSize, 1);
+  q0(gq::kXB) = x(M::kXB);
+  q0(gq::kYB) = x(M::kYB);
+  q0(gq::kTheta) = th0;
+  q0(gq::kAlpha) = x(M::kAlpha);
+  const SX q1 = q0 + dq, q_mid = q0 + 0.5 * dq, v = dq / h;
+
+  const SX S0 = SelectionMatrix(p, th0), S1 = SelectionMatrix(p, th1);
+  const SX nu0 = x(casadi::Slice(M::kVAlpha, M::kStates));
+  const SX nu1 = xn(casadi::Slice(M::kVAlpha, M::kStates));
+  const SX Lq_mid = L_q(q_mid, v), Lv_mid = L_v(q_mid, v);
+  const SX half_F = 0.5 * h * ForceC(p, o.coulomb_friction, v, u);
+  // D1 L_d = h/2 L_q - L_v, D2 L_d = h/2 L_q + L_v at (q_mid, v).
+  const SX p0 = L_v(q0, mtimes(S0, nu0));
+  const SX del = mtimes(S0.T(), p0 + 0.5 * h * Lq_mid - Lv_mid + half_F);
+  const SX p1 = 0.5 * h * Lq_mid + Lv_mid + half_F;
+  const SX legendre = mtimes(S1.T(), L_v(q1, mtimes(S1, nu1)) - p1);
+  const SX lateral = -sin(th_mid) * d_x + cos(th_mid) * d_y;
+
+  // Scale: (S^T M S)^-1 at theta = alpha = 0 (constant).
+  const Eigen::Matrix<double, 8, 5> Sn = model::SelectionMatrix(p, 0.0);
+  const Eigen::Matrix<double, 5, 5> Mnu_inv =
+      (Sn.transpose() * model::MassMatrix(p, 0.0, 0.0) * Sn).inverse();
+  casadi::DM W = casadi::DM::zeros(5, 5);
+  for (int i = 0; i < 5; ++i)
+    for (int j = 0; j < 5; ++j) W(i, j) = Mnu_inv(i, j);
+  const SX r_del = mtimes(SX(W), del);
+  const SX r_leg = mtimes(SX(W), legendre);
+  const SX r = vertcat(std::vector<SX>{r_del, r_leg(casadi::Slice(0, 3)), lateral});
+  const SX e = u(0) * dq(gq::kQR) + u(1) * dq(gq::kQL);
+  return casadi::Function("c_step_variational", {x, u, xn}, {r, e}, {"x", "u", "x_next"},
+                          {"r", "e"});
 }
 
 namespace {

@@ -44,4 +44,37 @@ casadi::Function MakeStepFunction(ModelKind kind, const model::Params& p,
                                   const model::ModelOptions& o, model::RkScheme scheme,
                                   int substeps, double dt);
 
+// One step of length dt of the variational integrator (VarInt, Section 4.2;
+// the same discrete mechanics as model::VariationalIntegrator, see
+// model/variational.h) for the c-model, as implicit equations:
+// Function (x, u, x_next) -> (r, e) with r = 0 (9 x 1) exactly when x_next is
+// the integrator's step from x under the held input u, and e the input
+// energy over the step [J].
+//
+// Coordinates q (3.46) at t_k are (x_B, y_B, theta, alpha) of x[k] with wheel
+// angles and charges 0 (they are cyclic: the Lagrangian (3.1) depends on the
+// charges only through V_M, linearly, and not on the wheel angles, since
+// I_Wxx = I_Wzz), at t_k+1 the pose of x[k+1] and the increments:
+//   phi_R,L from the discrete nonholonomic constraints (3.52) at the midpoint
+//     heading, r_W dphi = (cos dx + sin dy) +- d_W dtheta;
+//   charges dq_R,L = dt (i[k] + i[k+1]) / 2.
+// The discrete Lagrangian is the midpoint rule L_d = dt L(q_mid, dq/dt),
+// the forcing (friction (3.37), resistance (3.38), voltages (3.51)) is
+// F^- = F^+ = dt/2 F(dq/dt, u) (Lagrange-d'Alembert). Rows of r:
+//   0-4  the discrete Euler-Lagrange equations projected on the admissible
+//        velocities, S(theta_k)^T (p_k + D1 L_d + F^-) = 0, which removes the
+//        constraint forces A^T lambda; p_k = dL/dqdot at (q_k, S nu_k);
+//   5-7  the discrete Legendre transform at t_k+1 for v_alpha, v_d, v_theta:
+//        S(theta_k+1)^T (dL/dqdot(q_k+1, S nu_k+1) - D2 L_d - F^+) = 0 (its
+//        current rows follow from rows 3-4 and the charge increments above);
+//   8    the lateral constraint of (3.52), -sin dx + cos dy = 0 at the midpoint.
+// Rows 0-7 are scaled by the inverse of S^T M S at alpha = 0, so they are in
+// units of the velocities nu (rad/s, m/s, A). The currents therefore follow
+// the implicit midpoint rule, which is A-stable, so one 5 ms step suffices
+// for the electrical mode lambda_8 that forces 10 RK substeps.
+// e = u_R dq_R + u_L dq_L: the work of the discrete voltage forces, the
+// discrete counterpart of (4.1).
+casadi::Function MakeVariationalStepFunction(const model::Params& p, const model::ModelOptions& o,
+                                             double dt);
+
 }  // namespace twip::trajectory

@@ -16,7 +16,9 @@
 #include <unistd.h>
 
 #include "model/integrators.h"
+#include "model/energy.h"
 #include "model/models.h"
+#include "model/variational.h"
 #include "trajectory/nlp.h"
 #include "trajectory/optimizer.h"
 #include "trajectory/problem.h"
@@ -117,6 +119,56 @@ TEST(TrajectorySymbolicTest, StepFunctionEqualsModelIntegrator) {
   }
 }
 
+// The optimizer's variational step (implicit equations r(x, u, x_next) = 0,
+// the charges and wheel angles eliminated, the constraint forces projected
+// out) against model::VariationalIntegrator, which solves the full discrete
+// equations in 8 coordinates and 3 multipliers by Newton's method (an
+// independent route): at the model's x_next, r vanishes to round-off, and
+// the step's energy is the work u . dq of the model's charge increments.
+// Also: dr/dx_next is regular there, so r = 0 determines x_next (locally).
+TEST(TrajectorySymbolicTest, VariationalStepEqualsModelIntegrator) {
+  std::mt19937 rng(7);
+  constexpr double kDt = 0.005;
+  const model::VariationalIntegrator vi(model::Params{}, model::ModelOptions{}, kDt);
+  const casadi::Function step = MakeVariationalStepFunction(model::Params{}, {}, kDt);
+  const casadi::SX xs = casadi::SX::sym("x", 9), us = casadi::SX::sym("u", 2),
+                   xns = casadi::SX::sym("xn", 9);
+  const casadi::Function jac("dr_dx_next", {xs, us, xns},
+                             {jacobian(step(std::vector<casadi::SX>{xs, us, xns})[0], xns)});
+  auto dm = [](const Eigen::VectorXd& v) {
+    return casadi::DM(std::vector<double>(v.data(), v.data() + v.size()));
+  };
+  for (int trial = 0; trial < 5; ++trial) {
+    const model::CModel::State x = RandomCState(rng);
+    const model::Input u(2.0 * (trial - 2), 1.5 - trial);
+    int newton = 0;
+    const model::VariationalIntegrator::DiscreteState s1 = vi.Step(vi.Initialize(x), u, &newton);
+    const model::CModel::State xn = vi.ToState(s1);
+    const std::vector<casadi::DM> out = step(std::vector<casadi::DM>{dm(x), dm(u), dm(xn)});
+    const std::vector<double> r(out[0]);
+    ASSERT_EQ(r.size(), 9u);
+    // Rows in units of nu (rad/s, m/s, A) and m; the states are O(1), the
+    // model's Newton stops at 1e-13 relative.
+    for (int i = 0; i < 9; ++i) EXPECT_LE(std::abs(r[i]), 1e-11) << "trial " << trial << " row " << i;
+    const double e_model = u(0) * s1.q(model::gq::kQR) + u(1) * s1.q(model::gq::kQL);
+    EXPECT_NEAR(static_cast<double>(out[1]), e_model, 1e-14 * std::max(1.0, std::abs(e_model)));
+    // Not trivially satisfied: a changed x_next violates it.
+    model::CModel::State xw = xn;
+    xw(model::CModel::kVD) += 1e-3;
+    EXPECT_GT(static_cast<double>(norm_inf(step(std::vector<casadi::DM>{dm(x), dm(u), dm(xw)})[0])),
+              1e-5);
+    const casadi::DM J = densify(jac(std::vector<casadi::DM>{dm(x), dm(u), dm(xn)})[0]);
+    Eigen::Matrix<double, 9, 9> Je;
+    for (int i = 0; i < 9; ++i)
+      for (int j = 0; j < 9; ++j) Je(i, j) = static_cast<double>(J(i, j));
+    // Regular: a singular Jacobian would leave its smallest singular value at
+    // round-off, ~1e-16 of the largest (measured: 0.007 to 0.009 of 1.0e4,
+    // the rows for the positions carry 1/dt, those of the wheels 1/(dt r_W)).
+    const Eigen::JacobiSVD<Eigen::Matrix<double, 9, 9>> svd(Je);
+    EXPECT_GT(svd.singularValues()(8), 1e-10 * svd.singularValues()(0)) << "trial " << trial;
+  }
+}
+
 TEST(TrajectorySolverTest, IpoptPluginLoads) {
   std::string why;
   EXPECT_TRUE(LoadIpoptPlugin(&why)) << why;
@@ -174,6 +226,16 @@ TEST(TrajectoryProblemTest, ErrorsNameFileAndField) {
   j["scheme"] = {{"c_model", {{"method", "rk3"}}}};
   ExpectProblemError(j, "scheme.c_model.method");
   j = ok;
+  j["scheme"] = {{"c_model", {{"method", "variational"}, {"substeps", 10}}}};
+  ExpectProblemError(j, "scheme.c_model.substeps");
+  j = ok;
+  j["scheme"] = {{"g_model", {{"method", "variational"}}}};
+  ExpectProblemError(j, "scheme.g_model.method");
+  j = ok;
+  j["scheme"] = {{"c_model", {{"method", "variational"}}}};
+  EXPECT_TRUE(ParseProblem(j, "ok.json").c_scheme.variational);
+  EXPECT_EQ(DiscretizationName(ParseProblem(j, "ok.json").c_scheme), "variational");
+  j = ok;
   j["initial"] = {{"alpha_deg", 20.0}};
   ExpectProblemError(j, "initial.alpha_deg");
   j = ok;
@@ -187,14 +249,16 @@ TEST(TrajectoryProblemTest, ErrorsNameFileAndField) {
 
 // A problem of 10 steps with a checkpoint and an equality pair, for the
 // derivative checks (small enough for CasADi's derivatives of the whole graph).
-Problem TinyProblem() {
+Problem TinyProblem(const std::string& c_method = "rk2") {
   const nlohmann::json j = {
       {"duration", 0.05},
       {"initial", nlohmann::json::object()},
       {"final", {{"x_B", 0.001}}},
       {"checkpoints", {{{"t", 0.02}, {"x_B", 0.0005}, {"y_B", 0.0}, {"theta_deg", 0.1}}}},
       {"equality_points", {{{"label", "A"}, {"t", {0.01, 0.04}}}}},
-      {"scheme", {{"c_model", {{"method", "rk2"}, {"substeps", 3}}}}}};
+      {"scheme", {{"c_model", c_method == "variational"
+                                  ? nlohmann::json{{"method", c_method}}
+                                  : nlohmann::json{{"method", c_method}, {"substeps", 3}}}}}};
   return ParseProblem(j, "tiny");
 }
 
@@ -202,9 +266,12 @@ Problem TinyProblem() {
 // the NLP's f and g as whole expressions (an independent route), at a random
 // point with random multipliers: gradient, constraint Jacobian and the upper
 // triangle of the Hessian of the Lagrangian.
+// The variational scheme's blocks overlap in x[k+1] (summed by the assembly).
 TEST(TrajectoryNlpTest, PerStepDerivativesEqualWholeGraphDerivatives) {
-  const Problem p = TinyProblem();
-  for (ModelKind kind : {ModelKind::kG, ModelKind::kC}) {
+  for (const auto& [kind, method] : {std::pair{ModelKind::kG, std::string("rk2")},
+                                     std::pair{ModelKind::kC, std::string("rk2")},
+                                     std::pair{ModelKind::kC, std::string("variational")}}) {
+    const Problem p = TinyProblem(method);
     const StageNlp nlp = BuildStageNlp(kind, p, {}, {});
     const int nw = nlp.layout.size(), ng = static_cast<int>(nlp.lbg.size());
     ASSERT_EQ(nlp.g.size1(), ng);
@@ -225,7 +292,7 @@ TEST(TrajectoryNlpTest, PerStepDerivativesEqualWholeGraphDerivatives) {
     const DM grad = nlp.grad_f(std::vector<DM>{W, P})[1];
     const DM jac = nlp.jac_g(std::vector<DM>{W, P})[1];
     const DM hess = nlp.hess_lag(std::vector<DM>{W, P, LF, LG})[0];
-    const std::string what = kind == ModelKind::kC ? "c-model" : "g-model";
+    const std::string what = (kind == ModelKind::kC ? "c-model " : "g-model ") + nlp.scheme;
     auto max_abs = [](const DM& m) { return static_cast<double>(norm_inf(m)); };
     const double scale_g = std::max(1.0, max_abs(r[0]));
     const double scale_j = std::max(1.0, max_abs(r[1]));
