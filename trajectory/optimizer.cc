@@ -8,6 +8,8 @@
 #include <ostream>
 #include <stdexcept>
 
+#include <sys/resource.h>
+
 #include <casadi/casadi.hpp>
 #include <casadi/config.h>
 
@@ -19,6 +21,14 @@ namespace twip::trajectory {
 namespace {
 
 using casadi::DM;
+// User + system CPU seconds of this process so far.
+double ProcessCpuSeconds() {
+  rusage ru{};
+  getrusage(RUSAGE_SELF, &ru);
+  return static_cast<double>(ru.ru_utime.tv_sec + ru.ru_stime.tv_sec) +
+         1e-6 * static_cast<double>(ru.ru_utime.tv_usec + ru.ru_stime.tv_usec);
+}
+
 double Seconds(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
@@ -102,9 +112,11 @@ StageResult SolveStage(ModelKind kind, const Problem& pb, const SolveOptions& so
   rep.setup_seconds = Seconds(t_setup);
 
   const auto t_solve = std::chrono::steady_clock::now();
+  const double cpu0 = ProcessCpuSeconds();
   const casadi::DMDict res = solver(casadi::DMDict{
       {"x0", DM(w0)}, {"lbx", DM(nlp.lbw)}, {"ubx", DM(nlp.ubw)}, {"lbg", DM(nlp.lbg)}, {"ubg", DM(nlp.ubg)}});
   rep.solve_seconds = Seconds(t_solve);
+  rep.solve_cpu_seconds = ProcessCpuSeconds() - cpu0;
 
   const casadi::Dict stats = solver.stats();
   rep.success = stats.at("success").as_bool();
@@ -124,6 +136,13 @@ StageResult SolveStage(ModelKind kind, const Problem& pb, const SolveOptions& so
   rep.hessian_seconds = t_wall("nlp_hess_l");
   rep.jacobian_seconds = t_wall("nlp_jac_g") + t_wall("nlp_grad_f");
   rep.function_seconds = t_wall("nlp_f") + t_wall("nlp_g");
+  // CPU time inside the functions (CasADi's t_proc_ timers, clock()).
+  auto t_proc = [&stats](const std::string& fn) {
+    const auto it = stats.find("t_proc_" + fn);
+    return it == stats.end() ? 0.0 : it->second.as_double();
+  };
+  rep.functions_cpu_seconds = t_proc("nlp_hess_l") + t_proc("nlp_jac_g") + t_proc("nlp_grad_f") +
+                              t_proc("nlp_f") + t_proc("nlp_g");
   if (const auto it = stats.find("n_call_nlp_hess_l"); it != stats.end()) {
     rep.hessian_evaluations = static_cast<int>(it->second.as_int());
   }
@@ -141,9 +160,11 @@ StageResult SolveStage(ModelKind kind, const Problem& pb, const SolveOptions& so
             << rep.initialization << "): " << rep.status << ", " << rep.iterations
             << " iterations, J = " << rep.objective << " J, inf_pr = " << rep.primal_infeasibility
             << ", inf_du = " << rep.dual_infeasibility << ", setup " << rep.setup_seconds
-            << " s, solve " << rep.solve_seconds << " s (Hessian " << rep.hessian_seconds
+            << " s, solve " << rep.solve_seconds << " s wall, " << rep.solve_cpu_seconds
+            << " s CPU (" << rep.functions_cpu_seconds << " s CPU in f, g and derivatives; Hessian "
+            << rep.hessian_seconds
             << " s, Jacobians " << rep.jacobian_seconds << " s, functions " << rep.function_seconds
-            << " s; " << rep.variables << " variables, "
+            << " s wall; " << rep.variables << " variables, "
             << rep.constraints << " constraints)\n";
   }
   return out;
@@ -176,6 +197,8 @@ nlohmann::json StageReport::ToJson() const {
           {"hessian_seconds", hessian_seconds},
           {"jacobian_seconds", jacobian_seconds},
           {"function_seconds", function_seconds},
+          {"solve_cpu_seconds", solve_cpu_seconds},
+          {"functions_cpu_seconds", functions_cpu_seconds},
           {"hessian_evaluations", hessian_evaluations},
           {"compiled", compiled}};
 }

@@ -74,6 +74,10 @@ struct StageReport {
   // Parts of solve_seconds (wall): the Hessian of the Lagrangian, the
   // constraint Jacobian and objective gradient, and f and g themselves.
   double hessian_seconds = 0.0, jacobian_seconds = 0.0, function_seconds = 0.0;
+  // CPU (user + system) of this process during the solve, and its part
+  // inside f, g and the derivative functions; the rest is IPOPT's own work
+  // (mostly MUMPS).
+  double solve_cpu_seconds = 0.0, functions_cpu_seconds = 0.0;
   int hessian_evaluations = 0;
   bool compiled = false;       // per-step functions compiled (JitSettings) or in CasADi's VM
 

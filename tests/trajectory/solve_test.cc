@@ -5,8 +5,10 @@
 // of the g-model start, trajectory files, repeat/slice and the power analysis.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <iostream>
 #include <filesystem>
 #include <string>
 #include <vector>
@@ -27,7 +29,8 @@ constexpr double kPowerBalanceTol = 1e-9;
 
 const std::string kSmallProblem = std::string(TWIP_SOURCE_DIR) + "/trajectory/problems/small.json";
 
-// One two-stage solve of the small problem, shared by the tests below, and
+// One two-stage solve of the small problem (RK1 x10), shared by the tests
+// below, the c-stage with the variational scheme from the same g-stage, and
 // one c-stage from zero with the iteration budget the two-stage c-stage
 // needed. The per-step functions are compiled into the build tree's cache.
 class SmallSolveTest : public ::testing::Test {
@@ -39,7 +42,17 @@ class SmallSolveTest : public ::testing::Test {
     // -O0: the c-model functions compile in about 2 s instead of 16 s at
     // -O1, and still run about 7x faster than CasADi's virtual machine.
     o.jit.flags = "-O0";
-    solution_ = new Solution(Solve(*problem_, o));
+    // Solve()'s two stages, spelled out so that the variational c-stage can
+    // start from the same g-stage.
+    const StageResult g = SolveGStage(*problem_, o);
+    Eigen::MatrixXd X0, U0;
+    CGuessFromG(*problem_, o.params, g, &X0, &U0);
+    const StageResult c = SolveCStage(*problem_, o, &X0, &U0, "g-model");
+    solution_ = new Solution{c.X, c.U, {g.report, c.report}, c.solver_options};
+    vi_problem_ = new Problem(*problem_);
+    vi_problem_->c_scheme.variational = true;
+    vi_problem_->c_scheme.substeps = 1;
+    vi_ = new StageResult(SolveCStage(*vi_problem_, o, &X0, &U0, "g-model"));
     Problem capped = *problem_;
     capped.solver.max_iter = solution_->stages.back().iterations;
     o.init = Initialization::kZero;
@@ -49,14 +62,20 @@ class SmallSolveTest : public ::testing::Test {
     delete problem_;
     delete solution_;
     delete zero_;
+    delete vi_problem_;
+    delete vi_;
   }
   static Problem* problem_;
   static Solution* solution_;
   static Solution* zero_;
+  static Problem* vi_problem_;
+  static StageResult* vi_;
 };
 Problem* SmallSolveTest::problem_ = nullptr;
 Solution* SmallSolveTest::solution_ = nullptr;
 Solution* SmallSolveTest::zero_ = nullptr;
+Problem* SmallSolveTest::vi_problem_ = nullptr;
+StageResult* SmallSolveTest::vi_ = nullptr;
 
 TEST_F(SmallSolveTest, BothStagesSucceedAtAKktPoint) {
   ASSERT_EQ(solution_->stages.size(), 2u);
@@ -105,6 +124,55 @@ TEST_F(SmallSolveTest, CheckpointsAndEqualityPointsExplicitly) {
   }
   // Not trivially at rest: the robot moves through the section.
   EXPECT_GT(solution_->X.row(C::kVD).cwiseAbs().maxCoeff(), 0.01);
+}
+
+// The variational scheme (one implicit step per 5 ms): a KKT point whose
+// constraints hold to 1e-6 when the dynamics are recomputed with
+// model::VariationalIntegrator (Newton on the full discrete equations).
+TEST_F(SmallSolveTest, VariationalStageSucceedsAndItsConstraintsHoldInTheModel) {
+  const StageReport& s = vi_->report;
+  EXPECT_EQ(s.scheme, "variational");
+  EXPECT_EQ(s.status, "Solve_Succeeded");
+  EXPECT_LE(s.primal_infeasibility, vi_problem_->solver.constr_viol_tol);
+  EXPECT_LE(s.dual_infeasibility, vi_problem_->solver.tol);
+  const Residuals r = CheckSolution(*vi_problem_, vi_->X, vi_->U);
+  EXPECT_LE(r.dynamics, kConstraintTol);
+  EXPECT_LE(r.input, kConstraintTol);
+  EXPECT_LE(r.input_rate, kConstraintTol);
+  EXPECT_LE(r.current, kConstraintTol);
+  EXPECT_LE(r.tilt, kConstraintTol);
+  EXPECT_LE(r.heading_rate, kConstraintTol);
+  EXPECT_LE(r.boundary, kConstraintTol);
+  EXPECT_LE(r.checkpoints, kConstraintTol);
+  EXPECT_LE(r.equality, kConstraintTol);
+  // The objective is the work of the voltages on the model's charge increments.
+  EXPECT_NEAR(r.energy_J, s.objective, kConstraintTol);
+  // The RK1 x10 solution does not satisfy the variational dynamics (the
+  // check is not blind to the scheme): RK1's first-order error is far above 1e-6.
+  EXPECT_GT(CheckSolution(*vi_problem_, solution_->X, solution_->U).dynamics, 1e2 * kConstraintTol);
+}
+
+// Both schemes discretize the same c-model: their optima agree to their
+// discretization errors (RK1 x10 first order in its 0.5 ms substep, the
+// variational scheme second order in 5 ms).
+TEST_F(SmallSolveTest, VariationalOptimumAgreesWithRk1) {
+  using C = model::CModel;
+  const double J_rk1 = solution_->stages[1].objective, J_vi = vi_->report.objective;
+  std::cout << "[ measured ] J: RK1 x10 " << J_rk1 << " J, variational " << J_vi << " J; "
+            << "iterations " << solution_->stages[1].iterations << " / " << vi_->report.iterations
+            << "\n";
+  EXPECT_NEAR(J_vi, J_rk1, 0.02 * J_rk1);
+  double d_pos = 0.0, d_alpha = 0.0, d_current = 0.0;
+  for (int k = 0; k <= problem_->steps; ++k) {
+    d_pos = std::max({d_pos, std::abs(vi_->X(C::kXB, k) - solution_->X(C::kXB, k)),
+                      std::abs(vi_->X(C::kYB, k) - solution_->X(C::kYB, k))});
+    d_alpha = std::max(d_alpha, std::abs(vi_->X(C::kAlpha, k) - solution_->X(C::kAlpha, k)));
+    d_current = std::max({d_current, std::abs(vi_->X(C::kIR, k) - solution_->X(C::kIR, k)),
+                          std::abs(vi_->X(C::kIL, k) - solution_->X(C::kIL, k))});
+  }
+  std::cout << "[ measured ] largest differences: position " << d_pos << " m, tilt " << d_alpha
+            << " rad, current " << d_current << " A\n";
+  EXPECT_LT(d_pos, 1e-3);
 }
 
 // Section 4.2: from zero, the c-stage does not reach a solution within the
