@@ -4,7 +4,9 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <complex>
 #include <iostream>
+#include <vector>
 
 #include "model/energy.h"
 #include "model/linearize.h"
@@ -140,6 +142,59 @@ TEST(VariationalTest, ConvergesAtSecondOrderWithFrictionAndInputs) {
   const double e1 = vi_error(0.5e-3), e2 = vi_error(0.25e-3);
   EXPECT_NEAR(std::log2(e1 / e2), 2.0, 0.3);  // order 2 within 15 %
   EXPECT_LT(e2, 1e-3);
+}
+
+// Linearized at rest, one variational step is the Cayley map of the linear
+// c-model (3.3): each eigenvalue lambda of A becomes (1 + h lambda / 2) /
+// (1 - h lambda / 2), the trapezoidal rule's factor (the midpoint discrete
+// Lagrangian with symmetric forcing is Newmark's average-acceleration rule on
+// the linear system). So at 5 ms it is stable for the electrical modes
+// lambda_5, lambda_8 ~ -3721 1/s (Table 3.2), where RK1 needs 10 substeps,
+// but does not damp them: factor -0.81 per step, sign alternating (an
+// L-stable rule would give ~0). The step's Jacobian by central differences
+// of Initialize -> Step -> ToState in the 9 c-model states; its eigenvalues
+// against the Cayley images of the 8 d-form eigenvalues plus the constant
+// lateral position (factor 1).
+TEST(VariationalTest, LinearizedStepIsTheCayleyMapOfTheLinearModel) {
+  const Params p;
+  const ModelOptions o = LinearizationDefaults();  // linear friction, as LinearizeUpright
+  constexpr double kDt = 5e-3;
+  const VariationalIntegrator vi(p, o, kDt);
+  auto step = [&](const CModel::State& x) { return vi.ToState(vi.Step(vi.Initialize(x), Input::Zero())); };
+  Eigen::Matrix<double, 9, 9> J;
+  constexpr double kEps = 1e-6;
+  for (int j = 0; j < 9; ++j) {
+    CModel::State xp = CModel::State::Zero(), xm = CModel::State::Zero();
+    xp(j) = kEps;
+    xm(j) = -kEps;
+    J.col(j) = (step(xp) - step(xm)) / (2.0 * kEps);
+  }
+  const Eigen::VectorXcd z = Eigenvalues(J);
+  const Eigen::VectorXcd lambda = Eigenvalues(LinearizeUpright(ModelKind::kC, p, o).A);
+  std::vector<std::complex<double>> expected{1.0};  // the lateral position
+  for (int i = 0; i < lambda.size(); ++i) {
+    const std::complex<double> hl = kDt * lambda(i);
+    expected.push_back((1.0 + hl / 2.0) / (1.0 - hl / 2.0));
+  }
+  ASSERT_EQ(static_cast<int>(expected.size()), 9);
+  // Match each expected factor to the nearest unused eigenvalue of J.
+  std::vector<bool> used(9, false);
+  double worst = 0.0, electrical_min = 0.0;
+  for (const std::complex<double>& e : expected) {
+    int best = -1;
+    for (int i = 0; i < 9; ++i) {
+      if (!used[i] && (best < 0 || std::abs(z(i) - e) < std::abs(z(best) - e))) best = i;
+    }
+    used[best] = true;
+    worst = std::max(worst, std::abs(z(best) - e));
+    if (e.real() < 0.0) electrical_min = std::min(electrical_min, z(best).real());
+  }
+  std::cout << "[ measured ] largest |eig(J) - Cayley(h lambda)| = " << worst
+            << ", electrical factors down to " << electrical_min << "\n";
+  // Central differences of a Newton solve converged to 1e-13: error ~1e-7.
+  EXPECT_LT(worst, 1e-5);
+  EXPECT_LT(electrical_min, -0.8);  // (1 - 9.3) / (1 + 9.3) = -0.806
+  EXPECT_GT(electrical_min, -1.0);  // stable
 }
 
 TEST(VariationalTest, DiscreteNonholonomicConstraintHolds) {
