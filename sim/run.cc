@@ -50,7 +50,8 @@ double Num(const std::string& file, const std::string& field, const json& v, dou
 // The run's own fields (docs/scenarios.md, "twip run"); the rest goes to
 // ParseScenario, which checks it and rejects unknown fields.
 constexpr const char* kRunFields[] = {"mode",     "setpoints", "commands",          "pushes",
-                                     "settle_time", "firmware", "estimator_weights", "trajectory"};
+                                     "settle_time", "firmware", "estimator_weights", "trajectory",
+                                     "tracking_from"};
 
 }  // namespace
 
@@ -140,6 +141,9 @@ RunScenario ParseRunScenario(const std::string& text, const std::string& path,
     }
   }
   if (own.contains("settle_time")) r.settle_time = Num(path, "settle_time", own["settle_time"], 0, T, "s");
+  if (own.contains("tracking_from")) {
+    r.tracking_from = Num(path, "tracking_from", own["tracking_from"], 0, T, "s, within the duration");
+  }
   r.params.dt = static_cast<float>(r.base.clock.nominal_period);
   r.params.marker_x = static_cast<float>(r.base.tracker.marker[0]);
   r.params.marker_z = static_cast<float>(r.base.tracker.marker[2]);
@@ -439,7 +443,8 @@ RunSummary RunClosedLoop(const RunScenario& rs, const std::string& dir,
     tel = Open(fs::path(dir) / "telemetry.csv");
     csv << "tick,t_tick,t,x,y,theta,alpha,v_alpha,d,v_d,v_theta,i_R,i_L,u_R,u_L,duty_R,duty_L,"
            "mode,governor,est_alpha,est_v_alpha,est_d,est_v_d,est_x,est_y,est_theta,est_v_theta,"
-           "est_i_R,est_i_L,des_x,des_y,des_theta,des_alpha\n";
+           "est_i_R,est_i_L,des_x,des_y,des_theta,des_alpha,des_v_alpha,des_v_d,des_v_theta,"
+           "des_i_R,des_i_L\n";
     tel << "tick,mode,flags,duty_R,duty_L,alpha,v_alpha,d,v_d,x,y,theta,v_theta,governor,falls,"
            "packets,crc_errors,rejected,seq_gaps,tracker_index,control_seq,control_duplicates\n";
   }
@@ -580,7 +585,7 @@ RunSummary RunClosedLoop(const RunScenario& rs, const std::string& dir,
           alpha_sq += s.alpha * s.alpha;
           ++n_settled;
         }
-        if (fw.mode() == firmware::Mode::kTrajectory) {
+        if (fw.mode() == firmware::Mode::kTrajectory && t_tick >= rs.tracking_from) {
           auto& tr = sum.tracking;
           const firmware::TrajectoryPoint& dp = fw.desired();
           const double ex = s.x - dp.x, ey = s.y - dp.y;
@@ -593,6 +598,18 @@ RunSummary RunClosedLoop(const RunScenario& rs, const std::string& dir,
           tr.y_rms += ey * ey;
           tr.theta_rms += eth * eth;
           tr.alpha_rms += eal * eal;
+          const double eva = s.v_alpha - dp.v_alpha, evd = s.v_d - dp.v_d;
+          const double evt = s.v_theta - dp.v_theta, eiR = s.i_R - dp.i_R, eiL = s.i_L - dp.i_L;
+          tr.v_alpha_max = std::max(tr.v_alpha_max, std::abs(eva));
+          tr.v_d_max = std::max(tr.v_d_max, std::abs(evd));
+          tr.v_theta_max = std::max(tr.v_theta_max, std::abs(evt));
+          tr.i_R_max = std::max(tr.i_R_max, std::abs(eiR));
+          tr.i_L_max = std::max(tr.i_L_max, std::abs(eiL));
+          tr.v_alpha_rms += eva * eva;
+          tr.v_d_rms += evd * evd;
+          tr.v_theta_rms += evt * evt;
+          tr.i_R_rms += eiR * eiR;
+          tr.i_L_rms += eiL * eiL;
           ++tr.ticks;
         }
         if (csv.is_open()) {
@@ -603,7 +620,9 @@ RunSummary RunClosedLoop(const RunScenario& rs, const std::string& dir,
               << int(o.governor) << ',' << e.alpha << ',' << e.v_alpha << ',' << e.d << ','
               << e.v_d << ',' << e.x << ',' << e.y << ',' << e.theta << ',' << e.v_theta << ','
               << e.i_R << ',' << e.i_L << ',' << fw.desired().x << ',' << fw.desired().y << ','
-              << fw.desired().theta << ',' << fw.desired().alpha << '\n';
+              << fw.desired().theta << ',' << fw.desired().alpha << ',' << fw.desired().v_alpha << ','
+              << fw.desired().v_d << ',' << fw.desired().v_theta << ',' << fw.desired().i_R << ','
+              << fw.desired().i_L << '\n';
         }
         for (RunObserver* ob : obs) ob->OnTick(tick, t_tick, twin, fw);
         prev_omega_R = e.omega_delta_R;
@@ -700,6 +719,9 @@ RunSummary RunClosedLoop(const RunScenario& rs, const std::string& dir,
     tr.y_rms = std::sqrt(tr.y_rms / n);
     tr.theta_rms = std::sqrt(tr.theta_rms / n);
     tr.alpha_rms = std::sqrt(tr.alpha_rms / n);
+    for (double* v : {&tr.v_alpha_rms, &tr.v_d_rms, &tr.v_theta_rms, &tr.i_R_rms, &tr.i_L_rms}) {
+      *v = std::sqrt(*v / n);
+    }
   }
   sum.clock_optimizations = fw.clock_estimator().status().optimizations;
   if (n_clock > 0) sum.clock_error_rms = std::sqrt(clock_sq / static_cast<double>(n_clock));
@@ -737,6 +759,7 @@ RunSummary RunClosedLoop(const RunScenario& rs, const std::string& dir,
         {"final_mode", static_cast<int>(sum.final_mode)},
         {"max_abs_alpha_deg", sum.max_abs_alpha * deg},
         {"settle_time_s", rs.settle_time},
+        {"tracking_from_s", rs.tracking_from},
         {"hold", {{"max_m", sum.hold_max}, {"rms_m", sum.hold_rms},
                   {"alpha_max_deg", sum.alpha_max_settled * deg},
                   {"alpha_rms_deg", sum.alpha_rms_settled * deg}}},
@@ -778,11 +801,21 @@ RunSummary RunClosedLoop(const RunScenario& rs, const std::string& dir,
                                  {"max", {{"x_mm", sum.tracking.x_max * 1e3},
                                           {"y_mm", sum.tracking.y_max * 1e3},
                                           {"theta_deg", sum.tracking.theta_max * deg},
-                                          {"alpha_deg", sum.tracking.alpha_max * deg}}},
+                                          {"alpha_deg", sum.tracking.alpha_max * deg},
+                                          {"v_alpha_deg_s", sum.tracking.v_alpha_max * deg},
+                                          {"v_d_mm_s", sum.tracking.v_d_max * 1e3},
+                                          {"v_theta_deg_s", sum.tracking.v_theta_max * deg},
+                                          {"i_R_mA", sum.tracking.i_R_max * 1e3},
+                                          {"i_L_mA", sum.tracking.i_L_max * 1e3}}},
                                  {"rms", {{"x_mm", sum.tracking.x_rms * 1e3},
                                           {"y_mm", sum.tracking.y_rms * 1e3},
                                           {"theta_deg", sum.tracking.theta_rms * deg},
-                                          {"alpha_deg", sum.tracking.alpha_rms * deg}}}}},
+                                          {"alpha_deg", sum.tracking.alpha_rms * deg},
+                                          {"v_alpha_deg_s", sum.tracking.v_alpha_rms * deg},
+                                          {"v_d_mm_s", sum.tracking.v_d_rms * 1e3},
+                                          {"v_theta_deg_s", sum.tracking.v_theta_rms * deg},
+                                          {"i_R_mA", sum.tracking.i_R_rms * 1e3},
+                                          {"i_L_mA", sum.tracking.i_L_rms * 1e3}}}}},
         {"telemetry_frames", sum.telemetry_frames},
         {"control_link", {{"resend_period_s", control.config().resend_period},
                           {"max_sends", control.config().max_sends},

@@ -49,6 +49,9 @@ struct RunScenario {
   std::vector<TimedCommand> commands;
   std::vector<Push> pushes;
   double settle_time = 5.0;  // [s] metrics of holding start here
+  // [s] trajectory tracking (RunSummary::tracking) counts ticks from here,
+  // e.g. one loop of a repeated trajectory, as the thesis's Tables 5.1/5.2.
+  double tracking_from = 0.0;
   // "trajectory": a trajectory file or the analytic figure eight, sent by the
   // PC as 0x02 points from trajectory_source.t on (sim/trajectory_ref.h);
   // loaded (offset, repeated) when the scenario is read.
@@ -125,10 +128,13 @@ struct RunSummary {
   // image minus the true robot time of the image [s].
   double clock_error_rms = 0, clock_error_max = 0, clock_error_last = 0;
   // Trajectory tracking (true - the firmware's desired point), ticks in
-  // trajectory mode: Tables 5.1, 5.2.
+  // trajectory mode: Tables 5.1 (pose, tilt) and 5.2 (rates, currents).
   struct {
     double x_max = 0, y_max = 0, theta_max = 0, alpha_max = 0;  // [m, m, rad, rad]
     double x_rms = 0, y_rms = 0, theta_rms = 0, alpha_rms = 0;
+    double v_alpha_max = 0, v_d_max = 0, v_theta_max = 0;  // [rad/s, m/s, rad/s]
+    double v_alpha_rms = 0, v_d_rms = 0, v_theta_rms = 0;
+    double i_R_max = 0, i_L_max = 0, i_R_rms = 0, i_L_rms = 0;  // [A]
     size_t ticks = 0;
   } tracking;
   uint32_t clock_optimizations = 0;

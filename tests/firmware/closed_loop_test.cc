@@ -97,7 +97,7 @@ TEST(FirmwareClosedLoop, SetpointArrivesAlthoughTheLinkLosesItsFirstCopies) {
 // thesis's near regime, selectable, stops beside the point (its
 // equilibrium, docs/decisions.md), more than 1 cm off but inside R.
 // Issue 5's "within 6 s of the command" is NOT met through the firmware
-// (7.30 s, docs/firmware.md: the last centimetre of the approach creeps
+// (7.54 s, docs/firmware.md: the last centimetre of the approach creeps
 // and the turn in place disturbs the tilt estimate), so it is printed,
 // not asserted.
 TEST(FirmwareClosedLoop, Setpoint572SettlesWithinOneCentimetreAndOneDegree) {
@@ -191,14 +191,50 @@ TEST(FirmwareClosedLoop, CqlkfBeatsBaselineAtArrivalWhileDriving) {
   EXPECT_LT(c.est_rms_settled.pos, 0.005);  // [m]
 }
 
+// Tracking (true - desired over the ticks counted in RunSummary::tracking)
+// within the thesis's experimental Tables 5.1 (x_B, y_B [m], theta, alpha
+// [rad]) and, with `table_52`, 5.2 (v_alpha, v_theta [rad/s], v_d [m/s],
+// i_R, i_L [A]). Table 5.2's rates are read as rad/s: its deg/s label does
+// not fit its own values (docs/firmware.md).
+void ExpectWithinTables51And52(const RunSummary& c, bool table_52) {
+  const auto& t = c.tracking;
+  constexpr double deg = M_PI / 180;
+  EXPECT_LT(t.x_max, 0.017);
+  EXPECT_LT(t.y_max, 0.016);
+  EXPECT_LT(t.theta_max, 5.4 * deg);
+  EXPECT_LT(t.alpha_max, 2.3 * deg);
+  EXPECT_LT(t.x_rms, 0.0073);
+  EXPECT_LT(t.y_rms, 0.0070);
+  EXPECT_LT(t.theta_rms, 2.1 * deg);
+  EXPECT_LT(t.alpha_rms, 0.62 * deg);
+  std::printf("tracking over %zu ticks: max x %.1f y %.1f mm theta %.2f alpha %.2f deg, v_alpha "
+              "%.3f v_theta %.3f rad/s v_d %.4f m/s i %.3f %.3f A; rms x %.2f y %.2f mm theta %.2f "
+              "alpha %.2f deg, v_alpha %.4f v_theta %.4f rad/s v_d %.4f m/s i %.4f %.4f A\n",
+              t.ticks, 1e3 * t.x_max, 1e3 * t.y_max, t.theta_max / deg, t.alpha_max / deg,
+              t.v_alpha_max, t.v_theta_max, t.v_d_max, t.i_R_max, t.i_L_max, 1e3 * t.x_rms,
+              1e3 * t.y_rms, t.theta_rms / deg, t.alpha_rms / deg, t.v_alpha_rms, t.v_theta_rms,
+              t.v_d_rms, t.i_R_rms, t.i_L_rms);
+  if (!table_52) return;
+  EXPECT_LT(t.v_alpha_max, 0.49);
+  EXPECT_LT(t.v_d_max, 0.049);
+  EXPECT_LT(t.v_theta_max, 0.88);
+  EXPECT_LT(std::max(t.i_R_max, t.i_L_max), 0.49);
+  EXPECT_LT(t.v_alpha_rms, 0.11);
+  EXPECT_LT(t.v_d_rms, 0.015);
+  EXPECT_LT(t.v_theta_rms, 0.14);
+  EXPECT_LT(t.i_R_rms, 0.10);
+  EXPECT_LT(t.i_L_rms, 0.094);
+}
+
 // Trajectory mode: the analytic figure eight of controller/reference_trajectory.h
 // (half width 1 m, 15.7 s a loop, up to ~0.5 m/s; a c-model simulation) of
 // 0x02 points from the PC, placed at the robot's start by the scenario's
 // offset, tracked through the firmware with the full sensor and link models.
 // The CQLKF's position error is at least 3 times smaller than baseline
-// (a)'s (issue 6), and the tracking errors stay within bounds of this run
-// (measured, docs/firmware.md: max 25 / 19 mm, rms 6.8 / 5.7 mm in x / y;
-// Tables 5.1/5.2 give 17 mm max and 7 mm rms).
+// (a)'s (issue 6), and the tracking errors (true - desired, every tick in
+// trajectory mode) are within the thesis's experimental Tables 5.1 and 5.2
+// (issue 7; this run, docs/firmware.md: max 14.9 / 13.8 mm, 4.1 deg, rms
+// 6.8 / 5.6 mm).
 TEST(FirmwareClosedLoop, FigureEightTrajectoryThroughTheFirmware) {
   const std::string f8 = std::string(TWIP_SOURCE_DIR) + "/scenarios/figure_eight.json";
   RunScenario rs = LoadRunScenario(f8, kScene, TWIP_MJCF_DIR);
@@ -212,15 +248,7 @@ TEST(FirmwareClosedLoop, FigureEightTrajectoryThroughTheFirmware) {
   EXPECT_GT(c.counters.trajectory_points, 1050u);
   EXPECT_LT(3.0 * c.est_rms_settled.pos, a.est_rms_settled.pos)
       << "CQLKF " << c.est_rms_settled.pos << " m, at arrival " << a.est_rms_settled.pos << " m";
-  constexpr double kTrackMax = 0.03, kTrackRms = 0.0075;  // [m] this run: 25 mm, 6.8 mm
-  EXPECT_LT(c.tracking.x_max, kTrackMax);
-  EXPECT_LT(c.tracking.y_max, kTrackMax);
-  EXPECT_LT(c.tracking.x_rms, kTrackRms);
-  EXPECT_LT(c.tracking.y_rms, kTrackRms);
-  // Within Tables 5.1/5.2 for the angles: theta rms 2.1 deg, alpha max 2.3 and rms 0.62 deg.
-  EXPECT_LT(c.tracking.theta_rms, 2.1 * M_PI / 180);
-  EXPECT_LT(c.tracking.alpha_max, 2.3 * M_PI / 180);
-  EXPECT_LT(c.tracking.alpha_rms, 0.62 * M_PI / 180);
+  ExpectWithinTables51And52(c, /*table_52=*/true);
 }
 
 // The optimizer's reference trajectory (trajectory/reference/reference.csv,
@@ -237,21 +265,27 @@ TEST(FirmwareClosedLoop, ReferenceTrajectorySliceWithinTables51And52) {
   const RunSummary c = RunClosedLoop(rs, "");
   ASSERT_FALSE(c.fell);
   EXPECT_GT(c.tracking.ticks, static_cast<size_t>(200 * (kRefSeconds - 0.5)));
-  std::printf("reference, first %.0f s: max x %.1f y %.1f mm theta %.2f alpha %.2f deg; "
-              "rms x %.1f y %.1f mm theta %.2f alpha %.2f deg\n",
-              kRefSeconds, 1e3 * c.tracking.x_max, 1e3 * c.tracking.y_max,
-              c.tracking.theta_max * 180 / M_PI, c.tracking.alpha_max * 180 / M_PI,
-              1e3 * c.tracking.x_rms, 1e3 * c.tracking.y_rms, c.tracking.theta_rms * 180 / M_PI,
-              c.tracking.alpha_rms * 180 / M_PI);
-  constexpr double deg = M_PI / 180;
-  EXPECT_LT(c.tracking.x_max, 0.017);
-  EXPECT_LT(c.tracking.y_max, 0.017);
-  EXPECT_LT(c.tracking.theta_max, 5.4 * deg);
-  EXPECT_LT(c.tracking.alpha_max, 2.3 * deg);
-  EXPECT_LT(c.tracking.x_rms, 0.0073);
-  EXPECT_LT(c.tracking.y_rms, 0.0070);
-  EXPECT_LT(c.tracking.theta_rms, 2.1 * deg);
-  EXPECT_LT(c.tracking.alpha_rms, 0.62 * deg);
+  ExpectWithinTables51And52(c, /*table_52=*/false);
+}
+
+// The thesis's Tables 5.1/5.2 are "one loop of the trajectory ... sliced out
+// of the experimental data" of a long run (5.4.1). scenarios/reference_loops.json
+// repeats the reference's section between its equality points (48 s) 8 times
+// with the estimated clock; its 7th loop (299 s to 347 s of the run) comes
+// after the clock estimation's first optimizations and is within both tables
+// (docs/firmware.md: the loops before them are not, the time conversion
+// drifts on the first packet's parameters).
+TEST(FirmwareClosedLoop, ReferenceLoopAfterClockEstimationWithinTables51And52) {
+  RunScenario rs = LoadRunScenario(std::string(TWIP_SOURCE_DIR) + "/scenarios/reference_loops.json",
+                                   kScene, TWIP_MJCF_DIR);
+  ASSERT_TRUE(rs.has_trajectory);
+  rs.base.duration = 347.0;
+  rs.tracking_from = 299.0;
+  const RunSummary c = RunClosedLoop(rs, "");
+  ASSERT_FALSE(c.fell);
+  EXPECT_GE(c.clock_optimizations, 2u);
+  EXPECT_GT(c.tracking.ticks, static_cast<size_t>(200 * 47.5));
+  ExpectWithinTables51And52(c, /*table_52=*/true);
 }
 
 // Chapter 7 through the firmware: turning on the spot (set points 150 deg
@@ -288,11 +322,15 @@ TEST(FirmwareClosedLoop, ClockEstimationCorrectsTheTimeConversion) {
   EXPECT_LT(est_log.MaxErrorFrom(t1), kThesisTimeError);
   EXPECT_GT(std::abs(first.clock_error_last), 2 * kThesisTimeError);
   EXPECT_LT(est.est_rms_settled.pos, first.est_rms_settled.pos);
-  // Against the parameters fixed from the first packet, over the same
-  // interval (from the first optimization on): 7.6.2's experiment kept the
-  // error below 3.9 % of the fixed parameters'.
-  constexpr double kThesisErrorShare = 0.039;
-  EXPECT_LT(est_log.MaxErrorFrom(t1), kThesisErrorShare * first_log.MaxErrorFrom(t1));
+  // Against the parameters fixed from the first packet over the same
+  // interval the error is smaller. The thesis's ratio (below 3.9 %, 7.6.2)
+  // is of a 4700 s run, where the fixed parameters' error has grown to a
+  // second; over these 150 s theirs is 18-48 ms, set mostly by the first
+  // packet's delay, so the ratio is that delay's (3.4-10.9 % over seeds 1,
+  // 2, 3, 7, 11, the estimated error 1.3-2.5 ms in all: docs/estimator.md)
+  // and not asserted here; the 4700 s ratio is `twip clock` on
+  // scenarios/clock_761.json (1.07 %).
+  EXPECT_LT(est_log.MaxErrorFrom(t1), first_log.MaxErrorFrom(t1));
   // Without noise (7.6.1: "exact after the second optimization"): from the
   // second optimization on, every image lands within half a robot step of
   // its true time, so (6.3) rounds it to its true step. Not to float
