@@ -588,28 +588,20 @@ RunSummary RunClosedLoop(const RunScenario& rs, const std::string& dir,
         if (fw.mode() == firmware::Mode::kTrajectory && t_tick >= rs.tracking_from) {
           auto& tr = sum.tracking;
           const firmware::TrajectoryPoint& dp = fw.desired();
-          const double ex = s.x - dp.x, ey = s.y - dp.y;
-          const double eth = WrapAngle(s.theta - dp.theta), eal = s.alpha - dp.alpha;
-          tr.x_max = std::max(tr.x_max, std::abs(ex));
-          tr.y_max = std::max(tr.y_max, std::abs(ey));
-          tr.theta_max = std::max(tr.theta_max, std::abs(eth));
-          tr.alpha_max = std::max(tr.alpha_max, std::abs(eal));
-          tr.x_rms += ex * ex;
-          tr.y_rms += ey * ey;
-          tr.theta_rms += eth * eth;
-          tr.alpha_rms += eal * eal;
-          const double eva = s.v_alpha - dp.v_alpha, evd = s.v_d - dp.v_d;
-          const double evt = s.v_theta - dp.v_theta, eiR = s.i_R - dp.i_R, eiL = s.i_L - dp.i_L;
-          tr.v_alpha_max = std::max(tr.v_alpha_max, std::abs(eva));
-          tr.v_d_max = std::max(tr.v_d_max, std::abs(evd));
-          tr.v_theta_max = std::max(tr.v_theta_max, std::abs(evt));
-          tr.i_R_max = std::max(tr.i_R_max, std::abs(eiR));
-          tr.i_L_max = std::max(tr.i_L_max, std::abs(eiL));
-          tr.v_alpha_rms += eva * eva;
-          tr.v_d_rms += evd * evd;
-          tr.v_theta_rms += evt * evt;
-          tr.i_R_rms += eiR * eiR;
-          tr.i_L_rms += eiL * eiL;
+          // |e| into its maximum, e^2 into its sum (the RMS at the end).
+          auto add = [](double e, double& max, double& sum_sq) {
+            max = std::max(max, std::abs(e));
+            sum_sq += e * e;
+          };
+          add(s.x - dp.x, tr.x_max, tr.x_rms);
+          add(s.y - dp.y, tr.y_max, tr.y_rms);
+          add(WrapAngle(s.theta - dp.theta), tr.theta_max, tr.theta_rms);
+          add(s.alpha - dp.alpha, tr.alpha_max, tr.alpha_rms);
+          add(s.v_alpha - dp.v_alpha, tr.v_alpha_max, tr.v_alpha_rms);
+          add(s.v_d - dp.v_d, tr.v_d_max, tr.v_d_rms);
+          add(s.v_theta - dp.v_theta, tr.v_theta_max, tr.v_theta_rms);
+          add(s.i_R - dp.i_R, tr.i_R_max, tr.i_R_rms);
+          add(s.i_L - dp.i_L, tr.i_L_max, tr.i_L_rms);
           ++tr.ticks;
         }
         if (csv.is_open()) {
@@ -715,11 +707,8 @@ RunSummary RunClosedLoop(const RunScenario& rs, const std::string& dir,
   if (sum.tracking.ticks > 0) {
     auto& tr = sum.tracking;
     const double n = static_cast<double>(tr.ticks);
-    tr.x_rms = std::sqrt(tr.x_rms / n);
-    tr.y_rms = std::sqrt(tr.y_rms / n);
-    tr.theta_rms = std::sqrt(tr.theta_rms / n);
-    tr.alpha_rms = std::sqrt(tr.alpha_rms / n);
-    for (double* v : {&tr.v_alpha_rms, &tr.v_d_rms, &tr.v_theta_rms, &tr.i_R_rms, &tr.i_L_rms}) {
+    for (double* v : {&tr.x_rms, &tr.y_rms, &tr.theta_rms, &tr.alpha_rms, &tr.v_alpha_rms,
+                      &tr.v_d_rms, &tr.v_theta_rms, &tr.i_R_rms, &tr.i_L_rms}) {
       *v = std::sqrt(*v / n);
     }
   }

@@ -95,8 +95,8 @@ TEST_F(SmallSolveTest, BothStagesSucceedAtAKktPoint) {
   EXPECT_EQ(solution_->solver_options.at("ipopt.fixed_variable_treatment"), "relax_bounds");
 }
 
-TEST_F(SmallSolveTest, AllConstraintsHoldInTheModel) {
-  const Residuals r = CheckSolution(*problem_, solution_->X, solution_->U);
+// Every constraint of (4.4), recomputed in the model, within kConstraintTol.
+void ExpectAllConstraintsHold(const Residuals& r) {
   EXPECT_LE(r.dynamics, kConstraintTol);
   EXPECT_LE(r.input, kConstraintTol);
   EXPECT_LE(r.input_rate, kConstraintTol);
@@ -106,6 +106,11 @@ TEST_F(SmallSolveTest, AllConstraintsHoldInTheModel) {
   EXPECT_LE(r.boundary, kConstraintTol);
   EXPECT_LE(r.checkpoints, kConstraintTol);
   EXPECT_LE(r.equality, kConstraintTol);
+}
+
+TEST_F(SmallSolveTest, AllConstraintsHoldInTheModel) {
+  const Residuals r = CheckSolution(*problem_, solution_->X, solution_->U);
+  ExpectAllConstraintsHold(r);
   // The objective IPOPT reports is the energy the model integrates (4.3f),
   // recomputed with model::CModel and model::RkStep.
   EXPECT_NEAR(r.energy_J, solution_->stages[1].objective, kConstraintTol);
@@ -136,15 +141,7 @@ TEST_F(SmallSolveTest, VariationalStageSucceedsAndItsConstraintsHoldInTheModel) 
   EXPECT_LE(s.primal_infeasibility, vi_problem_->solver.constr_viol_tol);
   EXPECT_LE(s.dual_infeasibility, vi_problem_->solver.tol);
   const Residuals r = CheckSolution(*vi_problem_, vi_->X, vi_->U);
-  EXPECT_LE(r.dynamics, kConstraintTol);
-  EXPECT_LE(r.input, kConstraintTol);
-  EXPECT_LE(r.input_rate, kConstraintTol);
-  EXPECT_LE(r.current, kConstraintTol);
-  EXPECT_LE(r.tilt, kConstraintTol);
-  EXPECT_LE(r.heading_rate, kConstraintTol);
-  EXPECT_LE(r.boundary, kConstraintTol);
-  EXPECT_LE(r.checkpoints, kConstraintTol);
-  EXPECT_LE(r.equality, kConstraintTol);
+  ExpectAllConstraintsHold(r);
   // The objective is the work of the voltages on the model's charge increments.
   EXPECT_NEAR(r.energy_J, s.objective, kConstraintTol);
   // The RK1 x10 solution does not satisfy the variational dynamics (the
