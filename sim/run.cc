@@ -10,6 +10,7 @@
 #include <memory>
 #include <sstream>
 #include <thread>
+#include <tuple>
 
 #include <nlohmann/json.hpp>
 
@@ -729,6 +730,22 @@ RunSummary RunClosedLoop(const RunScenario& rs, const std::string& dir,
   if (!dir.empty()) {
     const firmware::Counters& c = sum.counters;
     const double deg = 180.0 / M_PI;
+    const auto& tr = sum.tracking;
+    json tracking_max = json::object(), tracking_rms = json::object();
+    for (const auto& [name, max, rms, scale] : std::initializer_list<
+             std::tuple<const char*, double, double, double>>{
+             {"x_mm", tr.x_max, tr.x_rms, 1e3},
+             {"y_mm", tr.y_max, tr.y_rms, 1e3},
+             {"theta_deg", tr.theta_max, tr.theta_rms, deg},
+             {"alpha_deg", tr.alpha_max, tr.alpha_rms, deg},
+             {"v_alpha_deg_s", tr.v_alpha_max, tr.v_alpha_rms, deg},
+             {"v_d_mm_s", tr.v_d_max, tr.v_d_rms, 1e3},
+             {"v_theta_deg_s", tr.v_theta_max, tr.v_theta_rms, deg},
+             {"i_R_mA", tr.i_R_max, tr.i_R_rms, 1e3},
+             {"i_L_mA", tr.i_L_max, tr.i_L_rms, 1e3}}) {
+      tracking_max[name] = max * scale;
+      tracking_rms[name] = rms * scale;
+    }
     json j = {
         {"scenario", sc.file},
         {"model", sc.model},
@@ -786,25 +803,8 @@ RunSummary RunClosedLoop(const RunScenario& rs, const std::string& dir,
         {"setpoint_final_heading_error_deg", sum.setpoint_heading_error * deg},
         {"setpoint_settled_after_s", sum.setpoint_settled_after},
         {"setpoint_guidance", rs.params.setpoint_final_approach ? "final_approach" : "thesis"},
-        {"trajectory_tracking", {{"ticks", sum.tracking.ticks},
-                                 {"max", {{"x_mm", sum.tracking.x_max * 1e3},
-                                          {"y_mm", sum.tracking.y_max * 1e3},
-                                          {"theta_deg", sum.tracking.theta_max * deg},
-                                          {"alpha_deg", sum.tracking.alpha_max * deg},
-                                          {"v_alpha_deg_s", sum.tracking.v_alpha_max * deg},
-                                          {"v_d_mm_s", sum.tracking.v_d_max * 1e3},
-                                          {"v_theta_deg_s", sum.tracking.v_theta_max * deg},
-                                          {"i_R_mA", sum.tracking.i_R_max * 1e3},
-                                          {"i_L_mA", sum.tracking.i_L_max * 1e3}}},
-                                 {"rms", {{"x_mm", sum.tracking.x_rms * 1e3},
-                                          {"y_mm", sum.tracking.y_rms * 1e3},
-                                          {"theta_deg", sum.tracking.theta_rms * deg},
-                                          {"alpha_deg", sum.tracking.alpha_rms * deg},
-                                          {"v_alpha_deg_s", sum.tracking.v_alpha_rms * deg},
-                                          {"v_d_mm_s", sum.tracking.v_d_rms * 1e3},
-                                          {"v_theta_deg_s", sum.tracking.v_theta_rms * deg},
-                                          {"i_R_mA", sum.tracking.i_R_rms * 1e3},
-                                          {"i_L_mA", sum.tracking.i_L_rms * 1e3}}}}},
+        {"trajectory_tracking",
+         {{"ticks", sum.tracking.ticks}, {"max", tracking_max}, {"rms", tracking_rms}}},
         {"telemetry_frames", sum.telemetry_frames},
         {"control_link", {{"resend_period_s", control.config().resend_period},
                           {"max_sends", control.config().max_sends},

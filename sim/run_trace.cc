@@ -41,7 +41,7 @@ std::vector<std::string> Split(const std::string& line) {
   return f;
 }
 
-double ToDouble(const std::string& text, const std::string& file, size_t line, const std::string& column) {
+double ParseCell(const std::string& text, const std::string& file, size_t line, const std::string& column) {
   char* end = nullptr;
   const double v = std::strtod(text.c_str(), &end);
   if (text.empty() || end != text.c_str() + text.size()) {
@@ -310,7 +310,7 @@ std::vector<TraceRow> ReadTrace(const std::string& dir, const TraceHeader& h) {
   for (size_t n = 0; n < f.rows.size(); ++n) {
     const auto& c = f.rows[n];
     std::vector<double> v(c.size());
-    for (size_t i = 0; i < c.size(); ++i) v[i] = ToDouble(c[i], f.path, n + 2, f.header[i]);
+    for (size_t i = 0; i < c.size(); ++i) v[i] = ParseCell(c[i], f.path, n + 2, f.header[i]);
     TraceRow r;
     r.tick = static_cast<int64_t>(v[0]);
     r.t_tick = v[1];
@@ -350,7 +350,7 @@ std::vector<TrackerRecord> ReadTrackerLog(const std::string& dir) {
   for (size_t n = 0; n < f.rows.size(); ++n) {
     const auto& c = f.rows[n];
     std::vector<double> v(c.size());
-    for (size_t i = 0; i < c.size(); ++i) v[i] = ToDouble(c[i], f.path, n + 2, f.header[i]);
+    for (size_t i = 0; i < c.size(); ++i) v[i] = ParseCell(c[i], f.path, n + 2, f.header[i]);
     TrackerRecord r;
     r.index = static_cast<uint32_t>(v[0]);
     r.t = v[1];
