@@ -55,6 +55,13 @@ struct CsvFile {
   std::string path;
   std::vector<std::string> header;
   std::vector<std::vector<std::string>> rows;
+
+  // Row n as numbers; an error names the file, its line and the column.
+  std::vector<double> Numbers(size_t n) const {
+    std::vector<double> v(rows[n].size());
+    for (size_t i = 0; i < v.size(); ++i) v[i] = ParseCell(rows[n][i], path, n + 2, header[i]);
+    return v;
+  }
 };
 
 CsvFile ReadCsv(const fs::path& p, const std::string& expected_start) {
@@ -308,9 +315,7 @@ std::vector<TraceRow> ReadTrace(const std::string& dir, const TraceHeader& h) {
   std::vector<TraceRow> rows;
   rows.reserve(f.rows.size());
   for (size_t n = 0; n < f.rows.size(); ++n) {
-    const auto& c = f.rows[n];
-    std::vector<double> v(c.size());
-    for (size_t i = 0; i < c.size(); ++i) v[i] = ParseCell(c[i], f.path, n + 2, f.header[i]);
+    const std::vector<double> v = f.Numbers(n);
     TraceRow r;
     r.tick = static_cast<int64_t>(v[0]);
     r.t_tick = v[1];
@@ -348,9 +353,7 @@ std::vector<TrackerRecord> ReadTrackerLog(const std::string& dir) {
   const CsvFile f = ReadCsv(fs::path(dir) / "tracker.csv", "index,t,");
   std::vector<TrackerRecord> out;
   for (size_t n = 0; n < f.rows.size(); ++n) {
-    const auto& c = f.rows[n];
-    std::vector<double> v(c.size());
-    for (size_t i = 0; i < c.size(); ++i) v[i] = ParseCell(c[i], f.path, n + 2, f.header[i]);
+    const std::vector<double> v = f.Numbers(n);
     TrackerRecord r;
     r.index = static_cast<uint32_t>(v[0]);
     r.t = v[1];
