@@ -32,8 +32,27 @@ struct TrajoptArgs {
   std::string jit_dir;
 };
 
+// Output paths must not name an input: `--out x.csv` also writes x.json, so
+// `--problem x.json --out x.csv` would replace the problem by the report.
+void RefuseToOverwrite(const std::string& input, const std::string& output, const std::string& what) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  const bool same = fs::exists(output, ec) ? fs::equivalent(input, output, ec)
+                                           : fs::weakly_canonical(input, ec) == fs::weakly_canonical(output, ec);
+  if (same) {
+    throw std::invalid_argument(what + " " + output + " is the input file " + input +
+                                ", which it would overwrite: choose another path");
+  }
+}
+
 void RunTrajopt(const TrajoptArgs& a) {
   const auto t0 = std::chrono::steady_clock::now();
+  const std::string report_path =
+      a.report.empty() ? std::filesystem::path(a.out).replace_extension(".json").string() : a.report;
+  RefuseToOverwrite(a.problem, a.out, "trajopt: --out");
+  RefuseToOverwrite(a.problem, report_path,
+                    a.report.empty() ? "trajopt: the report (--out with .json)" : "trajopt: --report");
+  RefuseToOverwrite(a.out, report_path, "trajopt: --report");
   trajectory::Problem p = trajectory::LoadProblem(a.problem);
   if (!a.scheme.empty()) {
     nlohmann::json s = {{"method", a.scheme}};
@@ -84,8 +103,6 @@ void RunTrajopt(const TrajoptArgs& a) {
   rep["trajectory_file"] = a.out;
   const bool ok = s.stages.back().success && r.Max() <= kConstraintTol;
   rep["ok"] = ok;
-  const std::string report_path =
-      a.report.empty() ? std::filesystem::path(a.out).replace_extension(".json").string() : a.report;
   std::ofstream(report_path) << std::setw(2) << rep << "\n";
 
   std::cout << "trajopt: energy J = " << s.stages.back().objective << " J; largest constraint "
@@ -112,6 +129,7 @@ struct SliceArgs {
 };
 
 void RunTrajslice(const SliceArgs& a) {
+  RefuseToOverwrite(a.in, a.out, "trajslice: --out");
   const trajectory::Trajectory t = trajectory::ReadTrajectoryCsv(a.in);
   auto step = [&](double sec, const char* name) {
     const double k = std::round(sec / t.dt);

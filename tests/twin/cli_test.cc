@@ -52,6 +52,34 @@ TEST(TwipCli, BadInputNamesTheFieldAndFails) {
   EXPECT_NE(r.output.find("--keyframe 'nope'"), std::string::npos) << r.output;
 }
 
+// `--out x.csv` also writes the report x.json: with `--problem x.json` that
+// would replace the user's problem by the report, so it is refused before
+// anything is solved or written (and `trajslice --out` its own input).
+TEST(TwipCli, TrajoptRefusesToOverwriteItsInput) {
+  const std::string problem = TempPath("traj_problem.json");
+  const std::string text = "{\"duration\": 1.0}\n";
+  std::ofstream(problem) << text;
+  auto content = [](const std::string& path) {
+    std::ifstream f(path);
+    return std::string(std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>());
+  };
+  Result r = RunTwip("trajopt --problem " + problem + " --out " + TempPath("traj_problem.csv"));
+  EXPECT_NE(r.status, 0);
+  EXPECT_NE(r.output.find("would overwrite"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("traj_problem.json"), std::string::npos) << r.output;
+  EXPECT_EQ(content(problem), text);
+  r = RunTwip("trajopt --problem " + problem + " --out " + TempPath("t.csv") + " --report " + problem);
+  EXPECT_NE(r.status, 0);
+  EXPECT_NE(r.output.find("--report"), std::string::npos) << r.output;
+  EXPECT_EQ(content(problem), text);
+  const std::string csv = TempPath("traj_in.csv");
+  std::ofstream(csv) << "t\n";
+  r = RunTwip("trajslice --in " + csv + " --out " + csv);
+  EXPECT_NE(r.status, 0);
+  EXPECT_NE(r.output.find("trajslice: --out"), std::string::npos) << r.output;
+  EXPECT_EQ(content(csv), "t\n");
+}
+
 TEST(TwipCli, BenchReportsARealTimeFactor) {
   const Result r = RunTwip("bench --seconds 0.5 --repeats 1 --json");
   ASSERT_EQ(r.status, 0) << r.output;
