@@ -17,6 +17,7 @@
 #include <nlohmann/json.hpp>
 
 #include "apps/commands.h"
+#include "sim/clock_data.h"
 #include "sim/clock_log.h"
 #include "sim/run.h"
 
@@ -28,7 +29,9 @@ using nlohmann::json;
 struct VariantRun {
   sim::ClockVariant variant;
   sim::ClockLog log;
-  sim::RunSummary summary;
+  bool data = false;         // --source data: no closed loop (sim/clock_data.h)
+  sim::RunSummary summary;   // closed loop
+  sim::ClockDataSummary data_summary;
 };
 
 json Stats(const VariantRun& r) {
@@ -37,9 +40,6 @@ json Stats(const VariantRun& r) {
   const auto& opt = log.optimizations();
   const auto& st = log.status();
   json j = {{"variant", sim::ClockVariantName(r.variant)},
-            {"fell", r.summary.fell},
-            {"real_time_factor", r.summary.real_time_factor},
-            {"wall_time_s", r.summary.wall_time},
             {"optimizations", st.optimizations},
             {"structures_kept", st.kept},
             {"structures_rejected", st.rejected},
@@ -49,6 +49,16 @@ json Stats(const VariantRun& r) {
             {"error_max_ms", log.MaxErrorFrom(0) * 1e3},
             {"T_m_true_ms", truth.T_m * 1e3},
             {"T_o_true", truth.T_o}};
+  if (r.data) {
+    j["wall_time_s"] = r.data_summary.wall_time;
+    j["packets"] = {{"sent", r.data_summary.packets_sent},
+                    {"received", r.data_summary.packets_received},
+                    {"crc_errors", r.data_summary.crc_errors}};
+  } else {
+    j["fell"] = r.summary.fell;
+    j["real_time_factor"] = r.summary.real_time_factor;
+    j["wall_time_s"] = r.summary.wall_time;
+  }
   // The run's last image.
   const uint32_t T_k_end = log.last_index();
   for (size_t i = 0; i < opt.size() && i < 2; ++i) {
@@ -80,7 +90,8 @@ void AddClockCommand(CLI::App& app) {
   auto* cmd = app.add_subcommand(
       "clock",
       "Clock parameter estimation (thesis 7.6.1, Figs. 7.3-7.5): the scenario with and without "
-      "tracker noise and with first-packet parameters, through the firmware on the twin");
+      "tracker noise and with first-packet parameters, through the firmware on the twin or on "
+      "data sets generated from the scenario's trajectory");
   auto scenario = std::make_shared<std::string>();
   auto dir = std::make_shared<std::string>();
   auto duration = std::make_shared<double>(-1);
@@ -88,6 +99,7 @@ void AddClockCommand(CLI::App& app) {
   auto variants = std::make_shared<std::vector<std::string>>(
       std::vector<std::string>{"noisy", "noise_free", "first_packet"});
   auto no_plots = std::make_shared<bool>(false);
+  auto source = std::make_shared<std::string>("firmware");
   cmd->add_option("--scenario", *scenario, "Scenario file (e.g. scenarios/clock_761.json)")->required();
   cmd->add_option("--out", *dir,
                   "Output directory: clock.json, VARIANT/clock.csv, VARIANT/optimizations.csv, "
@@ -100,6 +112,12 @@ void AddClockCommand(CLI::App& app) {
   cmd->add_option("--variants", *variants, "Which runs (noisy, noise_free, first_packet)")
       ->delimiter(',')
       ->check(CLI::IsMember({"noisy", "noise_free", "first_packet"}));
+  cmd->add_option("--source", *source,
+                  "firmware: the firmware in closed loop on the twin; data: the firmware's clock "
+                  "estimator alone, fed with data sets generated from the scenario's trajectory "
+                  "through its tracker and link models (the thesis's 7.6.1, sim/clock_data.h)")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"firmware", "data"}));
   cmd->add_flag("--no-plots", *no_plots, "Do not write the plots (scripts/plot_clock.py)");
   cmd->callback([=] {
     sim::RunScenario rs = sim::LoadRunScenario(*scenario, DefaultScene(), TWIP_MJCF_DIR);
@@ -110,10 +128,17 @@ void AddClockCommand(CLI::App& app) {
       r->variant = name == "noisy"        ? sim::ClockVariant::kNoisy
                    : name == "noise_free" ? sim::ClockVariant::kNoiseFree
                                           : sim::ClockVariant::kFirstPacket;
+      r->data = *source == "data";
       runs.push_back(std::move(r));
     }
+    if (*source == "data" && !rs.has_trajectory) {
+      throw std::invalid_argument(*scenario + ": trajectory: --source data generates its data sets "
+                                  "from the scenario's trajectory; add a \"trajectory\" section "
+                                  "(docs/scenarios.md) or use --source firmware");
+    }
     std::cerr << "twip clock: " << runs.size() << " runs of " << rs.base.duration << " s ("
-              << rs.base.model << ") on " << *threads << " thread(s)\n";
+              << (*source == "data" ? "data sets from the trajectory" : rs.base.model) << ") on "
+              << *threads << " thread(s)\n";
     std::mutex mu;
     size_t next = 0;
     std::exception_ptr failure;
@@ -126,13 +151,15 @@ void AddClockCommand(CLI::App& app) {
           r = runs[next++].get();
         }
         try {
-          const sim::RunScenario v = sim::ClockVariantScenario(rs, r->variant);
-          r->summary = sim::RunClosedLoop(v, "", {&r->log});
+          if (r->data) {
+            r->data_summary = sim::RunClockData(rs, r->variant, &r->log);
+          } else {
+            r->summary = sim::RunClosedLoop(sim::ClockVariantScenario(rs, r->variant), "", {&r->log});
+          }
           std::lock_guard<std::mutex> l(mu);
           std::cerr << "twip clock: " << sim::ClockVariantName(r->variant) << " done, "
                     << r->log.status().optimizations << " optimizations, final time error "
-                    << r->log.last_error() * 1e3 << " ms, " << r->summary.real_time_factor
-                    << "x real time\n";
+                    << r->log.last_error() * 1e3 << " ms\n";
         } catch (...) {
           std::lock_guard<std::mutex> l(mu);
           failure = std::current_exception();
@@ -144,7 +171,8 @@ void AddClockCommand(CLI::App& app) {
     for (std::thread& t : pool) t.join();
     if (failure) std::rethrow_exception(failure);
 
-    json out = {{"scenario", *scenario}, {"model", rs.base.model}, {"duration_s", rs.base.duration},
+    json out = {{"scenario", *scenario}, {"source", *source},
+                {"model", *source == "data" ? "" : rs.base.model}, {"duration_s", rs.base.duration},
                 {"robot_clock_ppm", rs.base.clock.ppm},
                 {"tracker", {{"sample_time_s", rs.base.tracker.sample_time},
                              {"offset", rs.base.tracker.offset},

@@ -11,7 +11,7 @@ target_link_libraries(twip_sim PUBLIC twip_link nlohmann_json::nlohmann_json)
 # Closed loop with ideal state feedback (controller tests before the firmware exists).
 target_sources(twip_sim PRIVATE ideal_loop.cc)
 # Issue 7: the firmware's host HAL and the closed-loop run (`twip run`).
-target_sources(twip_sim PRIVATE firmware_hal.cc run.cc run_trace.cc trajectory_ref.cc clock_log.cc)
+target_sources(twip_sim PRIVATE firmware_hal.cc run.cc run_trace.cc trajectory_ref.cc clock_log.cc clock_data.cc)
 target_link_libraries(twip_sim PUBLIC twip_firmware twip_estimator_design twip_trajectory_file)
 # Issue 10: batch rollouts over randomized robots (`twip rollout`, docs/rollout.md).
 target_sources(twip_sim PRIVATE rollout.cc)

@@ -46,7 +46,7 @@ double TimeConversionError(const ert::ClockParams& p, uint32_t T_k, const TrueCl
   return est - truth.T_m * (static_cast<double>(T_k) - truth.T_o);
 }
 
-void ClockLog::OnStart(const RunScenario& rs, const Twin&, const PcLink&) {
+void ClockLog::Start(const RunScenario& rs) {
   robot_ = rs.base.clock;
   truth_ = TrueClock(rs.base.clock, rs.base.tracker);
   nominal_period_ = rs.base.clock.nominal_period;
@@ -59,9 +59,8 @@ void ClockLog::OnStart(const RunScenario& rs, const Twin&, const PcLink&) {
   status_ = ert::ClockEstimatorStatus{};
 }
 
-void ClockLog::OnTick(int64_t tick, double /*t_tick*/, const Twin&, const firmware::Firmware& fw) {
+void ClockLog::Record(int64_t tick, const ert::ClockParams& p, const ert::ClockEstimator& est) {
   const double t = static_cast<double>(tick) * nominal_period_;  // robot time
-  const ert::ClockParams& p = fw.clock();
   if (p.valid) {
     for (const TrackerSample& im : pending_) {  // the images taken by now (as sim/run.cc checks)
       const double e = TimeConversionError(p, im, robot_);
@@ -75,19 +74,19 @@ void ClockLog::OnTick(int64_t tick, double /*t_tick*/, const Twin&, const firmwa
   } else {
     pending_.clear();  // nothing to convert with yet
   }
-  const ert::ClockEstimatorStatus& st = fw.clock_estimator().status();
+  const ert::ClockEstimatorStatus& st = est.status();
   if (st.optimizing && !status_.optimizing) {  // all structures full: the cost at the truth
-    cost_at_truth_ = fw.clock_estimator().TotalCost(ToClockParams(truth_));
+    cost_at_truth_ = est.TotalCost(ToClockParams(truth_));
   }
   status_ = st;
   if (st.optimizations > (optimizations_.empty() ? 0u : optimizations_.back().n)) {
     Optimization o;
     o.t = t;
     o.n = st.optimizations;
-    o.params = fw.clock_estimator().params();
-    o.T_m = SampleTimeOf(fw.clock_estimator().params(), nominal_period_);
-    o.T_o = ert::ClockEstimator::Offset(fw.clock_estimator().params());
-    o.error_now = TimeConversionError(fw.clock_estimator().params(), last_index_, truth_);
+    o.params = est.params();
+    o.T_m = SampleTimeOf(est.params(), nominal_period_);
+    o.T_o = ert::ClockEstimator::Offset(est.params());
+    o.error_now = TimeConversionError(est.params(), last_index_, truth_);
     o.iterations = st.last_iterations;
     o.evaluations = st.last_evaluations;
     o.cost = st.last_cost;

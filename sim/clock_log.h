@@ -77,9 +77,16 @@ class ClockLog : public RunObserver {
     float cost_at_truth = 0; // the same at the true parameters, on the same structures
   };
 
-  void OnStart(const RunScenario& rs, const Twin&, const PcLink&) override;
-  void OnTick(int64_t tick, double t_tick, const Twin&, const firmware::Firmware& fw) override;
+  void OnStart(const RunScenario& rs, const Twin&, const PcLink&) override { Start(rs); }
+  void OnTick(int64_t tick, double, const Twin&, const firmware::Firmware& fw) override {
+    Record(tick, fw.clock(), fw.clock_estimator());
+  }
   void OnTrackerImage(const TrackerSample& im) override { pending_.push_back(im); }
+  // The same without a closed loop (sim/clock_data.h): Start once, then per
+  // robot tick the parameters in use and the estimator, after its Step.
+  void Start(const RunScenario& rs);
+  void Record(int64_t tick, const estimator::rt::ClockParams& used,
+              const estimator::rt::ClockEstimator& est);
 
   const std::vector<Second>& seconds() const { return seconds_; }
   const std::vector<Optimization>& optimizations() const { return optimizations_; }

@@ -208,9 +208,10 @@ TEST(ClockEstimator, LostPacketsAreBridgedNotRestarted) {
 // filters and the optimization on the turns the twin is asked to drive.
 // Without noise the first optimization's parameters put the images within a
 // tenth of a robot step, so (6.3) rounds them to their true step: not to
-// float precision (the two filters pass the turns' fast parts differently),
-// and far below the twin's +2 ms on the same trajectory (docs/estimator.md:
-// the closed loop turns with faster parts than the trajectory).
+// float precision, because the rows' own theta lags the integral of their
+// v_theta by 0.22 ms (RK1 substeps), which reads as an offset; with the
+// heading integrated from the rate (sim/clock_data.h) the estimate is exact
+// to the optimizer's stop (tests/firmware/clock_data_test.cc).
 TEST(ClockEstimator, ReferenceTrajectorySignalsWithoutNoise) {
   const trajectory::Trajectory ref =
       trajectory::ReadTrajectoryCsv(std::string(TWIP_SOURCE_DIR) + "/trajectory/reference/reference.csv");

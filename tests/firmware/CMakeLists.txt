@@ -41,6 +41,10 @@ endif()
 twip_add_gtest(firmware_closed_loop_test SOURCES closed_loop_test.cc LIBS twip_sim TIMEOUT 300)
 target_compile_definitions(firmware_closed_loop_test PRIVATE TWIP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
+# Clock estimation on data sets generated from a trajectory (sim/clock_data.h, 7.6.1).
+twip_add_gtest(firmware_clock_data_test SOURCES clock_data_test.cc LIBS twip_sim TIMEOUT 60)
+target_compile_definitions(firmware_clock_data_test PRIVATE TWIP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
 # The CQLKF's measurement matrix C_l against the twin's sensor plugins.
 twip_add_gtest(firmware_measurement_model_test SOURCES measurement_model_test.cc LIBS twip_sim
                TIMEOUT 60)

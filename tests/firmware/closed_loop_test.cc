@@ -329,7 +329,7 @@ TEST(FirmwareClosedLoop, ClockEstimationCorrectsTheTimeConversion) {
   // packet's delay, so the ratio is that delay's (3.4-10.9 % over seeds 1,
   // 2, 3, 7, 11, the estimated error 1.3-2.5 ms in all: docs/estimator.md)
   // and not asserted here; the 4700 s ratio is `twip clock` on
-  // scenarios/clock_761.json (1.07 %).
+  // scenarios/clock_761.json (0.95 % in closed loop, 0.39 % on data sets from the trajectory).
   EXPECT_LT(est_log.MaxErrorFrom(t1), first_log.MaxErrorFrom(t1));
   // Without noise (7.6.1: "exact after the second optimization"): from the
   // second optimization on, every image lands within half a robot step of
