@@ -5,6 +5,7 @@
 
 #include "model/energy.h"  // gq:: indices of (3.46)
 #include "model/lagrange.h"  // kGroundCoords
+#include "model/lagrange_terms.h"
 #include "trajectory/optimizer.h"
 #include "trajectory/problem.h"
 
@@ -15,57 +16,30 @@ namespace {
 using casadi::SX;
 namespace gq = model::gq;
 
-SX Friction(const model::Params& p, const SX& omega_delta, bool coulomb) {
-  SX tau = p.d_V * omega_delta;  // (3.37)
-  if (coulomb) tau += p.d_C * tanh(p.d_0 * omega_delta);
-  return tau;
-}
+// The entries: model/lagrange_terms.h, the same code as model::MassMatrix etc.
+struct Trig {
+  SX ct, st, ca, sa;
+  Trig(const SX& theta, const SX& alpha) : ct(cos(theta)), st(sin(theta)), ca(cos(alpha)), sa(sin(alpha)) {}
+};
 
-// M(theta, alpha) of (3.2a), as model::MassMatrix.
 SX MassMatrix(const model::Params& p, const SX& theta, const SX& alpha) {
-  const SX ct = cos(theta), st = sin(theta), ca = cos(alpha), sa = sin(alpha);
-  const double mbl = p.m_B * p.l_B;
+  const Trig t(theta, alpha);
   SX M(8, 8);
-  M(gq::kXB, gq::kXB) = M(gq::kYB, gq::kYB) = p.m_B + 2.0 * p.m_W;
-  M(gq::kXB, gq::kTheta) = M(gq::kTheta, gq::kXB) = -mbl * sa * st;
-  M(gq::kYB, gq::kTheta) = M(gq::kTheta, gq::kYB) = mbl * sa * ct;
-  M(gq::kXB, gq::kAlpha) = M(gq::kAlpha, gq::kXB) = mbl * ca * ct;
-  M(gq::kYB, gq::kAlpha) = M(gq::kAlpha, gq::kYB) = mbl * ca * st;
-  M(gq::kTheta, gq::kTheta) = (p.m_B * p.l_B * p.l_B + p.I_Bxx) * sa * sa + p.I_Bzz * ca * ca +
-                              2.0 * p.m_W * p.l_W * p.l_W + 2.0 * p.I_Wxx;
-  const double rotor_gear_aa =
-      p.I_M * (1.0 - p.n_WM) * (1.0 - p.n_WM) + p.I_G * (1.0 + p.n_WG) * (1.0 + p.n_WG);
-  M(gq::kAlpha, gq::kAlpha) =
-      p.m_B * p.l_B * p.l_B + p.I_Byy + 2.0 * rotor_gear_aa - 2.0 * (p.I_M + p.I_G);  // (3.33)
-  const double rotor_gear_ap = p.I_M * p.n_WM * (1.0 - p.n_WM) - p.I_G * p.n_WG * (1.0 + p.n_WG);
-  M(gq::kAlpha, gq::kPhiR) = M(gq::kPhiR, gq::kAlpha) = rotor_gear_ap;
-  M(gq::kAlpha, gq::kPhiL) = M(gq::kPhiL, gq::kAlpha) = rotor_gear_ap;
-  const double wheel_pp = p.I_Wyy + p.I_M * p.n_WM * p.n_WM + p.I_G * p.n_WG * p.n_WG;
-  M(gq::kPhiR, gq::kPhiR) = M(gq::kPhiL, gq::kPhiL) = wheel_pp;
-  M(gq::kQR, gq::kQR) = M(gq::kQL, gq::kQL) = p.L_M;  // (3.35)
+  model::terms::SetMassMatrix(p, t.ct, t.st, t.ca, t.sa, M);
   return M;
 }
 
 SX MassMatrixDTheta(const model::Params& p, const SX& theta, const SX& alpha) {
-  const SX ct = cos(theta), st = sin(theta), ca = cos(alpha), sa = sin(alpha);
-  const double mbl = p.m_B * p.l_B;
+  const Trig t(theta, alpha);
   SX D(8, 8);
-  D(gq::kXB, gq::kTheta) = D(gq::kTheta, gq::kXB) = -mbl * sa * ct;
-  D(gq::kYB, gq::kTheta) = D(gq::kTheta, gq::kYB) = -mbl * sa * st;
-  D(gq::kXB, gq::kAlpha) = D(gq::kAlpha, gq::kXB) = -mbl * ca * st;
-  D(gq::kYB, gq::kAlpha) = D(gq::kAlpha, gq::kYB) = mbl * ca * ct;
+  model::terms::SetMassMatrixDTheta(p, t.ct, t.st, t.ca, t.sa, D);
   return D;
 }
 
 SX MassMatrixDAlpha(const model::Params& p, const SX& theta, const SX& alpha) {
-  const SX ct = cos(theta), st = sin(theta), ca = cos(alpha), sa = sin(alpha);
-  const double mbl = p.m_B * p.l_B;
+  const Trig t(theta, alpha);
   SX D(8, 8);
-  D(gq::kXB, gq::kTheta) = D(gq::kTheta, gq::kXB) = -mbl * ca * st;
-  D(gq::kYB, gq::kTheta) = D(gq::kTheta, gq::kYB) = mbl * ca * ct;
-  D(gq::kXB, gq::kAlpha) = D(gq::kAlpha, gq::kXB) = -mbl * sa * ct;
-  D(gq::kYB, gq::kAlpha) = D(gq::kAlpha, gq::kYB) = -mbl * sa * st;
-  D(gq::kTheta, gq::kTheta) = 2.0 * (p.m_B * p.l_B * p.l_B + p.I_Bxx - p.I_Bzz) * sa * ca;
+  model::terms::SetMassMatrixDAlpha(p, t.ct, t.st, t.ca, t.sa, D);
   return D;
 }
 
@@ -82,52 +56,30 @@ SX KineticTerm(const model::Params& p, const SX& theta, const SX& alpha, const S
 
 // P of (3.2a) for V = V_B + V_M (3.34), (3.36), as model::PotentialTerm.
 SX PotentialTerm(const model::Params& p, const SX& alpha, const SX& dq) {
-  const double kn = p.k_E * p.n_WM;
-  const SX i_R = dq(gq::kQR), i_L = dq(gq::kQL);
-  const SX omega_delta_R = dq(gq::kPhiR) - dq(gq::kAlpha);  // (3.29)
-  const SX omega_delta_L = dq(gq::kPhiL) - dq(gq::kAlpha);  // (3.30)
   SX P(8, 1);
-  P(gq::kAlpha) = -p.g * p.m_B * p.l_B * sin(alpha) + kn * (i_R + i_L);
-  P(gq::kPhiR) = -kn * i_R;
-  P(gq::kPhiL) = -kn * i_L;
-  P(gq::kQR) = kn * omega_delta_R;
-  P(gq::kQL) = kn * omega_delta_L;
+  model::terms::SetPotentialTerm(p, SX(sin(alpha)), dq, P);
   return P;
 }
 
 // (3.50) + (3.51) u.
 SX ForceC(const model::Params& p, bool coulomb, const SX& dq, const SX& u) {
-  const SX tau_FR = Friction(p, dq(gq::kPhiR) - dq(gq::kAlpha), coulomb);
-  const SX tau_FL = Friction(p, dq(gq::kPhiL) - dq(gq::kAlpha), coulomb);
   SX F(8, 1);
-  F(gq::kAlpha) = tau_FR + tau_FL;
-  F(gq::kPhiR) = -tau_FR;
-  F(gq::kPhiL) = -tau_FL;
-  F(gq::kQR) = -p.R_M * dq(gq::kQR) + u(0);
-  F(gq::kQL) = -p.R_M * dq(gq::kQL) + u(1);
+  model::terms::SetDissipativeForceC(p, dq, coulomb, F);
+  F(gq::kQR) = F(gq::kQR) + u(0);
+  F(gq::kQL) = F(gq::kQL) + u(1);
   return F;
 }
 
 // (3.55) S(theta), columns v_alpha, v_d, v_theta, i_R, i_L; and Sdot.
 SX SelectionMatrix(const model::Params& p, const SX& theta) {
   SX S(8, 5);
-  S(gq::kXB, 1) = cos(theta);
-  S(gq::kYB, 1) = sin(theta);
-  S(gq::kTheta, 2) = 1.0;
-  S(gq::kAlpha, 0) = 1.0;
-  S(gq::kPhiR, 1) = 1.0 / p.r_W;
-  S(gq::kPhiR, 2) = p.d_W / p.r_W;
-  S(gq::kPhiL, 1) = 1.0 / p.r_W;
-  S(gq::kPhiL, 2) = -p.d_W / p.r_W;
-  S(gq::kQR, 3) = 1.0;
-  S(gq::kQL, 4) = 1.0;
+  model::terms::SetSelectionMatrix(p, SX(cos(theta)), SX(sin(theta)), S);
   return S;
 }
 
 SX SelectionMatrixDot(const SX& theta, const SX& v_theta) {
   SX S_dot(8, 5);
-  S_dot(gq::kXB, 1) = -sin(theta) * v_theta;
-  S_dot(gq::kYB, 1) = cos(theta) * v_theta;
+  model::terms::SetSelectionMatrixDot(SX(cos(theta)), SX(sin(theta)), v_theta, S_dot);
   return S_dot;
 }
 
@@ -235,8 +187,8 @@ SX GDerivativeSx(const model::Params& p, const model::ModelOptions& o, const SX&
   // (3.83)-(3.84): static motor torque on the wheels, omega_delta = phi_dot.
   const double kn2r = p.k_E * p.k_M * p.n_WM * p.n_WM / p.R_M;
   const double b = p.n_WM * p.k_M / p.R_M;
-  const SX tau_DR = Friction(p, dq8(gq::kPhiR), o.coulomb_friction) + kn2r * dq8(gq::kPhiR);
-  const SX tau_DL = Friction(p, dq8(gq::kPhiL), o.coulomb_friction) + kn2r * dq8(gq::kPhiL);
+  const SX tau_DR = model::terms::Friction(p, SX(dq8(gq::kPhiR)), o.coulomb_friction) + kn2r * dq8(gq::kPhiR);
+  const SX tau_DL = model::terms::Friction(p, SX(dq8(gq::kPhiL)), o.coulomb_friction) + kn2r * dq8(gq::kPhiL);
   SX F(5, 1);
   F(3) = -tau_DR + b * u(0);
   F(4) = -tau_DL + b * u(1);
