@@ -18,6 +18,7 @@
 #include "controller/reference_trajectory.h"
 #include "trajectory/trajectory_file.h"
 #include "sim/control_experiment.h"
+#include "sim/run.h"
 
 namespace twip::apps {
 namespace {
@@ -161,7 +162,7 @@ void AddExperimentCommand(CLI::App& app) {
     } catch (const std::invalid_argument& e) {
       throw CLI::ValidationError("--trajectory", e.what());
     }
-    const auto m = sim::Summarize(log, o.shift_time, 0.02, 6.0 * M_PI / 180.0);
+    const auto m = sim::Summarize(log, o.shift_time, sim::kTable51Position, sim::kTable51Heading);
     controller::AllocationLimits a;
     a.dt = d.inputs.dt;
     const auto check = controller::CheckTrajectory(r, controller::TrajectoryStaticDoaLimits(),
@@ -169,7 +170,7 @@ void AddExperimentCommand(CLI::App& app) {
     nlohmann::json j = {{"experiment", "trajectory"},
                         {"trajectory", r.name},
                         {"governor", o.governor},
-                        {"tolerances", {{"position_m", 0.02}, {"heading_deg", 6.0}}},
+                        {"tolerances", {{"position_m", sim::kTable51Position}, {"heading_deg", sim::kTable51Heading * 180.0 / M_PI}}},
                         {"metrics", MetricsJson(m)},
                         {"trajectory_check", TrajectoryCheckJson(check)}};
     std::cout << j.dump(2) << "\n";

@@ -436,6 +436,11 @@ void Firmware::Control() {
     const rt::TrajectoryGovernorResult gov = rt::GovernTrajectory(
         gen::kDoaTrajectoryStatic, gen::kDoaTrajectoryDynamic, e, u_ff, d.alpha, d.i_R, d.i_L);
     out_.governor = gov.selected.status;
+    out_.V_D = gov.selected.V_D;
+    out_.V_T = gov.selected.V_T;
+    out_.eta_L = gov.selected.eta_L;
+    out_.eta_S = gov.selected.eta_S;
+    out_.e_C_d = gov.selected.e_C[rt::kD];
     const rt::WheelVoltages u_C = rt::ControlLaw(gen::kK, gov.selected.e_C);
     const float r_W = egen::kCqlkf.r_W, d_W = egen::kCqlkf.d_W;
     const rt::WheelVoltages u_F = rt::FrictionCompensationTrajectory(  // (5.72)
@@ -477,6 +482,7 @@ void Firmware::Control() {
   out_.V_T = gov.V_T;
   out_.eta_L = gov.eta_L;
   out_.eta_S = gov.eta_S;
+  out_.e_C_d = gov.e_C[rt::kD];
   const rt::WheelVoltages u_C = rt::ControlLaw(gen::kK, gov.e_C);  // (5.19)
   const rt::WheelVoltages u_F =
       rt::FrictionCompensation(gen::kFriction, s.omega_delta_R, s.omega_delta_L);  // (5.6)

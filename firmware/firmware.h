@@ -85,6 +85,7 @@ struct StepOutput {
   // The governor's Lyapunov values (5.25) and level sets (Section 5.6), for
   // the logs: V(e) to the desired equilibrium, V(e_C) to the temporary one.
   float V_D = 0, V_T = 0, eta_L = 0, eta_S = 0;
+  float e_C_d = 0;  // [m] the control error in d after the governor (5.34)
   bool saturated = false;
   bool dead_reckoning = false;  // tracker data older than tracker_timeout
 };

@@ -211,7 +211,7 @@ RunScenario ParseRunScenario(const std::string& text, const std::string& path,
   }
   if (own.contains("trajectory")) {
     const json& tj = own["trajectory"];
-    const char* known = "t, file, figure_eight, offset, repeat";
+    const char* known = "t, file, figure_eight, offset, repeat, shift";
     if (!tj.is_object()) {
       FailField(path, "trajectory", std::string("must be an object with the fields ") + known +
                                    " (docs/scenarios.md)");
@@ -270,6 +270,25 @@ RunScenario ParseRunScenario(const std::string& text, const std::string& path,
             FailField(path, ek, "is not known here (known: x, y, theta_deg)");
           }
         }
+      } else if (k == "shift") {
+        if (!it->is_object())
+          FailField(path, fk, "must be an object {\"t\", \"x\", \"y\"}: from t [s after the "
+                         "trajectory's start] on the PC sends it shifted by x, y [m] (5.8.5)");
+        bool have_t = false;
+        for (auto e = it->begin(); e != it->end(); ++e) {
+          const std::string ek = fk + "." + e.key();
+          if (e.key() == "t") {
+            f.shift_t = Num(path, ek, *e, 0, T, "s after the trajectory's start");
+            have_t = true;
+          } else if (e.key() == "x") {
+            f.shift_x = Num(path, ek, *e, -1000, 1000, "m");
+          } else if (e.key() == "y") {
+            f.shift_y = Num(path, ek, *e, -1000, 1000, "m");
+          } else {
+            FailField(path, ek, "is not known here (known: t, x, y)");
+          }
+        }
+        if (!have_t) FailField(path, fk + ".t", "is missing: when the shift starts [s after the trajectory's start]");
       } else if (k == "repeat") {
         const double n = Num(path, fk, *it, 1, 10000, "copies of the file's repeatable section");
         if (n != std::floor(n)) FailField(path, fk, "must be an integer");
@@ -428,7 +447,12 @@ RunSummary RunClosedLoop(const RunScenario& rs, const std::string& dir,
       }
     }
     const double period = firmware::kTrajectoryTicks * sc.clock.nominal_period;
-    for (const firmware::TrajectoryPoint& p : pts) {
+    const TrajectorySource& src = rs.trajectory_source;
+    for (firmware::TrajectoryPoint p : pts) {
+      if (src.shift_t >= 0 && period * p.n >= src.shift_t - 1e-9) {  // (5.8.5)
+        p.x += static_cast<float>(src.shift_x);
+        p.y += static_cast<float>(src.shift_y);
+      }
       uint8_t b[firmware::kTrajectoryPayload];
       firmware::EncodeTrajectory(p, b);
       pending.emplace(rs.trajectory_source.t + period * p.n,
@@ -463,6 +487,10 @@ RunSummary RunClosedLoop(const RunScenario& rs, const std::string& dir,
   size_t clock_checked = 0, n_clock = 0;
   double clock_sq = 0;
   double setpoint_last_outside = -1;  // [s] last tick after the last set point outside the band
+  // trajectory.shift: the last tick the governor was active / the pose was
+  // outside Table 5.1's band, and whether it is so at the end.
+  double shift_last_active = -1, shift_last_outside = -1;
+  bool shift_active_at_end = false, shift_outside_at_end = false;
   bool setpoint_outside_at_end = false;
   const estimator::rt::CqlkfParams& kp = rs.params.cqlkf ? *rs.params.cqlkf : estimator::gen::kCqlkf;
   const double R_M = model::Params{}.R_M;
@@ -585,6 +613,29 @@ RunSummary RunClosedLoop(const RunScenario& rs, const std::string& dir,
           sum.alpha_max_settled = std::max(sum.alpha_max_settled, std::abs(s.alpha));
           alpha_sq += s.alpha * s.alpha;
           ++n_settled;
+        }
+        if (fw.mode() == firmware::Mode::kTrajectory && rs.trajectory_source.shift_t >= 0 &&
+            (sum.shift.t >= 0 ||
+             fw.desired().n * firmware::kTrajectoryTicks * sc.clock.nominal_period >=
+                 rs.trajectory_source.shift_t - 1e-9)) {
+          auto& sh = sum.shift;
+          if (sh.t < 0) sh.t = t_tick;
+          const firmware::TrajectoryPoint& dp = fw.desired();
+          const bool active = o.governor != controller::rt::GovernorStatus::kInactive;
+          if (active) {
+            shift_last_active = t_tick;
+            ++sh.active_ticks;
+          }
+          shift_active_at_end = active;
+          const bool outside = std::hypot(s.x - dp.x, s.y - dp.y) >= kTable51Position ||
+                               std::abs(WrapAngle(s.theta - dp.theta)) >= kTable51Heading;
+          if (outside) shift_last_outside = t_tick;
+          shift_outside_at_end = outside;
+          sh.max_e_d = std::max(sh.max_e_d, std::abs(static_cast<double>(o.e_d)));
+          sh.max_e_C_d = std::max(sh.max_e_C_d, std::abs(static_cast<double>(o.e_C_d)));
+          if (o.eta_L > 0) sh.max_V_over_eta_L = std::max(sh.max_V_over_eta_L, double(o.V_T) / o.eta_L);
+          sh.max_alpha = std::max(sh.max_alpha, std::abs(s.alpha));
+          if (o.saturated) ++sh.saturated_ticks;
         }
         if (fw.mode() == firmware::Mode::kTrajectory && t_tick >= rs.tracking_from) {
           auto& tr = sum.tracking;
@@ -724,6 +775,13 @@ RunSummary RunClosedLoop(const RunScenario& rs, const std::string& dir,
           setpoint_last_outside < 0 ? 0.0 : setpoint_last_outside + rs.params.dt - s.t;
     }
   }
+  if (sum.shift.t >= 0) {
+    const double dt_tick = rs.params.dt;
+    if (!shift_active_at_end)
+      sum.shift.released_after = shift_last_active < 0 ? 0.0 : shift_last_active + dt_tick - sum.shift.t;
+    if (!shift_outside_at_end)
+      sum.shift.caught_up_after = shift_last_outside < 0 ? 0.0 : shift_last_outside + dt_tick - sum.shift.t;
+  }
   sum.wall_time = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   sum.real_time_factor = sum.wall_time > 0 ? d->time / sum.wall_time : 0;
 
@@ -805,6 +863,18 @@ RunSummary RunClosedLoop(const RunScenario& rs, const std::string& dir,
         {"setpoint_guidance", rs.params.setpoint_final_approach ? "final_approach" : "thesis"},
         {"trajectory_tracking",
          {{"ticks", sum.tracking.ticks}, {"max", tracking_max}, {"rms", tracking_rms}}},
+        {"trajectory_shift",
+         rs.trajectory_source.shift_t < 0
+             ? json(nullptr)
+             : json{{"t_s", sum.shift.t},
+                    {"governor_released_after_s", sum.shift.released_after},
+                    {"within_table_5_1_after_s", sum.shift.caught_up_after},
+                    {"max_e_d_m", sum.shift.max_e_d},
+                    {"max_e_C_d_m", sum.shift.max_e_C_d},
+                    {"max_V_over_eta_L", sum.shift.max_V_over_eta_L},
+                    {"max_alpha_deg", sum.shift.max_alpha * deg},
+                    {"governor_active_ticks", sum.shift.active_ticks},
+                    {"saturated_ticks", sum.shift.saturated_ticks}}},
         {"telemetry_frames", sum.telemetry_frames},
         {"control_link", {{"resend_period_s", control.config().resend_period},
                           {"max_sends", control.config().max_sends},

@@ -31,6 +31,10 @@ struct TimedSetpoint {
 // heading within 1 deg (RunSummary::setpoint_settled_after).
 inline constexpr double kArrivePosition = 0.01;            // [m]
 inline constexpr double kArriveHeading = 3.14159265358979323846 / 180.0;  // [rad]
+// Caught up with a shifted trajectory (5.8.5): within Table 5.1's maxima of
+// the position (2 cm, above its 17 mm) and heading (6 deg, above 5.4 deg).
+inline constexpr double kTable51Position = 0.02;                             // [m]
+inline constexpr double kTable51Heading = 6.0 * 3.14159265358979323846 / 180.0;  // [rad]
 struct TimedCommand {
   double t = 0;     // [s]
   uint8_t command;  // firmware::Command
@@ -137,6 +141,20 @@ struct RunSummary {
     double i_R_max = 0, i_L_max = 0, i_R_rms = 0, i_L_rms = 0;  // [A]
     size_t ticks = 0;
   } tracking;
+  // The trajectory shift of thesis 5.8.5 (trajectory.shift), from the first
+  // tick whose desired point is a shifted one (t) on: when the command
+  // governor lets go for good and when the true pose is back within Table
+  // 5.1's 2 cm / 6 deg of the desired point for good ([s] after t; -1 if not
+  // by the end), and the largest control error in d after the governor, V(e_C)
+  // over the limiting level set of the allocation used, true tilt and the
+  // number of saturated ticks over that time.
+  struct {
+    double t = -1;
+    double released_after = -1, caught_up_after = -1;
+    double max_e_d = 0;  // [m] the tracking error in d before the governor (3 sqrt(2)/2 m at the shift)
+    double max_e_C_d = 0, max_V_over_eta_L = 0, max_alpha = 0;  // [m, -, rad]
+    size_t active_ticks = 0, saturated_ticks = 0;
+  } shift;
   uint32_t clock_optimizations = 0;
   double setpoint_error = -1;  // [m] final distance to the last set point (if any)
   double setpoint_heading_error = 0;  // [rad] final true heading - the last set point's, wrapped

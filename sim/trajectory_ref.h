@@ -25,6 +25,10 @@ struct TrajectorySource {
   // then shifted by (offset_x, offset_y); the c-model is invariant under it.
   double offset_x = 0, offset_y = 0, offset_theta = 0;  // [m, m, rad]
   int repeat = 1;        // copies of the file's repeatable section (its "# repeat_k:")
+  // The experiment of thesis 5.8.5: from shift_t [s after the first point]
+  // on, the PC sends every point shifted by (shift_x, shift_y); shift_t < 0:
+  // no shift.
+  double shift_t = -1, shift_x = 0, shift_y = 0;  // [s, m, m]
 };
 
 // The trajectory of `s`, offset and repeated. Throws

@@ -22,6 +22,7 @@
 #include "controller/runtime/friction_compensation.h"
 #include "sim/control_experiment.h"
 #include "sim/ideal_loop.h"
+#include "sim/run.h"
 #include "trajectory/trajectory_file.h"
 
 namespace twip {
@@ -233,8 +234,8 @@ TEST(TwinLoopTest, SetpointExperimentWithoutGovernorFailsOrViolatesLimits) {
 // deactivated"); by the end of the run the robot tracks within Table 5.1's
 // errors (position 2 cm, heading 6 deg).
 constexpr double kCatchUpWithin = 6.0;                // [s]
-constexpr double kTrackPosition = 0.02;               // [m] Table 5.1: 1.7 cm, 1.6 cm
-constexpr double kTrackHeading = 6.0 * M_PI / 180.0;  // Table 5.1: 5.4 deg
+constexpr double kTrackPosition = sim::kTable51Position;  // [m] Table 5.1: 1.7 cm, 1.6 cm
+constexpr double kTrackHeading = sim::kTable51Heading;    // Table 5.1: 5.4 deg
 
 // (P^-1)_dd of a generated DoA set: on V(e_C) = V_T, |e_C,d| <= sqrt(V_T (P^-1)_dd)
 // (Cauchy-Schwarz in the P inner product).

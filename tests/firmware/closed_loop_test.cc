@@ -268,6 +268,41 @@ TEST(FirmwareClosedLoop, ReferenceTrajectorySliceWithinTables51And52) {
   ExpectWithinTables51And52(c, /*table_52=*/false);
 }
 
+// Thesis 5.8.5 through the firmware (estimated state, sensor and link
+// models): the PC shifts the reference trajectory by 1.5 m in x and y 1 s
+// after its start (scenarios/trajectory_shift_5_8_5.json). The error in d
+// jumps to 3 sqrt(2)/2 m, far outside the DoA; the trajectory command
+// governor takes over, V(e_C) stays below the limiting level set of the
+// allocation used, the tilt stays inside the DoA's e_alpha of pi/8 (Table
+// 5.4) around the reference's, nothing saturates, and the governor lets go
+// and the robot is back within Table 5.1's 2 cm / 6 deg before the end.
+TEST(FirmwareClosedLoop, TrajectoryShiftOf585IsCaughtUpInsideTheDoa) {
+  const RunScenario rs = LoadRunScenario(
+      std::string(TWIP_SOURCE_DIR) + "/scenarios/trajectory_shift_5_8_5.json", kScene, TWIP_MJCF_DIR);
+  ASSERT_EQ(rs.trajectory_source.shift_t, 1.0);
+  const RunSummary r = RunClosedLoop(rs, "");
+  const auto& sh = r.shift;
+  std::printf("5.8.5 through the firmware: shift tracked from %.3f s, max e_d %.3f m, governor "
+              "active %zu ticks, released after %.3f s, within Table 5.1 after %.3f s, max |e_C,d| "
+              "%.3f m, max V/eta_L %.3f, tilt %.1f deg\n",
+              sh.t, sh.max_e_d, sh.active_ticks, sh.released_after, sh.caught_up_after, sh.max_e_C_d,
+              sh.max_V_over_eta_L, sh.max_alpha * 180 / M_PI);
+  ASSERT_FALSE(r.fell);
+  ASSERT_GE(sh.t, rs.trajectory_source.t + rs.trajectory_source.shift_t);
+  EXPECT_GT(sh.max_e_d, 1.5 * std::sqrt(2.0) - 0.1);  // the shift reached the controller
+  EXPECT_GT(sh.active_ticks, 0u);
+  EXPECT_LE(sh.max_V_over_eta_L, 1.0);  // "V never above the limiting level set"
+  EXPECT_LT(sh.max_e_C_d, 0.5 * sh.max_e_d);  // the governor, not the raw error, drives
+  EXPECT_EQ(sh.saturated_ticks, 0u);
+  constexpr double kDoaTilt = M_PI / 8;  // [rad] Table 5.4, dynamic allocation
+  double ref_tilt = 0;
+  for (int k = 0; k < rs.trajectory->rows(); ++k) ref_tilt = std::max(ref_tilt, std::abs(rs.trajectory->X(3, k)));
+  EXPECT_LT(sh.max_alpha, ref_tilt + kDoaTilt);
+  ASSERT_GE(sh.released_after, 0.0) << "the governor never let go";
+  ASSERT_GE(sh.caught_up_after, 0.0) << "not back on the trajectory by the end";
+  EXPECT_LE(sh.released_after, sh.caught_up_after + 1e-9);
+}
+
 // The thesis's Tables 5.1/5.2 are "one loop of the trajectory ... sliced out
 // of the experimental data" of a long run (5.4.1). scenarios/reference_loops.json
 // repeats the reference's section between its equality points (48 s) 8 times
@@ -593,6 +628,15 @@ TEST(FirmwareClosedLoop, ScenarioErrorsNameTheFileAndField) {
             std::string::npos);
   EXPECT_NE(error_at(R"({"duration": 1, "trajectory": {"figure_eight": {}, "repeat": 2}})")
                 .find("field 'trajectory.repeat' needs a trajectory file"),
+            std::string::npos);
+  EXPECT_NE(error_at(R"({"duration": 1, "trajectory": {"figure_eight": {}, "shift": {"x": 1.5}}})")
+                .find("field 'trajectory.shift.t' is missing"),
+            std::string::npos);
+  EXPECT_NE(error_at(R"({"duration": 1, "trajectory": {"figure_eight": {}, "shift": {"t": 0.5, "z": 1}}})")
+                .find("field 'trajectory.shift.z' is not known here (known: t, x, y)"),
+            std::string::npos);
+  EXPECT_NE(error_at(R"({"duration": 1, "trajectory": {"figure_eight": {}, "shift": [1, 1.5, 1.5]}})")
+                .find("field 'trajectory.shift' must be an object"),
             std::string::npos);
   EXPECT_NE(error_at(R"({"duration": 1, "trajectory": {"file": "../trajectory/reference/reference.csv",
                         "repeat": 1.5}})").find("field 'trajectory.repeat' must be an integer"),
