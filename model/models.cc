@@ -332,46 +332,4 @@ double GModel::StoredEnergy(const State& x) const {
 
 std::vector<std::string> GModel::StateNames() { return {"x_B", "y_B", "theta", "v_d", "v_theta"}; }
 
-// ---------------------------------------------------------------- d-forms (3.98)
-
-CdModel::State CdModel::Derivative(const State& x, const Input& u) const {
-  CModel::State xf;
-  xf << 0.0, 0.0, x.segment<7>(kTheta);
-  const CModel::State dxf = full_.Derivative(xf, u);
-  State dx;
-  dx(kD) = x(kVD);
-  dx.segment<7>(kTheta) = dxf.segment<7>(CModel::kTheta);
-  return dx;
-}
-
-std::vector<std::string> CdModel::StateNames() {
-  return {"d", "theta", "alpha", "v_alpha", "v_d", "v_theta", "i_R", "i_L"};
-}
-
-NdModel::State NdModel::Derivative(const State& x, const Input& u) const {
-  NModel::State xf;
-  xf << 0.0, 0.0, x.segment<5>(kTheta);
-  const NModel::State dxf = full_.Derivative(xf, u);
-  State dx;
-  dx(kD) = x(kVD);
-  dx.segment<5>(kTheta) = dxf.segment<5>(NModel::kTheta);
-  return dx;
-}
-
-std::vector<std::string> NdModel::StateNames() {
-  return {"d", "theta", "alpha", "v_alpha", "v_d", "v_theta"};
-}
-
-GdModel::State GdModel::Derivative(const State& x, const Input& u) const {
-  GModel::State xf;
-  xf << 0.0, 0.0, x.segment<3>(kTheta);
-  const GModel::State dxf = full_.Derivative(xf, u);
-  State dx;
-  dx(kD) = x(kVD);
-  dx.segment<3>(kTheta) = dxf.segment<3>(GModel::kTheta);
-  return dx;
-}
-
-std::vector<std::string> GdModel::StateNames() { return {"d", "theta", "v_d", "v_theta"}; }
-
 }  // namespace twip::model

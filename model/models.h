@@ -128,51 +128,58 @@ class GModel {
   ModelOptions o_;
 };
 
-// d-forms (3.98): the same dynamics with (x_B, y_B) replaced by d.
-class CdModel {
+// d-forms (3.98): the same dynamics with (x_B, y_B) replaced by d, the
+// distance driven: state (d, the full model's states from theta on), so
+// index i of the d-form is index i + 1 of the full model from theta on.
+// Each d-form names its indices; the dynamics are the full model's.
+template <class Full>
+class DForm {
  public:
-  static constexpr int kStates = 8;
+  static constexpr int kStates = Full::kStates - 1;
+  using State = Eigen::Matrix<double, kStates, 1>;
+  explicit DForm(const Params& p = Params{}, const ModelOptions& o = ModelOptions{}) : full_(p, o) {}
+  State Derivative(const State& x, const Input& u) const {
+    constexpr int kRest = kStates - 1;  // theta and after
+    typename Full::State xf;
+    xf << 0.0, 0.0, x.template tail<kRest>();  // the pose does not enter the dynamics
+    const typename Full::State dxf = full_.Derivative(xf, u);
+    State dx;
+    dx(0) = x(Full::kVD - 1);  // d_dot = v_d
+    dx.template tail<kRest>() = dxf.template tail<kRest>();
+    return dx;
+  }
+  static std::vector<std::string> StateNames() {
+    std::vector<std::string> n = Full::StateNames();
+    n.erase(n.begin(), n.begin() + 2);
+    n.insert(n.begin(), "d");
+    return n;
+  }
+  const Full& full() const { return full_; }
+
+ private:
+  Full full_;
+};
+
+class CdModel : public DForm<CModel> {
+ public:
   enum Index : int { kD, kTheta, kAlpha, kVAlpha, kVD, kVTheta, kIR, kIL };
-  using State = Eigen::Matrix<double, kStates, 1>;
-  explicit CdModel(const Params& p = Params{}, const ModelOptions& o = ModelOptions{})
-      : full_(p, o) {}
-  State Derivative(const State& x, const Input& u) const;
-  static std::vector<std::string> StateNames();
-  const CModel& full() const { return full_; }
-
- private:
-  CModel full_;
+  using DForm::DForm;
 };
 
-class NdModel {
+class NdModel : public DForm<NModel> {
  public:
-  static constexpr int kStates = 6;
   enum Index : int { kD, kTheta, kAlpha, kVAlpha, kVD, kVTheta };
-  using State = Eigen::Matrix<double, kStates, 1>;
-  explicit NdModel(const Params& p = Params{}, const ModelOptions& o = ModelOptions{})
-      : full_(p, o) {}
-  State Derivative(const State& x, const Input& u) const;
-  static std::vector<std::string> StateNames();
-  const NModel& full() const { return full_; }
-
- private:
-  NModel full_;
+  using DForm::DForm;
 };
 
-class GdModel {
+class GdModel : public DForm<GModel> {
  public:
-  static constexpr int kStates = 4;
   enum Index : int { kD, kTheta, kVD, kVTheta };
-  using State = Eigen::Matrix<double, kStates, 1>;
-  explicit GdModel(const Params& p = Params{}, const ModelOptions& o = ModelOptions{})
-      : full_(p, o) {}
-  State Derivative(const State& x, const Input& u) const;
-  static std::vector<std::string> StateNames();
-  const GModel& full() const { return full_; }
-
- private:
-  GModel full_;
+  using DForm::DForm;
 };
+static_assert(CdModel::kVD == CModel::kVD - 1 && NdModel::kVD == NModel::kVD - 1 &&
+              GdModel::kVD == GModel::kVD - 1 && CdModel::kIL == CdModel::kStates - 1 &&
+              NdModel::kVTheta == NdModel::kStates - 1 && GdModel::kVTheta == GdModel::kStates - 1);
 
 // omega-form (3.92)-(3.95) of a model with a constant OmegaTransform():
 // x_omega = T x, x_omega_dot = T f(T^-1 x_omega, u).
