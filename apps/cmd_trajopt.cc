@@ -27,6 +27,7 @@ struct TrajoptArgs {
   std::string problem, out, report, scheme, init = "g-model";
   int substeps = 0;
   int print_every = 1;
+  int blas_threads = 1;
   bool quiet = false;
   bool no_jit = false;
   std::string jit_dir;
@@ -56,6 +57,7 @@ void RunTrajopt(const TrajoptArgs& a) {
                             : trajectory::Initialization::kGModel;
   o.print_level = a.quiet ? 0 : 5;
   o.print_frequency_iter = a.print_every;
+  o.blas_threads = a.blas_threads;
   o.jit.dir = a.no_jit ? "" : (a.jit_dir.empty() ? trajectory::DefaultJitDir() : a.jit_dir);
   o.log = &std::cout;
   std::cout << "trajopt: " << p.source << ": " << p.steps << " steps of " << p.dt << " s ("
@@ -156,6 +158,10 @@ void AddTrajoptCommand(CLI::App& app) {
       ->check(CLI::IsMember({"g-model", "zero"}));
   c->add_option("--print-every", args->print_every, "IPOPT prints every N-th iteration")
       ->check(CLI::Range(1, 100000));
+  c->add_option("--blas-threads", args->blas_threads,
+                 "OpenBLAS threads for MUMPS (0: OpenBLAS's default, one per core); the result "
+                 "does not depend on it")
+      ->check(CLI::Range(0, 256));
   c->add_flag("--quiet", args->quiet, "no IPOPT iteration lines");
   c->add_flag("--no-jit", args->no_jit,
               "evaluate the per-step derivatives in CasADi's virtual machine (no C compiler)");

@@ -45,4 +45,4 @@ add_library(twip_trajectory STATIC
 target_include_directories(twip_trajectory PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(twip_trajectory
   PUBLIC twip_trajectory_file twip_model nlohmann_json::nlohmann_json Eigen3::Eigen casadi::casadi
-  PRIVATE twip_warnings)
+  PRIVATE twip_warnings ${CMAKE_DL_LIBS})

@@ -8,11 +8,13 @@
 #include <ostream>
 #include <stdexcept>
 
+#include <dlfcn.h>
 #include <sys/resource.h>
 
 #include <casadi/casadi.hpp>
 #include <casadi/config.h>
 
+#include "model/integrators.h"
 #include "trajectory/nlp.h"
 #include "trajectory/symbolic.h"
 
@@ -31,6 +33,20 @@ double ProcessCpuSeconds() {
 
 double Seconds(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+// OpenBLAS's worker threads, in every copy loaded: the system's (linked into
+// the program) and the one CasADi's IPOPT plugin brings
+// (libcasadi-tp-openblas). MUMPS's dense kernels call BLAS; with a second
+// thread the reference's solve costs a third more CPU time (threads waiting
+// for work) for the same, bit-identical result (docs/performance.md).
+void SetBlasThreads(int n) {
+  using SetThreads = void (*)(int);
+  if (auto* f = reinterpret_cast<SetThreads>(dlsym(RTLD_DEFAULT, "openblas_set_num_threads"))) f(n);
+  if (void* h = dlopen("libcasadi-tp-openblas.so.0", RTLD_NOW | RTLD_NOLOAD)) {
+    if (auto* f = reinterpret_cast<SetThreads>(dlsym(h, "openblas_set_num_threads"))) f(n);
+    dlclose(h);
+  }
 }
 
 casadi::Dict IpoptOptions(const SolverSettings& s, const SolveOptions& o, nlohmann::json* record) {
@@ -73,7 +89,7 @@ casadi::Dict IpoptOptions(const SolverSettings& s, const SolveOptions& o, nlohma
 
 StageResult SolveStage(ModelKind kind, const Problem& pb, const SolveOptions& so,
                        const Eigen::MatrixXd* X0, const Eigen::MatrixXd* U0,
-                       const std::string& init_name) {
+                       const std::string& init_name, const Multipliers* lam0) {
   const auto t_setup = std::chrono::steady_clock::now();
   const bool c = kind == ModelKind::kC;
   bool compiled = false;
@@ -94,7 +110,13 @@ StageResult SolveStage(ModelKind kind, const Problem& pb, const SolveOptions& so
   }
 
   StageResult out;
-  casadi::Dict opts = IpoptOptions(pb.solver, so, &out.solver_options);
+  // The stage's own options (SolverSettings::g_stage, c_stage_warm_start)
+  // over the common ones.
+  SolverSettings ss = pb.solver;
+  const nlohmann::json& stage_ipopt = c ? (lam0 ? pb.solver.c_stage_warm_start : nlohmann::json::object())
+                                        : pb.solver.g_stage;
+  for (const auto& [key, value] : stage_ipopt.items()) ss.ipopt[key] = value;
+  casadi::Dict opts = IpoptOptions(ss, so, &out.solver_options);
   // The per-step derivatives of trajectory/nlp.h instead of CasADi's
   // derivatives of the whole graph.
   opts["grad_f"] = nlp.grad_f;
@@ -107,14 +129,25 @@ StageResult SolveStage(ModelKind kind, const Problem& pb, const SolveOptions& so
   rep.scheme = nlp.scheme;
   rep.compiled = compiled;
   rep.initialization = init_name;
+  rep.stage_ipopt_options = stage_ipopt;
+  rep.warm_start = lam0 != nullptr;
   rep.variables = L.size();
   rep.constraints = static_cast<int>(nlp.lbg.size());
   rep.setup_seconds = Seconds(t_setup);
 
+  if (so.blas_threads > 0) SetBlasThreads(so.blas_threads);
   const auto t_solve = std::chrono::steady_clock::now();
   const double cpu0 = ProcessCpuSeconds();
-  const casadi::DMDict res = solver(casadi::DMDict{
-      {"x0", DM(w0)}, {"lbx", DM(nlp.lbw)}, {"ubx", DM(nlp.ubw)}, {"lbg", DM(nlp.lbg)}, {"ubg", DM(nlp.ubg)}});
+  casadi::DMDict args{
+      {"x0", DM(w0)}, {"lbx", DM(nlp.lbw)}, {"ubx", DM(nlp.ubw)}, {"lbg", DM(nlp.lbg)}, {"ubg", DM(nlp.ubg)}};
+  if (lam0) {
+    if (static_cast<int>(lam0->lam_x.size()) != L.size() || lam0->lam_g.size() != nlp.lbg.size()) {
+      throw std::invalid_argument("SolveStage: multiplier shapes");
+    }
+    args["lam_x0"] = DM(lam0->lam_x);
+    args["lam_g0"] = DM(lam0->lam_g);
+  }
+  const casadi::DMDict res = solver(args);
   rep.solve_seconds = Seconds(t_solve);
   rep.solve_cpu_seconds = ProcessCpuSeconds() - cpu0;
 
@@ -147,6 +180,8 @@ StageResult SolveStage(ModelKind kind, const Problem& pb, const SolveOptions& so
     rep.hessian_evaluations = static_cast<int>(it->second.as_int());
   }
 
+  out.lam_x = std::vector<double>(res.at("lam_x"));
+  out.lam_g = std::vector<double>(res.at("lam_g"));
   const std::vector<double> wopt = std::vector<double>(res.at("x"));
   out.X.resize(nx, N + 1);
   out.U.resize(nu, N);
@@ -200,22 +235,27 @@ nlohmann::json StageReport::ToJson() const {
           {"solve_cpu_seconds", solve_cpu_seconds},
           {"functions_cpu_seconds", functions_cpu_seconds},
           {"hessian_evaluations", hessian_evaluations},
+          {"stage_ipopt_options", stage_ipopt_options},
+          {"warm_start", warm_start},
           {"compiled", compiled}};
 }
 
-void GGuessFromCheckpoints(const Problem& p, Eigen::MatrixXd* X0) {
-  using G = model::GModel;
+namespace {
+
+struct Pose {
+  int k;
+  double x, y, theta;
+};
+
+// The fixed poses: initial state, checkpoints, final state; an equality
+// point without a pose of its own takes the pose of a member of its group
+// that has one (so a repeated section, such as the second eight of the
+// reference, starts from the first one's headings). Sorted by step.
+std::vector<Pose> GuessPoses(const Problem& p) {
   using C = model::CModel;
-  struct Pose {
-    int k;
-    double x, y, theta;
-  };
   std::vector<Pose> poses{{0, p.initial(C::kXB), p.initial(C::kYB), p.initial(C::kTheta)}};
   for (const Checkpoint& c : p.checkpoints) poses.push_back({c.k, c.x_B, c.y_B, c.theta});
   poses.push_back({p.steps, p.final(C::kXB), p.final(C::kYB), p.final(C::kTheta)});
-  // An equality point without a pose of its own takes the pose of a member
-  // of its group that has one (so a repeated section, such as the second
-  // eight of the reference, starts from the first one's headings).
   for (const EqualityGroup& g : p.equality) {
     const Pose* known = nullptr;
     for (int k : g.k) {
@@ -232,36 +272,174 @@ void GGuessFromCheckpoints(const Problem& p, Eigen::MatrixXd* X0) {
     }
   }
   std::sort(poses.begin(), poses.end(), [](const Pose& a, const Pose& b) { return a.k < b.k; });
-  X0->setZero(G::kStates, p.steps + 1);
-  for (size_t s = 0; s + 1 < poses.size(); ++s) {
+  return poses;
+}
+
+}  // namespace
+
+void GGuessFromCheckpoints(const Problem& p, const model::Params& params, const model::ModelOptions& mo,
+                  Eigen::MatrixXd* X0, Eigen::MatrixXd* U0) {
+  using G = model::GModel;
+  using C = model::CModel;
+  const std::vector<Pose> poses = GuessPoses(p);
+  const int n = static_cast<int>(poses.size());
+  const int N = p.steps;
+  // Velocities at the poses: the fixed initial and final speeds at the ends,
+  // inside the derivative of the parabola through the pose and its two
+  // neighbours; the (x, y) velocity projected on the pose's heading, so the
+  // path is tangent to the heading there (no lateral velocity).
+  std::vector<double> sp(n), w(n);
+  for (int i = 0; i < n; ++i) {
+    const Pose& q = poses[i];
+    if (i == 0 || i == n - 1) {
+      const model::CModel::State& xf = i == 0 ? p.initial : p.final;
+      sp[i] = xf(C::kVD);
+      w[i] = xf(C::kVTheta);
+      continue;
+    }
+    const Pose& a = poses[i - 1];
+    const Pose& b = poses[i + 1];
+    const double h0 = (q.k - a.k) * p.dt, h1 = (b.k - q.k) * p.dt;
+    auto slope = [&](double va, double vq, double vb) {
+      return ((vq - va) / h0 * h1 + (vb - vq) / h1 * h0) / (h0 + h1);
+    };
+    const double vx = slope(a.x, q.x, b.x), vy = slope(a.y, q.y, b.y);
+    sp[i] = vx * std::cos(q.theta) + vy * std::sin(q.theta);
+    w[i] = slope(a.theta, q.theta, b.theta);
+  }
+  // Members of an equality group get the group's mean velocity (their full
+  // states must be equal).
+  for (const EqualityGroup& g : p.equality) {
+    std::vector<int> idx;
+    for (int k : g.k) {
+      for (int i = 0; i < n; ++i) {
+        if (poses[i].k == k) idx.push_back(i);
+      }
+    }
+    if (idx.size() < 2) continue;
+    double ms = 0.0, mw = 0.0;
+    for (int i : idx) ms += sp[i], mw += w[i];
+    ms /= idx.size();
+    mw /= idx.size();
+    for (int i : idx) {
+      if (i == 0 || i == n - 1) continue;
+      sp[i] = ms;
+      w[i] = mw;
+    }
+  }
+  X0->setZero(G::kStates, N + 1);
+  for (int s = 0; s + 1 < n; ++s) {
     const Pose& a = poses[s];
     const Pose& b = poses[s + 1];
-    const double T = (b.k - a.k) * p.dt;
-    const double vx = (b.x - a.x) / T, vy = (b.y - a.y) / T, w = (b.theta - a.theta) / T;
+    const double h = (b.k - a.k) * p.dt;
+    const double ax = sp[s] * std::cos(a.theta), ay = sp[s] * std::sin(a.theta);
+    const double bx = sp[s + 1] * std::cos(b.theta), by = sp[s + 1] * std::sin(b.theta);
     for (int k = a.k; k <= b.k; ++k) {
-      const double f = b.k > a.k ? double(k - a.k) / (b.k - a.k) : 0.0;
-      const double theta = a.theta + f * (b.theta - a.theta);
-      (*X0)(G::kXB, k) = a.x + f * (b.x - a.x);
-      (*X0)(G::kYB, k) = a.y + f * (b.y - a.y);
+      const double t = double(k - a.k) / (b.k - a.k);
+      const double t2 = t * t, t3 = t2 * t;
+      const double h00 = 2 * t3 - 3 * t2 + 1, h10 = t3 - 2 * t2 + t, h01 = -2 * t3 + 3 * t2,
+                   h11 = t3 - t2;
+      const double d00 = (6 * t2 - 6 * t) / h, d10 = 3 * t2 - 4 * t + 1, d01 = (-6 * t2 + 6 * t) / h,
+                   d11 = 3 * t2 - 2 * t;
+      auto pos = [&](double pa, double ma, double pb, double mb) {
+        return h00 * pa + h10 * h * ma + h01 * pb + h11 * h * mb;
+      };
+      auto vel = [&](double pa, double ma, double pb, double mb) {
+        return d00 * pa + d10 * ma + d01 * pb + d11 * mb;
+      };
+      const double theta = pos(a.theta, w[s], b.theta, w[s + 1]);
+      (*X0)(G::kXB, k) = pos(a.x, ax, b.x, bx);
+      (*X0)(G::kYB, k) = pos(a.y, ay, b.y, by);
       (*X0)(G::kTheta, k) = theta;
-      // The segment's velocity along the heading (negative when backing up).
-      (*X0)(G::kVD, k) = vx * std::cos(theta) + vy * std::sin(theta);
-      (*X0)(G::kVTheta, k) = w;
+      (*X0)(G::kVD, k) = vel(a.x, ax, b.x, bx) * std::cos(theta) + vel(a.y, ay, b.y, by) * std::sin(theta);
+      (*X0)(G::kVTheta, k) = vel(a.theta, w[s], b.theta, w[s + 1]);
     }
+  }
+  // Inputs by inverse dynamics of the g-model's explicit Euler step:
+  // v[k+1] = v[k] + dt (f_v(x[k]) + G_v u[k]), G_v constant and regular (3.90).
+  const G gm(params, mo);
+  const Eigen::Matrix2d Gv = gm.InputMatrix().bottomRows<2>();
+  const Eigen::PartialPivLU<Eigen::Matrix2d> lu(Gv);
+  U0->setZero(2, N);
+  for (int k = 0; k < N; ++k) {
+    const G::State x = X0->col(k);
+    const Eigen::Vector2d dv = (X0->col(k + 1).tail<2>() - x.tail<2>()) / p.dt;
+    Eigen::Vector2d u = lu.solve(dv - gm.Drift(x).tail<2>());
+    for (int j = 0; j < 2; ++j) u(j) = std::clamp(u(j), -p.limits.u_max, p.limits.u_max);
+    U0->col(k) = u;
   }
 }
 
+GuessResiduals GGuessResiduals(const Problem& p, const model::Params& params,
+                               const model::ModelOptions& mo, const Eigen::MatrixXd& X0,
+                               const Eigen::MatrixXd& U0) {
+  using G = model::GModel;
+  const G gm(params, mo);
+  GuessResiduals r;
+  const double du = p.limits.du_max_per_s * p.dt;
+  for (int k = 0; k < p.steps; ++k) {
+    const G::State x = X0.col(k);
+    const Eigen::Vector2d u = U0.col(k);
+    const G::State x1 = model::RkStepModel(p.g_scheme.scheme, gm, x, u, p.dt, p.g_scheme.substeps);
+    r.dynamics = std::max(r.dynamics, (x1 - X0.col(k + 1)).cwiseAbs().maxCoeff());
+    const Eigen::Vector2d prev = k > 0 ? Eigen::Vector2d(U0.col(k - 1)) : Eigen::Vector2d::Zero();
+    r.input_rate = std::max(r.input_rate, (u - prev).cwiseAbs().maxCoeff() - du);
+  }
+  r.input_rate = std::max(r.input_rate, U0.col(p.steps - 1).cwiseAbs().maxCoeff() - du);
+  r.input_rate = std::max(r.input_rate, 0.0);
+  return r;
+}
+
 StageResult SolveGStage(const Problem& p, const SolveOptions& o) {
-  // Start from the poses interpolated linearly between the fixed ones
-  // (initial, checkpoints, final, equality partners); inputs 0.
-  Eigen::MatrixXd X0;
-  GGuessFromCheckpoints(p, &X0);
-  return SolveStage(ModelKind::kG, p, o, &X0, nullptr, "checkpoints");
+  Eigen::MatrixXd X0, U0;
+  GGuessFromCheckpoints(p, o.params, o.model_options, &X0, &U0);
+  if (o.log) {
+    const GuessResiduals r = GGuessResiduals(p, o.params, o.model_options, X0, U0);
+    *o.log << "trajopt: g-model guess through the checkpoints: dynamics residual " << r.dynamics
+           << ", input rate " << r.input_rate << " V per step over the limit\n";
+  }
+  return SolveStage(ModelKind::kG, p, o, &X0, &U0, "checkpoints", nullptr);
 }
 
 StageResult SolveCStage(const Problem& p, const SolveOptions& o, const Eigen::MatrixXd* X0,
-                        const Eigen::MatrixXd* U0, const std::string& init_name) {
-  return SolveStage(ModelKind::kC, p, o, X0, U0, init_name);
+                        const Eigen::MatrixXd* U0, const std::string& init_name,
+                        const Multipliers* lam0) {
+  return SolveStage(ModelKind::kC, p, o, X0, U0, init_name, lam0);
+}
+
+Multipliers CMultipliersFromG(const Problem& p, const StageResult& g) {
+  using C = model::CModel;
+  using G = model::GModel;
+  const int N = p.steps, nu = 2;
+  const Layout lg{G::kStates, nu, N}, lc{C::kStates, nu, N};
+  const int nc_g = G::kStates + 2;  // dynamics and the two static currents per step
+  const int nc_c = C::kStates;
+  const int n_rate = nu * (N + 1);
+  int n_pairs = 0;
+  for (const EqualityGroup& grp : p.equality) n_pairs += static_cast<int>(grp.k.size()) - 1;
+  if (static_cast<int>(g.lam_x.size()) != lg.size() ||
+      static_cast<int>(g.lam_g.size()) != nc_g * N + n_rate + G::kStates * n_pairs) {
+    throw std::invalid_argument("CMultipliersFromG: not a g-stage result of this problem");
+  }
+  constexpr int kStateOfG[G::kStates] = {C::kXB, C::kYB, C::kTheta, C::kVD, C::kVTheta};
+  Multipliers m;
+  m.lam_x.assign(lc.size(), 0.0);
+  m.lam_g.assign(static_cast<size_t>(nc_c) * N + n_rate + C::kStates * n_pairs, 0.0);
+  for (int k = 0; k <= N; ++k) {
+    for (int i = 0; i < G::kStates; ++i) m.lam_x[lc.X(k, kStateOfG[i])] = g.lam_x[lg.X(k, i)];
+    if (k < N) {
+      for (int j = 0; j < nu; ++j) m.lam_x[lc.U(k, j)] = g.lam_x[lg.U(k, j)];
+      for (int i = 0; i < G::kStates; ++i) m.lam_g[k * nc_c + kStateOfG[i]] = g.lam_g[k * nc_g + i];
+    }
+  }
+  for (int r = 0; r < n_rate; ++r) m.lam_g[nc_c * N + r] = g.lam_g[nc_g * N + r];
+  for (int q = 0; q < n_pairs; ++q) {
+    for (int i = 0; i < G::kStates; ++i) {
+      m.lam_g[nc_c * N + n_rate + C::kStates * q + kStateOfG[i]] =
+          g.lam_g[nc_g * N + n_rate + G::kStates * q + i];
+    }
+  }
+  return m;
 }
 
 void CGuessFromG(const Problem& p, const model::Params& params, const StageResult& g,
@@ -292,7 +470,14 @@ Solution Solve(const Problem& p, const SolveOptions& o) {
     s.stages.push_back(gres.report);
     Eigen::MatrixXd X0, U0;
     CGuessFromG(p, o.params, gres, &X0, &U0);
-    cres = SolveCStage(p, o, &X0, &U0, "g-model");
+    // The g-stage's multipliers carry over to the explicit schemes' rows (the
+    // variational scheme's residual equations are other rows).
+    if (p.c_scheme.variational) {
+      cres = SolveCStage(p, o, &X0, &U0, "g-model");
+    } else {
+      const Multipliers lam = CMultipliersFromG(p, gres);
+      cres = SolveCStage(p, o, &X0, &U0, "g-model", &lam);
+    }
   } else {
     cres = SolveCStage(p, o, nullptr, nullptr, "zero");
   }

@@ -6,7 +6,8 @@
 //            interpolated between the checkpoints (GGuessFromCheckpoints);
 //   stage 2: the c-model (3.60) with the problem's scheme (RK1/RK2 with 10
 //            substeps, RK4 with 7), started from stage 1 (alpha = v_alpha = 0,
-//            currents (3.68)) or, for comparison, from zero.
+//            currents (3.68), and for RK the g-stage's multipliers with
+//            IPOPT's warm start) or, for comparison, from zero.
 //
 // Decision variables w = (x[0], u[0], x[1], u[1], ..., x[N-1], u[N-1], x[N]);
 // the dynamics are multiple-shooting equalities x[k+1] = F_dis(x[k], u[k])
@@ -56,6 +57,9 @@ struct SolveOptions {
   model::Params params{};
   model::ModelOptions model_options{};
   JitSettings jit{};
+  // OpenBLAS threads during the solves (process-wide); 0 leaves OpenBLAS's
+  // own choice (one per core).
+  int blas_threads = 1;
 };
 
 struct StageReport {
@@ -80,6 +84,10 @@ struct StageReport {
   double solve_cpu_seconds = 0.0, functions_cpu_seconds = 0.0;
   int hessian_evaluations = 0;
   bool compiled = false;       // per-step functions compiled (JitSettings) or in CasADi's VM
+  // The stage's own IPOPT options (SolverSettings::g_stage, or
+  // c_stage_warm_start when it started from the previous stage's multipliers).
+  nlohmann::json stage_ipopt_options = nlohmann::json::object();
+  bool warm_start = false;     // started from the g-stage's multipliers
 
   nlohmann::json ToJson() const;
 };
@@ -87,26 +95,55 @@ struct StageReport {
 struct StageResult {
   Eigen::MatrixXd X;  // nx x (N + 1), model state order of model/models.h
   Eigen::MatrixXd U;  // 2 x N, (u_R, u_L) [V]
+  // IPOPT's multipliers at the solution (CasADi's convention: lam_x > 0 at
+  // an upper bound, < 0 at a lower one), in the stage NLP's order.
+  std::vector<double> lam_x, lam_g;
   StageReport report;
   nlohmann::json solver_options;  // the options passed to nlpsol/IPOPT
 };
 
 // One stage. X0/U0 (optional) are the initial guess; zero without them.
-// The g-stage starts from GGuessFromCheckpoints.
+// The g-stage starts from GGuessFromCheckpoints. lam0 (optional): the
+// multipliers to start from (CMultipliersFromG), with IPOPT's warm start
+// (SolverSettings::c_stage_warm_start).
 StageResult SolveGStage(const Problem& p, const SolveOptions& o);
+struct Multipliers {
+  std::vector<double> lam_x, lam_g;
+};
 StageResult SolveCStage(const Problem& p, const SolveOptions& o, const Eigen::MatrixXd* X0,
-                        const Eigen::MatrixXd* U0, const std::string& init_name);
+                        const Eigen::MatrixXd* U0, const std::string& init_name,
+                        const Multipliers* lam0 = nullptr);
 
-// The g-model initial guess: x_B, y_B, theta interpolated linearly in time
-// between the fixed poses (initial, checkpoints, final state; an equality
-// point without one takes its group partner's), v_d the
-// segment's velocity along the heading, v_theta the segment's heading rate.
-void GGuessFromCheckpoints(const Problem& p, Eigen::MatrixXd* X0);
+// The g-model initial guess (Section 4.2's first stage starts from it):
+// x_B, y_B, theta by cubic Hermite interpolation in time through the fixed
+// poses (initial, checkpoints, final state; an equality point without one
+// takes its group partner's), C1, with the velocity at a pose tangent to its
+// heading (its speed from the parabola through the pose and its neighbours,
+// the fixed speeds at the ends, the mean over an equality group); v_d the
+// path velocity along the heading, v_theta the heading's rate; the inputs by
+// inverse dynamics of the g-model's Euler step (clipped to u_max), so the
+// guess nearly satisfies the discrete dynamics (GGuessResiduals).
+void GGuessFromCheckpoints(const Problem& p, const model::Params& params,
+                           const model::ModelOptions& mo, Eigen::MatrixXd* X0, Eigen::MatrixXd* U0);
+struct GuessResiduals {
+  double dynamics = 0.0;    // |x[k+1] - F_dis(x[k], u[k])|_inf of the g-model, mixed units
+  double input_rate = 0.0;  // largest excess over the rate limit (c-ii) [V per step]
+};
+GuessResiduals GGuessResiduals(const Problem& p, const model::Params& params,
+                               const model::ModelOptions& mo, const Eigen::MatrixXd& X0,
+                               const Eigen::MatrixXd& U0);
 
 // The c-model initial guess from a g-model solution (alpha = v_alpha = 0,
 // currents from (3.68) with the g-model's input and wheel speeds).
 void CGuessFromG(const Problem& p, const model::Params& params, const StageResult& g,
                  Eigen::MatrixXd* X0, Eigen::MatrixXd* U0);
+
+// The g-stage's multipliers carried over to the c-model NLP where the
+// constraints correspond: the bounds of the inputs, of v_theta and of the
+// fixed poses and states, the dynamics rows of x_B, y_B, theta, v_d, v_theta,
+// the input rates, and the equality points' rows of those states; 0 for the
+// rest (alpha, v_alpha, the currents).
+Multipliers CMultipliersFromG(const Problem& p, const StageResult& g);
 
 struct Solution {
   Eigen::MatrixXd X;  // 9 x (N + 1), c-model states

@@ -293,21 +293,24 @@ Problem ParseProblem(const json& j, const std::string& source) {
     const json& s = j.at("solver");
     r.OnlyKeys(s, "solver",
                {"max_iter", "tol", "constr_viol_tol", "fixed_variable_treatment", "linear_solver",
-                "ipopt"});
-    if (s.contains("ipopt")) {
-      const json& o = s.at("ipopt");
-      if (!o.is_object()) r.Fail("solver.ipopt", "must be an object of IPOPT option names and values");
+                "ipopt", "g_stage", "c_stage_warm_start"});
+    for (const char* field : {"ipopt", "g_stage", "c_stage_warm_start"}) {
+      if (!s.contains(field)) continue;
+      const std::string name = std::string("solver.") + field;
+      const json& o = s.at(field);
+      if (!o.is_object()) r.Fail(name, "must be an object of IPOPT option names and values");
       for (const auto& [key, value] : o.items()) {
         if (!value.is_number() && !value.is_string()) {
-          r.Fail("solver.ipopt." + key, "must be a number or a string");
+          r.Fail(name + "." + key, "must be a number or a string");
         }
         if (key == "tol" || key == "constr_viol_tol" || key == "max_iter" ||
             key == "fixed_variable_treatment" || key == "linear_solver" ||
             key == "hessian_approximation") {
-          r.Fail("solver.ipopt." + key, "is set by solver." + key + " (or fixed), not here");
+          r.Fail(name + "." + key, "is set by solver." + key + " (or fixed), not here");
         }
       }
-      p.solver.ipopt = o;
+      const std::string f(field);
+      (f == "ipopt" ? p.solver.ipopt : f == "g_stage" ? p.solver.g_stage : p.solver.c_stage_warm_start) = o;
     }
     if (s.contains("max_iter")) {
       if (!s.at("max_iter").is_number_integer() || s.at("max_iter").get<int>() < 1) {

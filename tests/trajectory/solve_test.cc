@@ -47,8 +47,11 @@ class SmallSolveTest : public ::testing::Test {
     const StageResult g = SolveGStage(*problem_, o);
     Eigen::MatrixXd X0, U0;
     CGuessFromG(*problem_, o.params, g, &X0, &U0);
-    const StageResult c = SolveCStage(*problem_, o, &X0, &U0, "g-model");
+    const Multipliers lam = CMultipliersFromG(*problem_, g);
+    const StageResult c = SolveCStage(*problem_, o, &X0, &U0, "g-model", &lam);
     solution_ = new Solution{c.X, c.U, {g.report, c.report}, c.solver_options};
+    // The same c-stage started from the g-stage's primal solution alone.
+    cold_ = new StageResult(SolveCStage(*problem_, o, &X0, &U0, "g-model"));
     vi_problem_ = new Problem(*problem_);
     vi_problem_->c_scheme.variational = true;
     vi_problem_->c_scheme.substeps = 1;
@@ -64,18 +67,21 @@ class SmallSolveTest : public ::testing::Test {
     delete zero_;
     delete vi_problem_;
     delete vi_;
+    delete cold_;
   }
   static Problem* problem_;
   static Solution* solution_;
   static Solution* zero_;
   static Problem* vi_problem_;
   static StageResult* vi_;
+  static StageResult* cold_;
 };
 Problem* SmallSolveTest::problem_ = nullptr;
 Solution* SmallSolveTest::solution_ = nullptr;
 Solution* SmallSolveTest::zero_ = nullptr;
 Problem* SmallSolveTest::vi_problem_ = nullptr;
 StageResult* SmallSolveTest::vi_ = nullptr;
+StageResult* SmallSolveTest::cold_ = nullptr;
 
 TEST_F(SmallSolveTest, BothStagesSucceedAtAKktPoint) {
   ASSERT_EQ(solution_->stages.size(), 2u);
@@ -189,6 +195,28 @@ TEST_F(SmallSolveTest, GModelInitializationReducesIterations) {
       << from_g.iterations;
   EXPECT_EQ(from_zero.status, "Maximum_Iterations_Exceeded");
   EXPECT_GT(CheckSolution(*problem_, zero_->X, zero_->U).Max(), kConstraintTol);
+}
+
+// The c-stage warm-started from the g-stage's multipliers (IPOPT's warm
+// start at mu_init 1e-5, SolverSettings::c_stage_warm_start) against the same
+// primal start with IPOPT's cold start: fewer iterations, a KKT point of the
+// same problem, and not a worse one (on this problem the cold start's
+// barrier path ends in a different local optimum, 0.8 % higher; on the
+// reference both reach the same, docs/performance.md).
+TEST_F(SmallSolveTest, WarmStartFromTheGStageSavesIterations) {
+  const StageReport& warm = solution_->stages[1];
+  const StageReport& cold = cold_->report;
+  EXPECT_TRUE(warm.warm_start);
+  EXPECT_FALSE(cold.warm_start);
+  EXPECT_EQ(warm.stage_ipopt_options, problem_->solver.c_stage_warm_start);
+  EXPECT_TRUE(cold.stage_ipopt_options.empty());
+  EXPECT_EQ(cold.status, "Solve_Succeeded");
+  EXPECT_LT(warm.iterations, cold.iterations);
+  EXPECT_LE(warm.objective, cold.objective + kConstraintTol);
+  ExpectAllConstraintsHold(CheckSolution(*problem_, cold_->X, cold_->U));
+  std::cout << "[ c-stage from the g-stage: warm start " << warm.iterations << " iterations, J = "
+            << warm.objective << " J; cold start " << cold.iterations << " iterations, J = "
+            << cold.objective << " J ]\n";
 }
 
 TEST_F(SmallSolveTest, TrajectoryFileRoundTripsAndRepeats) {

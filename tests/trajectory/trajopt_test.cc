@@ -244,6 +244,12 @@ TEST(TrajectoryProblemTest, ErrorsNameFileAndField) {
   j = ok;
   j["solver"] = {{"fixed_variable_treatment", "relax"}};
   ExpectProblemError(j, "solver.fixed_variable_treatment");
+  j = ok;
+  j["solver"] = {{"g_stage", {{"tol", 1e-4}}}};
+  ExpectProblemError(j, "solver.g_stage.tol");
+  j = ok;
+  j["solver"] = {{"c_stage_warm_start", "yes"}};
+  ExpectProblemError(j, "solver.c_stage_warm_start");
   EXPECT_THROW(LoadProblem("/nonexistent/problem.json"), ProblemError);
 }
 
@@ -260,6 +266,119 @@ Problem TinyProblem(const std::string& c_method = "rk2") {
                                   ? nlohmann::json{{"method", c_method}}
                                   : nlohmann::json{{"method", c_method}, {"substeps", 3}}}}}};
   return ParseProblem(j, "tiny");
+}
+
+// The g-model guess (GGuessFromCheckpoints) passes through the fixed poses
+// and states, and its inputs reproduce its velocities through the g-model's
+// Euler step (model::GModel, model::RkStep: an independent route), so only
+// the kinematic rows keep the interpolation's O(dt^2) error.
+TEST(TrajectoryGuessTest, GGuessMeetsThePosesAndTheVelocityDynamics) {
+  using G = model::GModel;
+  using C = model::CModel;
+  const Problem p = LoadProblem(kSmallProblem);
+  Eigen::MatrixXd X0, U0;
+  GGuessFromCheckpoints(p, {}, {}, &X0, &U0);
+  ASSERT_EQ(X0.rows(), G::kStates);
+  ASSERT_EQ(X0.cols(), p.steps + 1);
+  ASSERT_EQ(U0.cols(), p.steps);
+  for (const auto& [k, xc] : {std::pair{0, p.initial}, std::pair{p.steps, p.final}}) {
+    EXPECT_EQ(X0(G::kXB, k), xc(C::kXB));
+    EXPECT_EQ(X0(G::kYB, k), xc(C::kYB));
+    EXPECT_EQ(X0(G::kTheta, k), xc(C::kTheta));
+    EXPECT_NEAR(X0(G::kVD, k), xc(C::kVD), 1e-15);
+    EXPECT_NEAR(X0(G::kVTheta, k), xc(C::kVTheta), 1e-15);
+  }
+  for (const Checkpoint& c : p.checkpoints) {
+    EXPECT_NEAR(X0(G::kXB, c.k), c.x_B, 1e-15);
+    EXPECT_NEAR(X0(G::kYB, c.k), c.y_B, 1e-15);
+    EXPECT_NEAR(X0(G::kTheta, c.k), c.theta, 1e-15);
+  }
+  const G gm;
+  double velocity_residual = 0.0, pose_residual = 0.0;
+  for (int k = 0; k < p.steps; ++k) {
+    const G::State x1 = model::RkStepModel(model::RkScheme::kRk1, gm, G::State(X0.col(k)),
+                                           Eigen::Vector2d(U0.col(k)), p.dt);
+    const G::State d = x1 - X0.col(k + 1);
+    ASSERT_LE(U0.col(k).cwiseAbs().maxCoeff(), p.limits.u_max);
+    if (U0.col(k).cwiseAbs().maxCoeff() < p.limits.u_max) {
+      velocity_residual = std::max(velocity_residual, d.tail<2>().cwiseAbs().maxCoeff());
+    }
+    pose_residual = std::max(pose_residual, d.head<3>().cwiseAbs().maxCoeff());
+  }
+  EXPECT_LE(velocity_residual, 1e-12);
+  // Euler's error of the interpolated pose, dt^2 / 2 times its acceleration
+  // (well below 1 m/s^2 and 1 rad/s^2 here), and nothing else.
+  EXPECT_LE(pose_residual, 0.5 * p.dt * p.dt);
+  EXPECT_GT(pose_residual, 0.0);
+  const GuessResiduals r = GGuessResiduals(p, {}, {}, X0, U0);
+  EXPECT_GE(r.dynamics, pose_residual);
+  EXPECT_LE(r.dynamics, 0.5 * p.dt * p.dt);
+  // A moving guess (the checkpoints are not at the start pose).
+  EXPECT_GT(X0.row(G::kVD).cwiseAbs().maxCoeff(), 0.01);
+}
+
+// An equality point without a checkpoint takes its partner's pose, and both
+// take the group's mean speed and heading rate: their g-states are equal.
+TEST(TrajectoryGuessTest, GGuessEqualityPartnersHaveEqualStates) {
+  const nlohmann::json j = {
+      {"duration", 5.0},
+      {"initial", nlohmann::json::object()},
+      {"final", nlohmann::json::object()},
+      {"checkpoints",
+       {{{"t", 1.0}, {"x_B", 0.1}, {"y_B", 0.0}, {"theta_deg", 0.0}},
+        {{"t", 2.0}, {"x_B", 0.2}, {"y_B", 0.1}, {"theta_deg", 90.0}},
+        {{"t", 3.0}, {"x_B", 0.1}, {"y_B", 0.2}, {"theta_deg", 180.0}}}},
+      {"equality_points", {{{"label", "A"}, {"t", {1.0, 4.0}}}}}};
+  const Problem p = ParseProblem(j, "partners");
+  Eigen::MatrixXd X0, U0;
+  GGuessFromCheckpoints(p, {}, {}, &X0, &U0);
+  const int k0 = p.equality[0].k[0], k1 = p.equality[0].k[1];
+  for (int i = 0; i < model::GModel::kStates; ++i) EXPECT_NEAR(X0(i, k0), X0(i, k1), 1e-15) << i;
+  // Speeds 0.1 m/s and -0.05 m/s from the neighbours: the mean 0.025 m/s.
+  EXPECT_NEAR(X0(model::GModel::kVD, k0), 0.025, 1e-12);
+}
+
+// CMultipliersFromG puts each g-stage multiplier at the c-model NLP's
+// entry of the same bound or constraint (built by BuildStageNlp), 0 where
+// the c-model has no counterpart.
+TEST(TrajectoryGuessTest, GMultipliersMapToTheCorrespondingCRows) {
+  using G = model::GModel;
+  using C = model::CModel;
+  const Problem p = TinyProblem("rk1");
+  const StageNlp gn = BuildStageNlp(ModelKind::kG, p, {}, {});
+  const StageNlp cn = BuildStageNlp(ModelKind::kC, p, {}, {});
+  StageResult g;
+  for (size_t i = 0; i < gn.lbw.size(); ++i) g.lam_x.push_back(1.0 + static_cast<double>(i));
+  for (size_t i = 0; i < gn.lbg.size(); ++i) g.lam_g.push_back(-1.0 - static_cast<double>(i));
+  const Multipliers m = CMultipliersFromG(p, g);
+  ASSERT_EQ(m.lam_x.size(), cn.lbw.size());
+  ASSERT_EQ(m.lam_g.size(), cn.lbg.size());
+  const Layout& lg = gn.layout;
+  const Layout& lc = cn.layout;
+  const int N = p.steps;
+  const int gs[] = {G::kXB, G::kYB, G::kTheta, G::kVD, G::kVTheta};
+  const int cs[] = {C::kXB, C::kYB, C::kTheta, C::kVD, C::kVTheta};
+  for (int k = 0; k <= N; ++k) {
+    for (int i = 0; i < 5; ++i) EXPECT_EQ(m.lam_x[lc.X(k, cs[i])], g.lam_x[lg.X(k, gs[i])]);
+    for (int i : {C::kAlpha, C::kVAlpha, C::kIR, C::kIL}) EXPECT_EQ(m.lam_x[lc.X(k, i)], 0.0);
+    if (k == N) continue;
+    for (int j = 0; j < 2; ++j) EXPECT_EQ(m.lam_x[lc.U(k, j)], g.lam_x[lg.U(k, j)]);
+    // Dynamics rows: per step the g-model has its 5 states and 2 static currents.
+    for (int i = 0; i < 5; ++i) {
+      EXPECT_EQ(m.lam_g[k * C::kStates + cs[i]], g.lam_g[k * (G::kStates + gn.n_path) + gs[i]]);
+    }
+    EXPECT_EQ(m.lam_g[k * C::kStates + C::kAlpha], 0.0);
+  }
+  // Input rates: the same rows after the per-step blocks.
+  const int rate_g = (G::kStates + gn.n_path) * N, rate_c = C::kStates * N, n_rate = 2 * (N + 1);
+  for (int r = 0; r < n_rate; ++r) EXPECT_EQ(m.lam_g[rate_c + r], g.lam_g[rate_g + r]);
+  // The equality pair's rows.
+  for (int i = 0; i < 5; ++i) {
+    EXPECT_EQ(m.lam_g[rate_c + n_rate + cs[i]], g.lam_g[rate_g + n_rate + gs[i]]);
+  }
+  EXPECT_EQ(m.lam_g[rate_c + n_rate + C::kIR], 0.0);
+  g.lam_g.pop_back();
+  EXPECT_THROW(CMultipliersFromG(p, g), std::invalid_argument);
 }
 
 // The per-step blocks of trajectory/nlp.h against CasADi's own derivatives of
