@@ -31,6 +31,7 @@ struct TrajoptArgs {
   bool quiet = false;
   bool no_jit = false;
   std::string jit_dir;
+  std::string jit_flags = trajectory::JitSettings{}.flags;
 };
 
 void RunTrajopt(const TrajoptArgs& a) {
@@ -58,6 +59,7 @@ void RunTrajopt(const TrajoptArgs& a) {
   o.print_level = a.quiet ? 0 : 5;
   o.print_frequency_iter = a.print_every;
   o.blas_threads = a.blas_threads;
+  o.jit.flags = a.jit_flags;
   o.jit.dir = a.no_jit ? "" : (a.jit_dir.empty() ? trajectory::DefaultJitDir() : a.jit_dir);
   o.log = &std::cout;
   std::cout << "trajopt: " << p.source << ": " << p.steps << " steps of " << p.dt << " s ("
@@ -168,6 +170,9 @@ void AddTrajoptCommand(CLI::App& app) {
   c->add_option("--jit-dir", args->jit_dir,
                 "cache of the compiled per-step derivatives (default $XDG_CACHE_HOME/twip/trajopt-jit "
                 "or ~/.cache/twip/trajopt-jit)");
+  c->add_option("--jit-flags", args->jit_flags,
+                "C compiler flags of the per-step derivatives (default -O1; part of the cache key; "
+                "no -ffast-math, the results must stay those of CasADi's virtual machine)");
   c->callback([args] { RunTrajopt(*args); });
 
   auto sargs = std::make_shared<SliceArgs>();

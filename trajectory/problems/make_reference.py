@@ -134,8 +134,12 @@ problem = {
     "repeat": {"from": T1, "to": T2},
     "scheme": {"c_model": {"method": "rk1", "substeps": 10}},
     # MUMPS's AMD ordering: its automatic choice spends about 8 s analysing the
-    # KKT matrix of this size (and again in IPOPT's restoration phase).
-    "solver": {"ipopt": {"mumps_pivot_order": 0}},
+    # KKT matrix of this size (and again in IPOPT's restoration phase). No
+    # permutation by weighted matching before it (MUMPS's default computes
+    # one in every analysis: 5.5 s of the g-stage's and 8.4 s of the c-stage's
+    # CPU time here); the same iterates and optimum without it
+    # (docs/performance.md).
+    "solver": {"ipopt": {"mumps_pivot_order": 0, "mumps_permuting_scaling": 0}},
 }
 out = os.path.join(os.path.dirname(os.path.abspath(__file__)), "reference.json")
 with open(out, "w") as f:
