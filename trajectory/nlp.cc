@@ -173,7 +173,7 @@ StageNlp BuildStageNlp(ModelKind kind, const Problem& pb, const model::Params& p
   }
   const int nc = static_cast<int>(cons.size1());  // nonlinear constraints per step
   nlp.n_path = nc - nx;
-  const casadi::Function step_values("step_values", step_in, {cons, e}, step_in_names, {"c", "e"});
+  casadi::Function step_values("step_values", step_in, {cons, e}, step_in_names, {"c", "e"});
   casadi::Function step_gradient("step_gradient", step_in, {gradient(e, v)}, step_in_names,
                                  {"grad_e"});
   nlp.step_derivatives =
@@ -187,14 +187,20 @@ StageNlp BuildStageNlp(ModelKind kind, const Problem& pb, const model::Params& p
   nlp.step_hessian = casadi::Function("step_hessian", hess_in, {H}, hess_in_names, {"H"});
   if (compiled) *compiled = false;
   if (!jit.dir.empty()) {
-    const std::vector<casadi::Function> cf =
-        CompileFunctions(std::string(c ? "c" : "g") + "_" + nlp.scheme,
-                         {step_gradient, nlp.step_derivatives, nlp.step_hessian}, jit, log);
-    // f and g stay symbolic (cheap), so CasADi can still differentiate the
-    // NLP itself if asked.
+    const std::vector<casadi::Function> cf = CompileFunctions(
+        std::string(c ? "c" : "g") + "_" + nlp.scheme,
+        {step_gradient, nlp.step_derivatives, nlp.step_hessian, step_values,
+         step_values.jacobian()},
+        jit, log);
     step_gradient = cf[0];
     nlp.step_derivatives = cf[1];
     nlp.step_hessian = cf[2];
+    // The step's values too: f and g are evaluated at every trial point of
+    // the line search and inside jac_g and grad_f (which return g and f);
+    // in the VM they cost a third of the c-stage's function time. Their
+    // compiled Jacobian (the library's jac_step_values) keeps f and g
+    // differentiable for CasADi (nlpsol builds its Lagrangian gradient).
+    step_values = cf[3];
     if (compiled) *compiled = true;
   }
   const Sparsity sp_jac = nlp.step_derivatives.sparsity_out(0);

@@ -17,7 +17,8 @@
 //     are sparsity casts of the mapped outputs (no scatter, no copies).
 // These functions are passed to IPOPT as `hess_lag`, `jac_g` and `grad_f`.
 //
-// With a JIT directory, the per-step functions are written as C by CasADi's
+// With a JIT directory, the per-step functions (the step's values for f and g
+// and their Jacobian, the blocks above) are written as C by CasADi's
 // code generator, compiled once with the system C compiler (`cc -O1`) into a
 // shared library named by a hash of the C source, and loaded with
 // casadi::external; the same problem later finds the library and skips the

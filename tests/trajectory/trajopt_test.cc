@@ -456,6 +456,15 @@ TEST(TrajectoryNlpTest, CompiledFunctionsAreIdenticalAndCached) {
             std::vector<double>(cc.grad_f(std::vector<DM>{W, P})[1]));
   EXPECT_EQ(std::vector<double>(vm.hess_lag(std::vector<DM>{W, P, LF, LG})[0]),
             std::vector<double>(cc.hess_lag(std::vector<DM>{W, P, LF, LG})[0]));
+  // f and g themselves (the compiled step values), and their derivatives
+  // through the compiled Jacobian of the step values (CasADi can still
+  // differentiate the NLP, as nlpsol does for its Lagrangian gradient).
+  const casadi::Function fg_vm("fg", {vm.w}, {vm.f, vm.g, jacobian(vm.g, vm.w)});
+  const casadi::Function fg_cc("fg", {cc.w}, {cc.f, cc.g, jacobian(cc.g, cc.w)});
+  const std::vector<DM> a = fg_vm(std::vector<DM>{W}), b = fg_cc(std::vector<DM>{W});
+  EXPECT_EQ(static_cast<double>(a[0]), static_cast<double>(b[0]));
+  EXPECT_EQ(std::vector<double>(a[1]), std::vector<double>(b[1]));
+  EXPECT_LE(static_cast<double>(norm_inf(densify(a[2]) - densify(b[2]))), 1e-12);
   std::filesystem::remove_all(dir);
   jit.compiler = "/nonexistent/cc";
   try {
