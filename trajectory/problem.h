@@ -85,11 +85,12 @@ struct SolverSettings {
   // IPOPT options of one stage, over `ipopt` (docs/decisions.md, "Trajectory
   // optimization: the two stages' IPOPT starts"):
   //   g_stage: the g-model stage. Its bound multipliers start at mu / slack
-  //     instead of 1, which the guess's objective scale (~1e-3 J per step)
-  //     cannot balance: 63 instead of 110 iterations on reference.json.
+  //     instead of 1: 63 instead of 110 iterations on reference.json.
   //   c_stage_warm_start: the c-model stage when it starts from the g-stage
   //     together with the g-stage's multipliers (CMultipliersFromG): IPOPT's
-  //     warm start at a small barrier parameter, 28 instead of 70 iterations.
+  //     warm start at a small barrier parameter, 28 instead of 70 iterations
+  //     on reference.json (the same optimum).
+  // A problem file's object replaces the default (`{}`: none).
   nlohmann::json g_stage = {{"bound_mult_init_method", "mu-based"}};
   nlohmann::json c_stage_warm_start = {{"warm_start_init_point", "yes"}, {"mu_init", 1e-5}};
 };

@@ -156,12 +156,14 @@ TEST_F(SmallSolveTest, VariationalStageSucceedsAndItsConstraintsHoldInTheModel) 
 }
 
 // Both schemes discretize the same c-model, so their optima are close: the
-// path to 1 mm and J to 2 % (measured 0.33 mm and 0.97 %, 0.4883 J against
-// 0.4931 J). The difference is not the schemes' truncation error alone: at
-// 5 ms the variational scheme treats the currents by the trapezoidal rule,
-// which leaves the electrical mode undamped (factor -0.81 per step), and the
-// optimum uses it with a 100 Hz current sawtooth (largest current
-// difference measured 0.099 A; docs/trajectory.md, "The variational scheme").
+// path to 1 mm and J to 2 % (measured 0.13 mm and 0.12 %, 0.48831 J against
+// 0.48889 J; with the RK1 c-stage's cold start, which ended in a higher local
+// optimum, 0.4931 J, it was 0.33 mm and 0.97 %). The difference is not the
+// schemes' truncation error alone: at 5 ms the variational scheme treats the
+// currents by the trapezoidal rule, which leaves the electrical mode undamped
+// (factor -0.81 per step), and the optimum uses it with a 100 Hz current
+// sawtooth (largest current difference measured 0.030 A; docs/trajectory.md,
+// "The variational scheme").
 TEST_F(SmallSolveTest, VariationalOptimumAgreesWithRk1) {
   using C = model::CModel;
   const double J_rk1 = solution_->stages[1].objective, J_vi = vi_->report.objective;
