@@ -38,8 +38,8 @@ double Seconds(std::chrono::steady_clock::time_point t0) {
 // OpenBLAS's worker threads, in every copy loaded: the system's (linked into
 // the program) and the one CasADi's IPOPT plugin brings
 // (libcasadi-tp-openblas). MUMPS's dense kernels call BLAS; with a second
-// thread the reference's solve costs a third more CPU time (threads waiting
-// for work) for the same, bit-identical result (docs/performance.md).
+// thread the reference's solve cost 29 % more CPU time (95.0 s against
+// 73.8 s) for the same, bit-identical result (docs/performance.md).
 void SetBlasThreads(int n) {
   using SetThreads = void (*)(int);
   if (auto* f = reinterpret_cast<SetThreads>(dlsym(RTLD_DEFAULT, "openblas_set_num_threads"))) f(n);
@@ -125,7 +125,7 @@ StageResult SolveStage(ModelKind kind, const Problem& pb, const SolveOptions& so
   const casadi::Function solver = casadi::nlpsol(
       std::string(c ? "c" : "g") + "_stage", "ipopt", {{"x", nlp.w}, {"f", nlp.f}, {"g", nlp.g}}, opts);
   StageReport& rep = out.report;
-  rep.model = c ? "c" : "g";
+  rep.model = std::string(1, c ? 'c' : 'g');
   rep.scheme = nlp.scheme;
   rep.compiled = compiled;
   rep.initialization = init_name;
@@ -277,8 +277,8 @@ std::vector<Pose> GuessPoses(const Problem& p) {
 
 }  // namespace
 
-void GGuessFromCheckpoints(const Problem& p, const model::Params& params, const model::ModelOptions& mo,
-                  Eigen::MatrixXd* X0, Eigen::MatrixXd* U0) {
+void GGuessFromCheckpoints(const Problem& p, const model::Params& params,
+                           const model::ModelOptions& mo, Eigen::MatrixXd* X0, Eigen::MatrixXd* U0) {
   using G = model::GModel;
   using C = model::CModel;
   const std::vector<Pose> poses = GuessPoses(p);
@@ -321,8 +321,7 @@ void GGuessFromCheckpoints(const Problem& p, const model::Params& params, const 
     for (int i : idx) ms += sp[i], mw += w[i];
     ms /= idx.size();
     mw /= idx.size();
-    for (int i : idx) {
-      if (i == 0 || i == n - 1) continue;
+    for (int i : idx) {  // equality points are strictly inside the horizon, never an end
       sp[i] = ms;
       w[i] = mw;
     }
