@@ -10,7 +10,6 @@ DIR/clock_error.png.
     build/twip clock --scenario scenarios/clock_761.json --out out/clock_761
     .venv/bin/python scripts/plot_clock.py out/clock_761
 """
-import csv
 import pathlib
 import sys
 
@@ -18,20 +17,13 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
+from csv_columns import read_columns  # noqa: E402
 
 STYLE = {
     "noise_free": dict(color="tab:red", label="without noise"),
     "noisy": dict(color="tab:blue", label="tracker noise 0.5 deg"),
     "first_packet": dict(color="0.5", label="fixed from the first packet"),
 }
-
-
-def read_columns(path):
-    with open(path, newline="") as f:
-        rows = list(csv.DictReader(f))
-    if not rows:
-        return {}
-    return {k: [float(r[k]) for r in rows] for k in rows[0]}
 
 
 def main(argv):

@@ -8,7 +8,6 @@ Input: the directory written by `build/twip delays --csv DIR`
     build/twip delays --duration 4700 --csv out/delays
     .venv/bin/python scripts/plot_delays.py out/delays
 """
-import csv
 import json
 import pathlib
 import sys
@@ -17,12 +16,7 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
-
-
-def read_columns(path):
-    with open(path, newline="") as f:
-        rows = list(csv.DictReader(f))
-    return {k: [float(r[k]) for r in rows] for k in rows[0]}
+from csv_columns import read_columns  # noqa: E402
 
 
 def main(argv):
