@@ -5,7 +5,6 @@
 #include <stdexcept>
 
 #include "estimator/generated/runtime_params.h"
-#include "plugins/seeded_random.h"
 #include "sim/serial_frame.h"
 
 namespace twip::sim {
@@ -57,8 +56,7 @@ ClockDataSummary RunClockData(const RunScenario& base, ClockVariant variant, Clo
   ert::ClockParams used;  // what the robot converts with (estimated, or from the first packet)
   PcLink link(sc.link);
   FrameParser parser;
-  Tracker tracker(sc.tracker);  // images: times, indices, error-free pose
-  static const uint64_t kStream = random::StreamId("tracker");
+  Tracker tracker(sc.tracker);  // images: times, indices, noise
   log->Start(rs);
 
   ClockDataSummary s;
@@ -72,10 +70,7 @@ ClockDataSummary RunClockData(const RunScenario& base, ClockVariant variant, Clo
       Pose p;
       p.t = tracker.ImageTime(n_next);
       p.theta = motion.Heading(p.t);
-      TrackerSample im = tracker.Measure(p, n_next);
-      im.theta = WrapAngle(im.theta_true + sc.tracker.noise_theta *
-                                               random::NormalAt(sc.tracker.seed, kStream,
-                                                                3 * static_cast<uint64_t>(n_next) + 2));
+      const TrackerSample im = tracker.Sample(p, n_next);  // the same noise as in the closed loop
       log->OnTrackerImage(im);
       TrackerPayload tp;
       tp.index = im.index;

@@ -27,8 +27,17 @@ TrackerSample Tracker::Measure(const Pose& p, int64_t n) const {
   return s;
 }
 
-void Tracker::Collect(const Pose& a, const Pose& b, std::vector<TrackerSample>* out) {
+TrackerSample Tracker::Sample(const Pose& p, int64_t n) const {
   static const uint64_t kStream = random::StreamId("tracker");
+  TrackerSample s = Measure(p, n);
+  const uint64_t k = static_cast<uint64_t>(n);
+  s.x = s.x_true + config_.noise_xy * random::NormalAt(config_.seed, kStream, 3 * k);
+  s.y = s.y_true + config_.noise_xy * random::NormalAt(config_.seed, kStream, 3 * k + 1);
+  s.theta = WrapAngle(s.theta_true + config_.noise_theta * random::NormalAt(config_.seed, kStream, 3 * k + 2));
+  return s;
+}
+
+void Tracker::Collect(const Pose& a, const Pose& b, std::vector<TrackerSample>* out) {
   for (;;) {
     const double t = ImageTime(next_);
     if (t > b.t + 1e-12) return;
@@ -41,12 +50,7 @@ void Tracker::Collect(const Pose& a, const Pose& b, std::vector<TrackerSample>* 
     p.z = a.z + w * (b.z - a.z);
     p.theta = a.theta + w * (b.theta - a.theta);
     p.alpha = a.alpha + w * (b.alpha - a.alpha);
-    TrackerSample s = Measure(p, next_);
-    const uint64_t k = static_cast<uint64_t>(next_);
-    s.x = s.x_true + config_.noise_xy * random::NormalAt(config_.seed, kStream, 3 * k);
-    s.y = s.y_true + config_.noise_xy * random::NormalAt(config_.seed, kStream, 3 * k + 1);
-    s.theta = WrapAngle(s.theta_true + config_.noise_theta * random::NormalAt(config_.seed, kStream, 3 * k + 2));
-    out->push_back(s);
+    out->push_back(Sample(p, next_));
     ++next_;
   }
 }

@@ -50,6 +50,9 @@ class Tracker {
 
   // The error-free measurement of pose p (marker position and heading).
   TrackerSample Measure(const Pose& p, int64_t n) const;
+  // Image n of pose p as the tracker reports it: Measure plus the
+  // configured noise, drawn per image from the seed (theta wrapped).
+  TrackerSample Sample(const Pose& p, int64_t n) const;
 
  private:
   TrackerConfig config_;
