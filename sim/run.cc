@@ -357,6 +357,22 @@ std::ofstream Open(const std::filesystem::path& p) {
   return out;
 }
 
+// "From when on does a condition hold for good": the last tick it did not
+// hold, and whether it does not at the end. Settled(t0, dt) is the time
+// after t0 from which it holds to the end, -1 if it does not hold at the end.
+struct HoldsFromTracker {
+  double last_violated = -1;  // [s]
+  bool violated_at_end = false;
+  void Tick(double t, bool violated) {
+    if (violated) last_violated = t;
+    violated_at_end = violated;
+  }
+  double Settled(double t0, double dt) const {
+    if (violated_at_end) return -1;
+    return last_violated < 0 ? 0.0 : last_violated + dt - t0;
+  }
+};
+
 // A packet the PC side sends when it is ready (tracker samples, set points, commands).
 struct Outgoing {
   double t_ready;
@@ -449,7 +465,7 @@ RunSummary RunClosedLoop(const RunScenario& rs, const std::string& dir,
     const double period = firmware::kTrajectoryTicks * sc.clock.nominal_period;
     const TrajectorySource& src = rs.trajectory_source;
     for (firmware::TrajectoryPoint p : pts) {
-      if (src.shift_t >= 0 && period * p.n >= src.shift_t - 1e-9) {  // (5.8.5)
+      if (src.Shifted(p.n, period)) {  // (5.8.5)
         p.x += static_cast<float>(src.shift_x);
         p.y += static_cast<float>(src.shift_y);
       }
@@ -486,12 +502,8 @@ RunSummary RunClosedLoop(const RunScenario& rs, const std::string& dir,
   size_t n_est_settled = 0;
   size_t clock_checked = 0, n_clock = 0;
   double clock_sq = 0;
-  double setpoint_last_outside = -1;  // [s] last tick after the last set point outside the band
-  // trajectory.shift: the last tick the governor was active / the pose was
-  // outside Table 5.1's band, and whether it is so at the end.
-  double shift_last_active = -1, shift_last_outside = -1;
-  bool shift_active_at_end = false, shift_outside_at_end = false;
-  bool setpoint_outside_at_end = false;
+  HoldsFromTracker setpoint_band;  // within 1 cm / 1 deg of the last set point
+  HoldsFromTracker shift_released, shift_band;  // trajectory.shift: governor off; Table 5.1's band
   const estimator::rt::CqlkfParams& kp = rs.params.cqlkf ? *rs.params.cqlkf : estimator::gen::kCqlkf;
   const double R_M = model::Params{}.R_M;
   double d_est_offset = 0;  // the estimate's d starts at its own zero
@@ -603,8 +615,7 @@ RunSummary RunClosedLoop(const RunScenario& rs, const std::string& dir,
           const TimedSetpoint& sp = rs.setpoints.back();
           const bool outside = std::hypot(s.x - sp.x, s.y - sp.y) >= kArrivePosition ||
                                std::abs(WrapAngle(s.theta - sp.theta)) >= kArriveHeading;
-          if (outside) setpoint_last_outside = t_tick;
-          setpoint_outside_at_end = outside;
+          setpoint_band.Tick(t_tick, outside);
         }
         if (t_tick >= rs.settle_time) {
           const double r = std::hypot(s.x - x0, s.y - y0);
@@ -614,23 +625,18 @@ RunSummary RunClosedLoop(const RunScenario& rs, const std::string& dir,
           alpha_sq += s.alpha * s.alpha;
           ++n_settled;
         }
-        if (fw.mode() == firmware::Mode::kTrajectory && rs.trajectory_source.shift_t >= 0 &&
+        if (fw.mode() == firmware::Mode::kTrajectory &&
             (sum.shift.t >= 0 ||
-             fw.desired().n * firmware::kTrajectoryTicks * sc.clock.nominal_period >=
-                 rs.trajectory_source.shift_t - 1e-9)) {
+             rs.trajectory_source.Shifted(fw.desired().n,
+                                          firmware::kTrajectoryTicks * sc.clock.nominal_period))) {
           auto& sh = sum.shift;
           if (sh.t < 0) sh.t = t_tick;
           const firmware::TrajectoryPoint& dp = fw.desired();
           const bool active = o.governor != controller::rt::GovernorStatus::kInactive;
-          if (active) {
-            shift_last_active = t_tick;
-            ++sh.active_ticks;
-          }
-          shift_active_at_end = active;
-          const bool outside = std::hypot(s.x - dp.x, s.y - dp.y) >= kTable51Position ||
-                               std::abs(WrapAngle(s.theta - dp.theta)) >= kTable51Heading;
-          if (outside) shift_last_outside = t_tick;
-          shift_outside_at_end = outside;
+          if (active) ++sh.active_ticks;
+          shift_released.Tick(t_tick, active);
+          shift_band.Tick(t_tick, std::hypot(s.x - dp.x, s.y - dp.y) >= kTable51Position ||
+                                      std::abs(WrapAngle(s.theta - dp.theta)) >= kTable51Heading);
           sh.max_e_d = std::max(sh.max_e_d, std::abs(static_cast<double>(o.e_d)));
           sh.max_e_C_d = std::max(sh.max_e_C_d, std::abs(static_cast<double>(o.e_C_d)));
           if (o.eta_L > 0) sh.max_V_over_eta_L = std::max(sh.max_V_over_eta_L, double(o.V_T) / o.eta_L);
@@ -770,17 +776,11 @@ RunSummary RunClosedLoop(const RunScenario& rs, const std::string& dir,
     const TimedSetpoint& s = rs.setpoints.back();
     sum.setpoint_error = std::hypot(d->qpos[L.x] - s.x, d->qpos[L.y] - s.y);
     sum.setpoint_heading_error = WrapAngle(d->qpos[L.theta] - s.theta);
-    if (!setpoint_outside_at_end) {
-      sum.setpoint_settled_after =
-          setpoint_last_outside < 0 ? 0.0 : setpoint_last_outside + rs.params.dt - s.t;
-    }
+    sum.setpoint_settled_after = setpoint_band.Settled(s.t, rs.params.dt);
   }
   if (sum.shift.t >= 0) {
-    const double dt_tick = rs.params.dt;
-    if (!shift_active_at_end)
-      sum.shift.released_after = shift_last_active < 0 ? 0.0 : shift_last_active + dt_tick - sum.shift.t;
-    if (!shift_outside_at_end)
-      sum.shift.caught_up_after = shift_last_outside < 0 ? 0.0 : shift_last_outside + dt_tick - sum.shift.t;
+    sum.shift.released_after = shift_released.Settled(sum.shift.t, rs.params.dt);
+    sum.shift.caught_up_after = shift_band.Settled(sum.shift.t, rs.params.dt);
   }
   sum.wall_time = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   sum.real_time_factor = sum.wall_time > 0 ? d->time / sum.wall_time : 0;

@@ -29,6 +29,11 @@ struct TrajectorySource {
   // on, the PC sends every point shifted by (shift_x, shift_y); shift_t < 0:
   // no shift.
   double shift_t = -1, shift_x = 0, shift_y = 0;  // [s, m, m]
+  // Whether 0x02 point n is sent shifted; point_period [s] between points
+  // (firmware::kTrajectoryTicks robot ticks).
+  bool Shifted(uint32_t n, double point_period) const {
+    return shift_t >= 0 && point_period * n >= shift_t - 1e-9;
+  }
 };
 
 // The trajectory of `s`, offset and repeated. Throws
