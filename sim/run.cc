@@ -787,7 +787,7 @@ RunSummary RunClosedLoop(const RunScenario& rs, const std::string& dir,
 
   if (!dir.empty()) {
     const firmware::Counters& c = sum.counters;
-    const double deg = 180.0 / M_PI;
+    const double deg = kDegPerRad;
     const auto& tr = sum.tracking;
     json tracking_max = json::object(), tracking_rms = json::object();
     for (const auto& [name, max, rms, scale] : std::initializer_list<

@@ -34,6 +34,9 @@ inline constexpr double kArriveHeading = 3.14159265358979323846 / 180.0;  // [ra
 // Caught up with a shifted trajectory (5.8.5): within Table 5.1's maxima of
 // the position (2 cm, above its 17 mm) and heading (6 deg, above 5.4 deg).
 inline constexpr double kTable51Position = 0.02;                             // [m]
+// Radians to degrees for every reported figure: summary.json and the rollout's
+// summary.csv must give the same double for the same run.
+inline constexpr double kDegPerRad = 180.0 / 3.14159265358979323846;
 inline constexpr double kTable51Heading = 6.0 * 3.14159265358979323846 / 180.0;  // [rad]
 struct TimedCommand {
   double t = 0;     // [s]
