@@ -8,15 +8,22 @@
 namespace twip::estimator {
 
 EstimatorInputs TwinTunedInputs() {
+  // Q_l = T^T diag(q) T (6.27) is the process-noise covariance of the dual
+  // DARE in x_l coordinates, so a q is not the variance of the omega
+  // coordinate it names: q_omega gives v_d the variance 2 q_omega / r_W^2
+  // (1836 q_omega) and v_theta 2 q_omega d_W^2 / r_W^2 per step. The values
+  // come from the lower model's one-step prediction residual on the twin and
+  // the sensors' quantization and noise; docs/decisions.md, "The lower
+  // weights in the scale of (6.27)", scripts/estimator_weights.py.
   EstimatorInputs in;
-  in.q_alpha = 1e-8;   // [rad^2] per step
-  in.q_valpha = 1e-4;  // [(rad/s)^2]
-  in.q_omega = 1e-3;   // [(rad/s)^2] wheel speeds relative to the body
-  in.q_i = 1e-2;       // [A^2]
-  in.r_Ed = 0.2;       // [counts^2] two counters' quantization (2/12) and a margin
-  in.r_Gx = 8.0;       // [LSB^2] 2.8 LSB rms after the chip's filter (plugins/README.md)
+  in.q_alpha = 1e-8;     // [rad^2] 0.1 mrad per step: the tilt follows the gyro, not the model
+  in.q_valpha = 1.2e-5;  // [(rad/s)^2] the one-step residual of v_alpha, 3.5 mrad/s
+  in.q_omega = 6e-10;    // v_d 1.05 mm/s per step: the nominal residual 0.23 mm/s and the k_M, r_W spreads
+  in.q_i = 1.0;          // [A^2] the currents take the model's errors (Table C.2: q_i 5e12 against q_alpha 1)
+  in.r_Ed = 1.0 / 3.0;   // [counts^2] the sum of two differenced quantizations: 4 x 1/12
+  in.r_Gx = 8.0;         // [LSB^2] 2.8 LSB rms after the chip's filter (plugins/README.md)
   in.r_Gy = 8.0;
-  in.r_Sz = 1e4;       // [LSB^2] 100 LSB: the body's accelerations (6.18) leaves out
+  in.r_Sz = 1e4;         // [LSB^2] 100 LSB: the body's accelerations (6.18) leaves out
   return in;
 }
 

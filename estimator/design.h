@@ -65,15 +65,16 @@ struct EstimatorInputs {
 };
 
 // The weights the firmware runs with (the generated header): the lower
-// part's weights of Table C.2 replaced by physically scaled covariances
-// (quantization of the encoder sum, the chips' noise, a loose accelerometer
-// because (6.18) leaves out the body's accelerations; process noise in the
-// omega coordinates of (6.27)); the upper part is Table C.2's. With Table
-// C.2's lower weights the filter explains almost every innovation by current
-// jumps and barely corrects alpha and v_d (slowest error pole ~12 s), so the
-// accelerometer's mounting error (up to 1 deg, 3.2.1) at start-up persists
-// and the firmware loses the twin within 20 s. docs/decisions.md, measured
-// in docs/estimator.md.
+// part's weights of Table C.2 replaced by weights in the scale (6.27) gives
+// them (Q_l = T^T diag(q) T is the process-noise covariance in x_l, so
+// q_omega = 3e-10 means 0.74 mm/s of v_d per step), set from the lower
+// model's one-step prediction residual on the twin, the encoder sum's
+// quantization, the chips' noise and a loose accelerometer (6.18 leaves out
+// the body's accelerations); the upper part is Table C.2's. With Table C.2's
+// lower weights the filter barely corrects alpha and v_d (slowest error pole
+// ~12 s), so the accelerometer's mounting error (up to 1 deg, 3.2.1) at
+// start-up persists and the firmware loses the twin within 20 s.
+// docs/decisions.md, measured in docs/estimator.md.
 EstimatorInputs TwinTunedInputs();
 
 // The weights of Table C.2 by name (a scenario's "estimator_weights", the

@@ -77,10 +77,12 @@ TEST(EstimatorDesign, GainFromTheDualDareStabilizesTheError) {
 
 // The firmware's weights (TwinTunedInputs, docs/decisions.md): the error of
 // the lower filter decays far faster than with Table C.2's, whose slowest
-// error pole is ~12 s (time constant 11.7 s; twin-tuned 1.6 s, so 15 % of an
-// initial error is left after 3 s: issue 6's "within 3 s" is not met in the
-// strict sense, docs/estimator.md), and the encoder corrects v_d (Table C.2: 3.6e-7 m/s
-// per count, 1 / C_l(0, 2) = 5.8e-3 would be a full correction).
+// error pole is ~12 s (time constant 11.7 s; the twin's slowest mode, the
+// tilt, is printed with the share of an initial error left after 3 s: issue
+// 6's "within 3 s" holds in that weaker sense, docs/estimator.md). The
+// encoder corrects v_d by a fraction of a count's worth (Table C.2: 3.6e-7
+// m/s per count, 1 / C_l(0, 2) = 5.8e-3 would be a full correction), neither
+// copying the quantization nor ignoring the encoders.
 TEST(EstimatorDesign, TwinTunedWeightsDecaySevenTimesFasterThanTableC2) {
   auto slowest_time_constant = [](const EstimatorDesign& d) {
     const Eigen::MatrixXd I = Eigen::MatrixXd::Identity(6, 6);
@@ -91,18 +93,39 @@ TEST(EstimatorDesign, TwinTunedWeightsDecaySevenTimesFasterThanTableC2) {
   const EstimatorDesign thesis = DesignEstimator();
   const EstimatorDesign twin = DesignEstimator(TwinTunedInputs());
   const double tau_thesis = slowest_time_constant(thesis), tau_twin = slowest_time_constant(twin);
-  std::printf("slowest error time constant: Table C.2 %.2f s, twin-tuned %.3f s\n", tau_thesis,
-              tau_twin);
+  const double full = 1.0 / twin.C_l(0, 2);
+  std::printf("slowest error time constant: Table C.2 %.2f s, twin-tuned %.3f s (%.2g of an "
+              "initial error left after 3 s); v_d per encoder count %.3f of a full correction\n",
+              tau_thesis, tau_twin, std::exp(-3.0 / tau_twin), twin.M_l(2, 0) / full);
   EXPECT_GT(tau_thesis, 10.0);
   EXPECT_LT(tau_twin, 2.0);
   EXPECT_LT(7.0 * tau_twin, tau_thesis);
-  const double full = 1.0 / twin.C_l(0, 2);
   EXPECT_LT(thesis.M_l(2, 0), 1e-3 * full);
-  EXPECT_GT(twin.M_l(2, 0), 1e-2 * full);
+  EXPECT_GT(twin.M_l(2, 0), 0.1 * full);
+  EXPECT_LT(twin.M_l(2, 0), 0.5 * full);
   // The upper part stays Table C.2's.
   EXPECT_EQ(twin.inputs.q_xy, thesis.inputs.q_xy);
   EXPECT_EQ(twin.inputs.r_xy, thesis.inputs.r_xy);
   EXPECT_EQ(twin.inputs.r_theta, thesis.inputs.r_theta);
+}
+
+// (6.27) in x_l coordinates: q_omega enters v_d's process variance as
+// 2 q_omega / r_W^2 and v_theta's as 2 q_omega d_W^2 / r_W^2, v_alpha's as
+// q_valpha + 2 q_omega, the currents' and alpha's as themselves (the scale
+// TwinTunedInputs is chosen in, docs/decisions.md).
+TEST(EstimatorDesign, OmegaWeightsInStateCoordinates) {
+  EstimatorInputs in = TwinTunedInputs();
+  in.q_alpha = 2.0, in.q_valpha = 3.0, in.q_omega = 5.0, in.q_i = 7.0;
+  const EstimatorDesign d = DesignEstimator(in);
+  const double r = d.params.r_W, dw = d.params.d_W;
+  EXPECT_NEAR(d.Q_l(0, 0), 2.0, 1e-12);
+  EXPECT_NEAR(d.Q_l(1, 1), 3.0 + 2 * 5.0, 1e-12);
+  EXPECT_NEAR(d.Q_l(2, 2), 2 * 5.0 / (r * r), 1e-9 * d.Q_l(2, 2));
+  EXPECT_NEAR(d.Q_l(3, 3), 2 * 5.0 * dw * dw / (r * r), 1e-9 * d.Q_l(3, 3));
+  EXPECT_NEAR(d.Q_l(1, 2), -2 * 5.0 / r, 1e-9 * std::abs(d.Q_l(1, 2)));
+  EXPECT_NEAR(d.Q_l(2, 3), 0.0, 1e-9);
+  EXPECT_NEAR(d.Q_l(4, 4), 7.0, 1e-12);
+  EXPECT_NEAR(d.Q_l(5, 5), 7.0, 1e-12);
 }
 
 TEST(EstimatorDesign, ScalarDareClosedFormAgainstIteration) {
