@@ -96,10 +96,9 @@ TEST(FirmwareClosedLoop, SetpointArrivesAlthoughTheLinkLosesItsFirstCopies) {
 // place) settles within 1 cm and 1 deg and stays there to the end; the
 // thesis's near regime, selectable, stops beside the point (its
 // equilibrium, docs/decisions.md), more than 1 cm off but inside R.
-// Issue 5's "within 6 s of the command" is NOT met through the firmware
-// (7.54 s, docs/firmware.md: the last centimetre of the approach creeps
-// and the turn in place disturbs the tilt estimate), so it is printed,
-// not asserted.
+// Issue 5's "within 6 s of the command" is not met through the firmware by
+// this draw (6.79 s; 14 of 20 draws within 6 s, docs/controller.md), so it
+// is printed, not asserted.
 TEST(FirmwareClosedLoop, Setpoint572SettlesWithinOneCentimetreAndOneDegree) {
   RunScenario rs = LoadRunScenario(std::string(TWIP_SOURCE_DIR) + "/scenarios/setpoint_5_7_2.json",
                                    kScene, TWIP_MJCF_DIR);
