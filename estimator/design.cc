@@ -142,14 +142,12 @@ EstimatorDesign DesignEstimator(const EstimatorInputs& in, const model::Params& 
   r << in.r_Ed, in.r_Gx, in.r_Gy, in.r_Sz;
   d.R_l = r.asDiagonal();  // (6.28)
 
-  // Duality: the filter's DARE is the LQR DARE of (A^T, C^T).
-  const Eigen::MatrixXd At = d.lower.A.transpose();
-  const Eigen::MatrixXd Ct = d.C_l.transpose();
-  const controller::DareSolution s = controller::SolveDare(At, Ct, d.Q_l, d.R_l);
-  d.P_l = s.X;
-  d.dare_residual = controller::DareResidual(At, Ct, d.Q_l, d.R_l, s.X);
-  const Eigen::MatrixXd S = d.C_l * d.P_l * d.C_l.transpose() + d.R_l;
-  d.M_l = S.transpose().ldlt().solve(d.C_l * d.P_l.transpose()).transpose();  // P C^T S^-1
+  // Duality: the filter's DARE is the LQR DARE of (A^T, C^T), solved in quad
+  // precision (Table C.2's weights span 40 decades).
+  const controller::FilterDareSolution s = controller::SolveFilterDare(d.lower.A, d.C_l, d.Q_l, d.R_l);
+  d.P_l = s.P;
+  d.M_l = s.M;  // P C^T (C P C^T + R)^-1
+  d.dare_residual = s.scaled_residual;
 
   d.theta = SolveScalarDare(in.q_theta, in.c_T_theta, in.r_theta);
   d.sg_smooth = SavitzkyGolayWeights(in.sg_length, in.sg_degree, 0);

@@ -64,17 +64,18 @@ struct EstimatorInputs {
   int sg_degree = 5;
 };
 
-// The weights the firmware runs with (the generated header): the lower
-// part's weights of Table C.2 replaced by weights in the scale (6.27) gives
-// them (Q_l = T^T diag(q) T is the process-noise covariance in x_l, so
-// q_omega = 3e-10 means 0.74 mm/s of v_d per step), set from the lower
-// model's one-step prediction residual on the twin, the encoder sum's
-// quantization, the chips' noise and a loose accelerometer (6.18 leaves out
-// the body's accelerations); the upper part is Table C.2's. With Table C.2's
-// lower weights the filter barely corrects alpha and v_d (slowest error pole
-// ~12 s), so the accelerometer's mounting error (up to 1 deg, 3.2.1) at
-// start-up persists and the firmware loses the twin within 20 s.
-// docs/decisions.md, measured in docs/estimator.md.
+// The weights the firmware runs with (the generated header; scenario preset
+// "twin"): the lower part's weights of Table C.2 replaced by weights in the
+// scale (6.27) gives them (Q_l = T^T diag(q) T is the process-noise
+// covariance in x_l, so q_omega = 6e-10 means 1.05 mm/s of v_d per step),
+// set from the lower model's one-step prediction residual on the twin, the
+// encoder sum's quantization, the chips' noise and a loose accelerometer;
+// the upper part is Table C.2's. Table C.2's own lower weights (scenario
+// preset "table_c2") trust the model further: with the DARE solved in quad
+// precision they balance the twin and meet Tables 6.1/6.2 more closely, but
+// a 1 N push for 0.3 s makes the robot fall, and a fall the model does not
+// explain (the wheels held) is not seen by the tilt estimate, which the fall
+// detector uses. docs/decisions.md, measured in docs/estimator.md.
 EstimatorInputs TwinTunedInputs();
 
 // The weights of Table C.2 by name (a scenario's "estimator_weights", the
@@ -101,7 +102,7 @@ struct EstimatorDesign {
   Eigen::MatrixXd Q_l, R_l;       // (6.27), (6.28)
   Eigen::MatrixXd P_l;            // a priori error covariance (DARE solution)
   Eigen::MatrixXd M_l;            // 6 x 4 local update gain (6.16)
-  double dare_residual = 0;       // controller::DareResidual of the dual DARE
+  double dare_residual = 0;       // the dual DARE's scaled residual (controller::FilterDareSolution)
   ScalarDareSolution theta;       // m_u,theta
   Eigen::VectorXd sg_smooth;      // length sg_length: smoothed value at the middle
   Eigen::VectorXd sg_derivative;  // first derivative at the middle [1/sample]

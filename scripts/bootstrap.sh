@@ -62,6 +62,8 @@ pin mujoco "$MUJOCO_VERSION"
 pin matplotlib "$MATPLOTLIB_VERSION"
 # pyarrow for the Parquet summary of `twip rollout` (scripts/rollout_parquet.py, docs/rollout.md).
 pin pyarrow "$PYARROW_VERSION"
+# mpmath for the 90-digit DARE reference of the estimator tests (scripts/dare_reference.py).
+pin mpmath "$MPMATH_VERSION"
 # CasADi's C++ API with IPOPT and MUMPS (include/casadi, libcasadi.so, the
 # nlpsol plugins) ships in the wheel; cmake/TwipCasADi.cmake finds it (trajectory/).
 pin casadi "$CASADI_VERSION"

@@ -12,7 +12,8 @@ friction). These are the process noises the weights are set from
 
 `compare` runs each weight set (`--set NAME=JSON`, the JSON an
 `estimator_weights` object of docs/scenarios.md; `current` = the generated
-defaults and `previous` = the weights before 2026-12-13 are built in) through
+defaults (the preset "twin"), `table_c2` = the thesis's Table C.2 and
+`previous` = the twin's weights before 2026-12-13 are built in) through
 the checks the lower weights trade against each other, and prints one
 markdown table per check:
 
@@ -53,7 +54,8 @@ U_COULOMB = R_M * D_C / (N_WM * K_M)
 STATES = ("alpha", "v_alpha", "v_d", "v_theta", "i_R", "i_L")
 
 BUILT_IN = {
-    "current": {},
+    "current": "twin",
+    "table_c2": "table_c2",
     "previous": {"q_alpha": 1e-8, "q_valpha": 1e-4, "q_omega": 1e-3, "q_i": 1e-2, "r_Ed": 0.2,
                  "r_Gx": 8, "r_Gy": 8, "r_Sz": 1e4},
 }
@@ -128,8 +130,7 @@ def scenario(name, out, weights, tag="", **changes):
     tr = s.get("trajectory")
     if isinstance(tr, dict) and "file" in tr:
         tr["file"] = os.path.abspath(os.path.join(ROOT, "scenarios", tr["file"]))
-    if weights:
-        s["estimator_weights"] = weights
+    s["estimator_weights"] = weights
     s.update(changes)
     path = os.path.join(out, name + tag + ".json")
     json.dump(s, open(path, "w"), indent=1)

@@ -313,9 +313,23 @@ RunScenario ParseRunScenario(const std::string& text, const std::string& path,
   }
   if (own.contains("estimator_weights")) {
     const json& w = own["estimator_weights"];
-    if (!w.is_object()) FailField(path, "estimator_weights", "must be a JSON object of Table C.2 weights");
+    // A preset, "twin" (estimator::TwinTunedInputs, the generated header's
+    // design) or "table_c2" (the thesis's Table C.2, EstimatorInputs{}), or an
+    // object of weights over the "twin" set.
     estimator::EstimatorInputs in = estimator::TwinTunedInputs();
-    for (auto it = w.begin(); it != w.end(); ++it) {
+    if (w.is_string()) {
+      const std::string preset = w.get<std::string>();
+      if (preset == "table_c2") {
+        in = estimator::EstimatorInputs{};
+      } else if (preset != "twin") {
+        FailField(path, "estimator_weights", "must be \"twin\" (the default), \"table_c2\" (the thesis's "
+                                             "Table C.2) or an object of Table C.2 weights (got \"" +
+                                                 preset + "\")");
+      }
+    } else if (!w.is_object()) {
+      FailField(path, "estimator_weights", "must be \"table_c2\", \"twin\" or a JSON object of Table C.2 weights");
+    }
+    for (auto it = w.begin(); w.is_object() && it != w.end(); ++it) {
       const auto& names = estimator::EstimatorWeightNames();
       if (std::find(names.begin(), names.end(), it.key()) == names.end()) {
         std::string known;
@@ -647,9 +661,9 @@ RunSummary RunClosedLoop(const RunScenario& rs, const std::string& dir,
           auto& tr = sum.tracking;
           const firmware::TrajectoryPoint& dp = fw.desired();
           // |e| into its maximum, e^2 into its sum (the RMS at the end).
-          auto add = [](double e, double& max, double& sum_sq) {
-            max = std::max(max, std::abs(e));
-            sum_sq += e * e;
+          auto add = [](double err, double& max, double& sum_sq) {
+            max = std::max(max, std::abs(err));
+            sum_sq += err * err;
           };
           add(s.x - dp.x, tr.x_max, tr.x_rms);
           add(s.y - dp.y, tr.y_max, tr.y_rms);

@@ -75,38 +75,55 @@ TEST(EstimatorDesign, GainFromTheDualDareStabilizesTheError) {
   EXPECT_NEAR(d.M_l(1, 2) * d.C_l(2, 1), 1.0, 1e-6);
 }
 
-// The firmware's weights (TwinTunedInputs, docs/decisions.md): the error of
-// the lower filter decays far faster than with Table C.2's, whose slowest
-// error pole is ~12 s (time constant 11.7 s; the twin's slowest mode, the
-// tilt, is printed with the share of an initial error left after 3 s: issue
-// 6's "within 3 s" holds in that weaker sense, docs/estimator.md). The
-// encoder corrects v_d by a fraction of a count's worth (Table C.2: 3.6e-7
-// m/s per count, 1 / C_l(0, 2) = 5.8e-3 would be a full correction), neither
-// copying the quantization nor ignoring the encoders.
-TEST(EstimatorDesign, TwinTunedWeightsDecaySevenTimesFasterThanTableC2) {
-  auto slowest_time_constant = [](const EstimatorDesign& d) {
-    const Eigen::MatrixXd I = Eigen::MatrixXd::Identity(6, 6);
-    const Eigen::MatrixXd F = (I - d.M_l * d.C_l) * d.lower.A;
-    const double lambda = F.eigenvalues().cwiseAbs().maxCoeff();
-    return -d.inputs.dt / std::log(lambda);  // [s]
-  };
-  const EstimatorDesign thesis = DesignEstimator();
+// Table C.2's weights span 40 decades (r_Gy 4.4e-27, q_i 5.1e12): the design
+// solves the dual DARE in quad precision, and its gain matches an independent
+// 90-digit solution (scripts/dare_reference.py, mpmath, from the generated
+// header's float model: hence 1e-5). In double precision the same iteration
+// returned a slowest pole of 0.99957 (11.7 s) and an encoder gain 1900 times
+// too small, with a max-norm residual of 2e-13 (docs/decisions.md, "The DARE
+// in quadruple precision").
+TEST(EstimatorDesign, TableC2GainAgainstNinetyDigits) {
+  const EstimatorDesign d = DesignEstimator();
+  const Eigen::MatrixXd I = Eigen::MatrixXd::Identity(6, 6);
+  const double lambda = ((I - d.M_l * d.C_l) * d.lower.A).eigenvalues().cwiseAbs().maxCoeff();
+  std::printf("Table C.2: slowest error pole %.12f (time constant %.4f s), scaled DARE residual %.2g\n",
+              lambda, -d.inputs.dt / std::log(lambda), d.dare_residual);
+  constexpr double kRel = 1e-5;
+  EXPECT_NEAR(lambda, 0.939238979440258, kRel);
+  const struct { int r, c; double v; } ref[] = {
+      {0, 0, 1.57137389213e-3},  {0, 2, 3.3681883563e-5},  {1, 2, 1.06422518425e-3},
+      {2, 0, 6.74644710386e-4},  {2, 2, -5.63290400315e-5}, {3, 1, 1.06422518425e-3},
+      {4, 0, -2.59984950618e-3}, {4, 1, -2.00810324087e-4}, {4, 2, 3.52173787418e-4},
+      {5, 1, 2.00810324087e-4},  {4, 3, -4.66485683298e-11}};
+  for (const auto& e : ref) {
+    EXPECT_NEAR(d.M_l(e.r, e.c), e.v, kRel * std::abs(e.v)) << "M_l(" << e.r << ", " << e.c << ")";
+  }
+  EXPECT_LT(d.dare_residual, 1e-10);
+}
+
+// The firmware's weights (TwinTunedInputs, docs/decisions.md): the slowest
+// error mode is the tilt's, 1.45 s (printed with the share of an initial error
+// left after 3 s: issue 6's "within 3 s" holds in that weaker sense for
+// them, docs/estimator.md; Table C.2's is 0.08 s). The encoder corrects v_d by
+// a fraction of a count's worth (1 / C_l(0, 2) = 5.8e-3 m/s would be a full
+// correction), neither copying the quantization nor ignoring the encoders.
+TEST(EstimatorDesign, TwinTunedWeightsDecayAndEncoderGain) {
   const EstimatorDesign twin = DesignEstimator(TwinTunedInputs());
-  const double tau_thesis = slowest_time_constant(thesis), tau_twin = slowest_time_constant(twin);
+  const Eigen::MatrixXd I = Eigen::MatrixXd::Identity(6, 6);
+  const double lambda = ((I - twin.M_l * twin.C_l) * twin.lower.A).eigenvalues().cwiseAbs().maxCoeff();
+  const double tau = -twin.inputs.dt / std::log(lambda);  // [s]
   const double full = 1.0 / twin.C_l(0, 2);
-  std::printf("slowest error time constant: Table C.2 %.2f s, twin-tuned %.3f s (%.2g of an "
-              "initial error left after 3 s); v_d per encoder count %.3f of a full correction\n",
-              tau_thesis, tau_twin, std::exp(-3.0 / tau_twin), twin.M_l(2, 0) / full);
-  EXPECT_GT(tau_thesis, 10.0);
-  EXPECT_LT(tau_twin, 2.0);
-  EXPECT_LT(7.0 * tau_twin, tau_thesis);
-  EXPECT_LT(thesis.M_l(2, 0), 1e-3 * full);
+  std::printf("twin-tuned: slowest error time constant %.3f s (%.2g of an initial error left after "
+              "3 s); v_d per encoder count %.3f of a full correction\n",
+              tau, std::exp(-3.0 / tau), twin.M_l(2, 0) / full);
+  EXPECT_LT(tau, 2.0);
   EXPECT_GT(twin.M_l(2, 0), 0.1 * full);
   EXPECT_LT(twin.M_l(2, 0), 0.5 * full);
   // The upper part stays Table C.2's.
-  EXPECT_EQ(twin.inputs.q_xy, thesis.inputs.q_xy);
-  EXPECT_EQ(twin.inputs.r_xy, thesis.inputs.r_xy);
-  EXPECT_EQ(twin.inputs.r_theta, thesis.inputs.r_theta);
+  const EstimatorInputs c2;
+  EXPECT_EQ(twin.inputs.q_xy, c2.q_xy);
+  EXPECT_EQ(twin.inputs.r_xy, c2.r_xy);
+  EXPECT_EQ(twin.inputs.r_theta, c2.r_theta);
 }
 
 // (6.27) in x_l coordinates: q_omega enters v_d's process variance as

@@ -448,6 +448,35 @@ TEST(FirmwareClosedLoop, ExactClockParametersGiveTheTrueRobotStep) {
   EXPECT_EQ(r.cqlkf.no_clock, 0u);
 }
 
+// Issue 6's Tables 6.1/6.2 in the thesis's setting (scenarios/
+// reference_exact_clock.json: the reference trajectory, the nominal robot,
+// the drawn sensor errors of 3.2, exact clock parameters, and the thesis's
+// own weights, Table C.2, with the DARE solved in quad precision): the
+// estimation errors (RMS over the armed ticks after 3 s) within the tables'.
+// v_alpha is printed, not asserted: its error is the drawn gyro
+// misalignment times the heading rate (seed 7: 0.0150 rad/s per rad/s,
+// near the bound; 8 of seeds 1-10 within 0.58 deg/s, docs/estimator.md).
+TEST(FirmwareClosedLoop, TableC2InTheThesisSettingWithinTables61And62) {
+  const RunScenario rs = LoadRunScenario(
+      std::string(TWIP_SOURCE_DIR) + "/scenarios/reference_exact_clock.json", kScene, TWIP_MJCF_DIR);
+  ASSERT_TRUE(rs.clock_exact);
+  const RunSummary r = RunClosedLoop(rs, "");
+  ASSERT_FALSE(r.fell);
+  const auto& e = r.est_rms_settled;
+  constexpr double deg = M_PI / 180;
+  std::printf("Table C.2, thesis setting: x_B %.2f y_B %.2f mm, theta %.2f alpha %.3f deg, v_alpha "
+              "%.2f deg/s, v_d %.2f mm/s, v_theta %.2f deg/s, currents %.1f mA\n",
+              e.x * 1e3, e.y * 1e3, e.theta / deg, e.alpha / deg, e.v_alpha / deg, e.v_d * 1e3,
+              e.v_theta / deg, e.i * 1e3);
+  EXPECT_LT(e.x, 0.8e-3);
+  EXPECT_LT(e.y, 1.0e-3);
+  EXPECT_LT(e.theta, 0.44 * deg);
+  EXPECT_LT(e.alpha, 0.095 * deg);
+  EXPECT_LT(e.v_d, 1.9e-3);
+  EXPECT_LT(e.v_theta, 1.1 * deg);
+  EXPECT_LT(e.i, 14e-3);
+}
+
 // Each tick reads its registers at its own instant: with the physics step
 // of PhysicsStepForTicks the robot's tick instants (crystal error +-1000 ppm,
 // where the slide along a 1 ms grid wrapped every 200 ticks) are physics
