@@ -92,13 +92,12 @@ TEST(FirmwareClosedLoop, SetpointArrivesAlthoughTheLinkLosesItsFirstCopies) {
 
 // Issue 5's 5.7.2 acceptance through the firmware (issue 7): from rest, the
 // set point 1.5 m in x and y at 3.5 s, full sensor and link models, CQLKF
-// state: the set-point default (the final approach with its latched turn in
-// place) settles within 1 cm and 1 deg and stays there to the end; the
-// thesis's near regime, selectable, stops beside the point (its
-// equilibrium, docs/decisions.md), more than 1 cm off but inside R.
-// Issue 5's "within 6 s of the command" is not met through the firmware by
-// this draw (6.79 s; 14 of 20 draws within 6 s, docs/controller.md), so it
-// is printed, not asserted.
+// state with the thesis's weights (the scenario's "table_c2"): the set-point
+// default (the final approach with its latched turn in place) settles
+// within 1 cm and 1 deg within 6 s of the command and stays there to the end
+// (40 of 40 draws, median 5.30 s, docs/controller.md); the thesis's near
+// regime, selectable, stops beside the point (its equilibrium,
+// docs/decisions.md), more than 1 cm off but inside R.
 TEST(FirmwareClosedLoop, Setpoint572SettlesWithinOneCentimetreAndOneDegree) {
   RunScenario rs = LoadRunScenario(std::string(TWIP_SOURCE_DIR) + "/scenarios/setpoint_5_7_2.json",
                                    kScene, TWIP_MJCF_DIR);
@@ -111,7 +110,7 @@ TEST(FirmwareClosedLoop, Setpoint572SettlesWithinOneCentimetreAndOneDegree) {
   EXPECT_FALSE(r.fell);
   EXPECT_EQ(r.counters.saturated_ticks, 0u);
   ASSERT_GE(r.setpoint_settled_after, 0.0) << "not within 1 cm / 1 deg at the end";
-  EXPECT_LT(r.setpoint_settled_after, rs.base.duration - 3.5 - 1.0) << "settled only at the end";
+  EXPECT_LE(r.setpoint_settled_after, 6.0) << "issue 5: within 6 s of the command";
   EXPECT_LT(r.setpoint_error, kArrivePosition);
   EXPECT_LT(std::abs(r.setpoint_heading_error), kArriveHeading);
 
@@ -628,6 +627,9 @@ TEST(FirmwareClosedLoop, ScenarioErrorsNameTheFileAndField) {
             std::string::npos);
   EXPECT_NE(error(R"({"duration": 1, "estimator_weights": {"r_Ed": -1}})").find("field 'estimator_weights.r_Ed'"),
             std::string::npos);
+  EXPECT_NE(error(R"({"duration": 1, "estimator_weights": "thesis"})").find("\"twin\" (the default), \"table_c2\""),
+            std::string::npos);
+  EXPECT_NE(error(R"({"duration": 1, "estimator_weights": 3})").find("field 'estimator_weights'"), std::string::npos);
   // "trajectory": a file relative to the scenario's folder, or the figure
   // eight, never both; offsets and repeat checked; the file's own errors
   // (line and field) come through under 'trajectory.file'.
