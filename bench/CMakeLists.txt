@@ -8,3 +8,7 @@ target_compile_definitions(physics_bench PRIVATE TWIP_MJCF_DIR="${TWIP_MJCF_DIR}
 # a synthetic HAL, steps split by kind (plain, Nelder-Mead, post-outage clump).
 add_executable(firmware_step_cost firmware_step_cost.cc)
 target_link_libraries(firmware_step_cost PRIVATE twip_firmware twip_link twip_warnings)
+
+# The estimator's design (the DARE in quad precision), docs/performance.md.
+add_executable(design_bench design_bench.cc)
+target_link_libraries(design_bench PRIVATE twip_estimator_design benchmark::benchmark twip_warnings)

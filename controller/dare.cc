@@ -46,8 +46,9 @@ double MaxAbs(const Eigen::MatrixXd& M) { return M.cwiseAbs().maxCoeff(); }
 // 4.4e-27 next to q_i 5.1e12) make I + G_k H_k so ill-conditioned that double
 // precision returns a solution whose small entries, and so the gain, are
 // wrong while its max-norm residual looks like round-off (docs/decisions.md,
-// "The DARE in quadruple precision"). The matrices are small (n <= 10), so
-// software quad arithmetic costs microseconds.
+// "The DARE in quadruple precision"). The matrices are small (n <= 10):
+// software quad arithmetic makes the estimator's design about 1 ms
+// (bench/design_bench, docs/performance.md).
 using Quad = __float128;
 
 struct QMat {
