@@ -61,7 +61,7 @@ struct QMat {
   }
   Quad& operator()(Eigen::Index i, Eigen::Index j) { return v[static_cast<size_t>(i * cols + j)]; }
   Quad operator()(Eigen::Index i, Eigen::Index j) const { return v[static_cast<size_t>(i * cols + j)]; }
-  Eigen::MatrixXd ToDouble() const {
+  Eigen::MatrixXd AsDouble() const {
     Eigen::MatrixXd m(rows, cols);
     for (Eigen::Index i = 0; i < rows; ++i)
       for (Eigen::Index j = 0; j < cols; ++j) m(i, j) = static_cast<double>((*this)(i, j));
@@ -208,8 +208,8 @@ DareSolution SolveDare(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B,
   s.scaled_residual = ScaledResidual(QMat(A), QMat(B), QMat(Q), QMat(R), X);
   // K = (R + B^T X B)^-1 B^T X A, in quad as well.
   const QMat Bq(B), Aq(A), BtX = Transpose(Bq) * X;
-  s.X = X.ToDouble();
-  s.K = Solve(QMat(R) + BtX * Bq, BtX * Aq).ToDouble();
+  s.X = X.AsDouble();
+  s.K = Solve(QMat(R) + BtX * Bq, BtX * Aq).AsDouble();
   return s;
 }
 
@@ -223,8 +223,8 @@ FilterDareSolution SolveFilterDare(const Eigen::MatrixXd& A, const Eigen::Matrix
   const QMat Cq(C), PCt = P * Transpose(Cq);
   // M = P C^T S^-1 with S = C P C^T + R symmetric: M^T = S^-1 C P.
   const QMat S = Cq * PCt + QMat(R);
-  s.P = P.ToDouble();
-  s.M = Transpose(Solve(S, Transpose(PCt))).ToDouble();
+  s.P = P.AsDouble();
+  s.M = Transpose(Solve(S, Transpose(PCt))).AsDouble();
   return s;
 }
 
