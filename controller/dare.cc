@@ -100,10 +100,10 @@ QMat Transpose(const QMat& a) {
     for (Eigen::Index j = 0; j < a.cols; ++j) t(j, i) = a(i, j);
   return t;
 }
-QMat Symmetric(const QMat& a) { return Transpose(a) + a; }  // 2 sym(a); halved by the caller
-QMat Half(QMat a) {
-  for (Quad& x : a.v) x /= 2;
-  return a;
+QMat Sym(const QMat& a) {  // (a + a^T) / 2
+  QMat s = Transpose(a) + a;
+  for (Quad& x : s.v) x /= 2;
+  return s;
 }
 Quad MaxAbs(const QMat& a) {
   Quad m = 0;
@@ -175,7 +175,7 @@ QMat SdaQuad(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B, const Eigen::Ma
   //   H_{k+1} = H_k + A_k^T H_k W^-1 A_k  ->  X.
   QMat Ak(A);
   QMat Gk = Bq * Solve(QMat(R), Transpose(Bq));
-  QMat Hk = Half(Symmetric(QMat(Q)));
+  QMat Hk = Sym(QMat(Q));
   for (int k = 1; k <= kSdaMaxIterations; ++k) {
     const QMat W = I + Gk * Hk;
     const QMat WinvA = Solve(W, Ak);
@@ -184,8 +184,8 @@ QMat SdaQuad(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B, const Eigen::Ma
     const QMat G_next = Gk + Ak * WinvG * Transpose(Ak);
     Ak = Ak * WinvA;
     const Quad change = MaxAbs(H_next - Hk);
-    Hk = Half(Symmetric(H_next));
-    Gk = Half(Symmetric(G_next));
+    Hk = Sym(H_next);
+    Gk = Sym(G_next);
     const Quad scale = MaxAbs(Hk) > 1 ? MaxAbs(Hk) : Quad(1);
     if (!std::isfinite(static_cast<double>(scale))) break;
     if (change <= Quad(kSdaQuadRelTol) * scale) {
@@ -249,13 +249,6 @@ DareSolution SolveDareByIteration(const Eigen::MatrixXd& A, const Eigen::MatrixX
     }
   }
   throw std::runtime_error("SolveDareByIteration: no convergence");
-}
-
-double DareResidual(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B, const Eigen::MatrixXd& Q,
-                    const Eigen::MatrixXd& R, const Eigen::MatrixXd& X) {
-  const Eigen::MatrixXd K = Gain(A, B, R, X);
-  const Eigen::MatrixXd rhs = A.transpose() * X * A - A.transpose() * X * B * K + Q;
-  return MaxAbs(rhs - X) / std::max(1.0, MaxAbs(X));
 }
 
 }  // namespace twip::controller

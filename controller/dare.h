@@ -21,7 +21,6 @@
 // SolveDareByIteration: the Riccati difference equation iterated from X = Q
 // until it stops changing (linear convergence): an independent route used by
 // the tests to check SolveDare.
-// DareResidual: || right side of (1) - X ||_max / max(1, ||X||_max).
 #pragma once
 
 #include <Eigen/Dense>
@@ -53,8 +52,5 @@ FilterDareSolution SolveFilterDare(const Eigen::MatrixXd& A, const Eigen::Matrix
 DareSolution SolveDareByIteration(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B,
                                   const Eigen::MatrixXd& Q, const Eigen::MatrixXd& R,
                                   int max_iterations = 1000000);
-
-double DareResidual(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B, const Eigen::MatrixXd& Q,
-                    const Eigen::MatrixXd& R, const Eigen::MatrixXd& X);
 
 }  // namespace twip::controller

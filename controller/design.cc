@@ -33,10 +33,8 @@ ControllerDesign DesignController(const LqryInputs& in, const model::Params& p) 
   d.K_He = he.K;
   d.X_Fw = fw.X;
   d.X_He = he.X;
-  d.dare_residual_Fw = DareResidual(d.forward.A, d.forward.B, Q_Fw,
-                                    Eigen::MatrixXd::Constant(1, 1, in.R_Fw), fw.X);
-  d.dare_residual_He = DareResidual(d.heading.A, d.heading.B, Q_He,
-                                    Eigen::MatrixXd::Constant(1, 1, in.R_He), he.X);
+  d.dare_residual_Fw = fw.scaled_residual;
+  d.dare_residual_He = he.scaled_residual;
 
   Eigen::MatrixXd blk = Eigen::MatrixXd::Zero(2, 8);  // (5.24)
   blk.block(0, 0, 1, 5) = d.K_Fw;

@@ -48,7 +48,7 @@ TEST(DareTest, DoubleIntegratorAgreesWithIterationAndHasSmallResidual) {
   const Eigen::MatrixXd R = Eigen::MatrixXd::Constant(1, 1, 0.01);
   const DareSolution sda = SolveDare(A, B, Q, R);
   const DareSolution it = SolveDareByIteration(A, B, Q, R);
-  EXPECT_LT(DareResidual(A, B, Q, R, sda.X), kDareResidualTol);
+  EXPECT_LT(sda.scaled_residual, kDareResidualTol);
   EXPECT_LT(RelDiff(sda.X, it.X), kIndependentRouteRelTol);
   EXPECT_LT(SpectralRadius(A - B * sda.K), 1.0);
   EXPECT_LT(sda.iterations, 40);  // doubling: quadratic convergence

@@ -55,11 +55,10 @@ TEST(EstimatorDesign, MeasurementMatrixMatchesTableC1) {
 
 TEST(EstimatorDesign, GainFromTheDualDareStabilizesTheError) {
   const EstimatorDesign d = DesignEstimator();
+  // The independent route for Table C.2's extreme weights is the 90-digit
+  // solution (TableC2GainAgainstNinetyDigits): a Riccati iteration in double
+  // agrees with a wrong double solution in the max norm.
   EXPECT_LT(d.dare_residual, 1e-10);
-  // Independent route: the Riccati difference equation of the filter.
-  const controller::DareSolution it =
-      controller::SolveDareByIteration(d.lower.A.transpose(), d.C_l.transpose(), d.Q_l, d.R_l);
-  EXPECT_LT((it.X - d.P_l).cwiseAbs().maxCoeff() / d.P_l.cwiseAbs().maxCoeff(), 1e-8);
   // Q_l of (6.27) is symmetric and its omega form is diagonal.
   const Eigen::MatrixXd Tinv = d.T_omega_l.inverse();
   const Eigen::MatrixXd Qw = Tinv.transpose() * d.Q_l * Tinv;

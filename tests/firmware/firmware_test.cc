@@ -7,6 +7,8 @@
 
 #include <gtest/gtest.h>
 
+#include "estimator/codegen.h"
+#include "estimator/design.h"
 #include "estimator/generated/runtime_params.h"
 #include "sim/control_sender.h"
 #include "sim/serial_frame.h"
@@ -143,6 +145,35 @@ TEST_F(FirmwareModes, BootBalancingArmsOnlyNearUpright) {
   hal.SetTilt(0.0);
   Run(1);  // not armed, the tilt is the accelerometer's
   EXPECT_EQ(fw.mode(), Mode::kBalancing);
+}
+
+// Why the firmware's default weights are the twin's, not Table C.2's
+// (docs/decisions.md, "Firmware: the CQLKF replaces the interim
+// estimator"): the same fake fall, which contradicts the model (the wheels
+// held, the motors pushing), with Table C.2's gain. Its tilt rate is the
+// gyro's, but its tilt follows the model, so the estimate stays near 15 deg
+// while the true tilt passes 90 deg and the fall detector never fires.
+TEST_F(FirmwareModes, TableC2MissesAFallTheModelCannotExplain) {
+  const estimator::rt::CqlkfParams c2 =
+      estimator::MakeRuntimeParams(estimator::DesignEstimator(estimator::EstimatorInputs{}));
+  params.cqlkf = &c2;
+  Boot(Boot::kBalance);
+  Run(2);
+  ASSERT_EQ(fw.mode(), Mode::kBalancing);
+  double alpha = 0;
+  for (int ticks = 0; ticks < 120; ++ticks) {  // 0.6 s at 3 rad/s: 1.8 rad
+    alpha += 3.0 * params.dt;
+    hal.SetTilt(alpha, 3.0);
+    const uint16_t c = static_cast<uint16_t>(std::lround(-alpha * params.counts_per_rad));
+    hal.enc = {c, c};
+    fw.Step();
+  }
+  std::printf("Table C.2, fake fall: true tilt %.1f deg, estimate %.1f deg, tilt rate %.2f rad/s\n",
+              alpha / kDeg, fw.estimate().alpha / kDeg, fw.estimate().v_alpha);
+  EXPECT_GT(alpha, 90 * kDeg);
+  EXPECT_NEAR(fw.estimate().v_alpha, 3.0, 0.01);        // the gyro's
+  EXPECT_LT(fw.estimate().alpha, params.fall_tilt_limit);  // the model's
+  EXPECT_EQ(fw.mode(), Mode::kBalancing);                // not detected
 }
 
 TEST_F(FirmwareModes, FallDetectorCutsTheMotorsAndReportsIt) {
