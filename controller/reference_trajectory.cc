@@ -2,9 +2,11 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <stdexcept>
 
 #include "model/integrators.h"
+#include "trajectory/problem.h"
 
 namespace twip::controller {
 namespace {
@@ -21,6 +23,47 @@ void Validate(const FigureEightOptions& o) {
     throw std::invalid_argument("figure eight: period and duration must be > 0, ramp >= 0");
   if (!in(o.dt, 0, 0.1) || o.substeps < 1 || !(o.approach_radius > 0))
     throw std::invalid_argument("figure eight: dt in (0, 0.1] s, substeps >= 1, approach_radius > 0");
+}
+
+// The eight stands in for an optimal trajectory, so it must keep the
+// trajectory limits of Section 4.2 on the input, the currents and the tilt,
+// (c-i), (c-iii) and (c-iv): the quantities whose share of the limits the
+// command governor's allocations account for ((5.48)-(5.50), (5.57)-(5.59)).
+// A fast eight or a short ramp makes the tracking law tilt and drive harder
+// than any trajectory the controller was designed for (the share nu of the
+// dynamic allocation nears 1, eta_L of (5.60) nears 0). The heading rate
+// (c-v) enters no DoA and is not checked.
+void CheckEightWithinLimits(const trajectory::Trajectory& r, const FigureEightOptions& o) {
+  const trajectory::TrajectoryLimits lim;
+  struct Limit {
+    const char* what;
+    double max, worst = 0, scale;  // scale: SI to the unit printed
+    const char* unit;
+    long k = 0;
+  };
+  Limit limits[] = {{"(c-i) |u|", lim.u_max, 0, 1, "V"},
+                    {"(c-iii) |i|", lim.i_max, 0, 1, "A"},
+                    {"(c-iv) |alpha|", lim.alpha_max, 0, 180 / M_PI, "deg"}};
+  for (long k = 0; k < r.rows(); ++k) {
+    const auto x = r.X.col(k);
+    const double v[3] = {r.U.col(k).cwiseAbs().maxCoeff(),
+                         std::max(std::abs(x(C::kIR)), std::abs(x(C::kIL))),
+                         std::abs(x(C::kAlpha))};
+    for (int j = 0; j < 3; ++j)
+      if (v[j] > limits[j].worst) limits[j].worst = v[j], limits[j].k = k;
+  }
+  for (const Limit& l : limits) {
+    if (l.worst <= l.max) continue;
+    char msg[400];
+    std::snprintf(msg, sizeof msg,
+                  "figure eight (half_width %g m, half_height %g m, period %g s, ramp %g s): "
+                  "its reference reaches %s = %.3g %s at t = %.3f s, beyond the trajectory "
+                  "limit %.3g %s of Section 4.2; a longer period or ramp, or a smaller eight, "
+                  "asks less",
+                  o.half_width, o.half_height, o.period, o.ramp, l.what, l.worst * l.scale,
+                  l.unit, static_cast<double>(l.k) * r.dt, l.max * l.scale, l.unit);
+    throw std::invalid_argument(msg);
+  }
 }
 
 }  // namespace
@@ -93,6 +136,7 @@ trajectory::Trajectory GenerateFigureEight(const ControllerDesign& d, const Figu
     r.U.col(k) = u;
     x = model::RkStepModel(model::RkScheme::kRk4, model, x, u, o.dt, o.substeps);
   }
+  CheckEightWithinLimits(r, o);
   return r;
 }
 

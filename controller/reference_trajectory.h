@@ -41,7 +41,10 @@ struct FigureEightOptions {
   double approach_radius = 0.1;  // [m] lateral error to heading gain 1/R of the tracking law
 };
 
-// Throws std::invalid_argument for options out of range.
+// Throws std::invalid_argument for options out of range, and for an eight
+// whose reference goes beyond the trajectory limits (c-i), (c-iii), (c-iv)
+// of Section 4.2 (trajectory::TrajectoryLimits), as a fast eight or a short
+// ramp does: the message names the limit, the time and the options.
 trajectory::Trajectory GenerateFigureEight(const ControllerDesign& d,
                                         const FigureEightOptions& o = FigureEightOptions{});
 

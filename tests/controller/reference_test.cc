@@ -31,7 +31,9 @@ TEST(FigureEightTest, PoseDerivativesMatchFiniteDifferences) {
     const double vx = (b.x - a.x) / (2 * h), vy = (b.y - a.y) / (2 * h);
     EXPECT_NEAR(p.v, std::hypot(vx, vy), 1e-6) << t;
     EXPECT_NEAR(p.omega, (b.theta - a.theta) / (2 * h), 1e-5) << t;
-    if (p.v > 1e-3) EXPECT_NEAR(std::remainder(p.theta - std::atan2(vy, vx), 2 * M_PI), 0.0, 1e-6);
+    if (p.v > 1e-3) {
+      EXPECT_NEAR(std::remainder(p.theta - std::atan2(vy, vx), 2 * M_PI), 0.0, 1e-6);
+    }
   }
   // At rest at the start, on the path's tangent; the heading is continuous
   // over whole loops (no 2 pi jumps) and returns after one loop.
@@ -124,8 +126,8 @@ TEST(FigureEightTest, RequiredDecayRateAgreesWithTheLimitingLevels) {
   EXPECT_NEAR(c.required_beta, other, 2e-3 * c.required_beta);  // float levels
   EXPECT_TRUE(c.dal_ok);
   ASSERT_GE(c.required_beta_step, 0);
-  // A start ten times as abrupt needs more than Table 5.4's beta.
-  o.ramp = 0.6;
+  // A start five times as abrupt needs more than Table 5.4's beta.
+  o.ramp = 1.2;
   o.duration = 3.0;
   r = GenerateFigureEight(d, o);
   c = CheckTrajectory(r, TrajectoryStaticDoaLimits(), TrajectoryDynamicDoaLimits());
@@ -136,6 +138,39 @@ TEST(FigureEightTest, RequiredDecayRateAgreesWithTheLimitingLevels) {
   r.dt = 0.01;
   EXPECT_THROW(CheckTrajectory(r, TrajectoryStaticDoaLimits(), TrajectoryDynamicDoaLimits()),
                std::invalid_argument);
+}
+
+// An eight that asks more of the input, currents or tilt than Section 4.2's
+// trajectory limits is refused, with the limit, the time and the options
+// named; the tracking law would otherwise hand the controller a reference
+// outside its design (here 6 V of the 7.14 V the dynamic allocation has).
+TEST(FigureEightTest, BeyondTheTrajectoryLimitsIsRefused) {
+  const ControllerDesign d = DesignController();
+  FigureEightOptions o;
+  o.ramp = 0.6;
+  o.duration = 3.0;
+  try {
+    GenerateFigureEight(d, o);
+    ADD_FAILURE() << "a 0.6 s ramp was accepted";
+  } catch (const std::invalid_argument& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("(c-i) |u| = 6.03 V"), std::string::npos) << what;
+    EXPECT_NE(what.find("ramp 0.6 s"), std::string::npos) << what;
+    EXPECT_NE(what.find("limit 5 V"), std::string::npos) << what;
+  }
+  // Faster, from a gentle start (0.5 m/s on average): the tracking law runs
+  // into the battery's 7.4 V (at 8.5 s).
+  o = FigureEightOptions{};
+  o.half_width = 1.0, o.half_height = 0.5, o.period = 12.0, o.ramp = 3.0, o.duration = 20.0;
+  try {
+    GenerateFigureEight(d, o);
+    ADD_FAILURE() << "a 12 s eight was accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("(c-i) |u| = 7.4 V"), std::string::npos) << e.what();
+  }
+  // The default eight is within the limits (3.41 V, 0.30 A, 1.7 deg).
+  o = FigureEightOptions{};
+  EXPECT_NO_THROW(GenerateFigureEight(d, o));
 }
 
 // The one trajectory file format (trajectory/trajectory_file.h), written and
