@@ -34,24 +34,21 @@ void Validate(const FigureEightOptions& o) {
 // dynamic allocation nears 1, eta_L of (5.60) nears 0). The heading rate
 // (c-v) enters no DoA and is not checked.
 void CheckEightWithinLimits(const trajectory::Trajectory& r, const FigureEightOptions& o) {
+  AllocationLimits a;
+  a.dt = r.dt;
+  const TrajectoryCheck c =
+      CheckTrajectory(r, TrajectoryStaticDoaLimits(), TrajectoryDynamicDoaLimits(), a);
   const trajectory::TrajectoryLimits lim;
   struct Limit {
     const char* what;
-    double max, worst = 0, scale;  // scale: SI to the unit printed
+    double worst, max, scale;  // scale: SI to the unit printed
     const char* unit;
-    long k = 0;
+    int k;
   };
-  Limit limits[] = {{"(c-i) |u|", lim.u_max, 0, 1, "V"},
-                    {"(c-iii) |i|", lim.i_max, 0, 1, "A"},
-                    {"(c-iv) |alpha|", lim.alpha_max, 0, 180 / M_PI, "deg"}};
-  for (long k = 0; k < r.rows(); ++k) {
-    const auto x = r.X.col(k);
-    const double v[3] = {r.U.col(k).cwiseAbs().maxCoeff(),
-                         std::max(std::abs(x(C::kIR)), std::abs(x(C::kIL))),
-                         std::abs(x(C::kAlpha))};
-    for (int j = 0; j < 3; ++j)
-      if (v[j] > limits[j].worst) limits[j].worst = v[j], limits[j].k = k;
-  }
+  const Limit limits[] = {
+      {"(c-i) |u|", c.max_u, lim.u_max, 1, "V", c.max_u_step},
+      {"(c-iii) |i|", c.max_i, lim.i_max, 1, "A", c.max_i_step},
+      {"(c-iv) |alpha|", c.max_alpha, lim.alpha_max, 180 / M_PI, "deg", c.max_alpha_step}};
   for (const Limit& l : limits) {
     if (l.worst <= l.max) continue;
     char msg[400];
@@ -157,9 +154,12 @@ TrajectoryCheck CheckTrajectory(const trajectory::Trajectory& r, const DoaLimits
     alpha.push_back(x(C::kAlpha));
     i_R.push_back(x(C::kIR));
     i_L.push_back(x(C::kIL));
-    c.max_u = std::max({c.max_u, std::abs(u(0)), std::abs(u(1))});
-    c.max_i = std::max({c.max_i, std::abs(x(C::kIR)), std::abs(x(C::kIL))});
-    c.max_alpha = std::max(c.max_alpha, std::abs(x(C::kAlpha)));
+    auto update = [k](double v, double& max, int& step) {
+      if (v > max) max = v, step = k;
+    };
+    update(u.cwiseAbs().maxCoeff(), c.max_u, c.max_u_step);
+    update(std::max(std::abs(x(C::kIR)), std::abs(x(C::kIL))), c.max_i, c.max_i_step);
+    update(std::abs(x(C::kAlpha)), c.max_alpha, c.max_alpha_step);
     c.max_v_d = std::max(c.max_v_d, std::abs(x(C::kVD)));
     c.max_v_theta = std::max(c.max_v_theta, std::abs(x(C::kVTheta)));
   }

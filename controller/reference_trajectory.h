@@ -60,6 +60,7 @@ KinematicPose FigureEightPose(const FigureEightOptions& o, double t);
 // dynamic allocation's limits, and the decay rate (5.71) it needs.
 struct TrajectoryCheck {
   double max_u = 0, max_i = 0, max_alpha = 0;  // [V, A, rad] max_k |u|, |i|, |alpha|
+  int max_u_step = 0, max_i_step = 0, max_alpha_step = 0;  // the k of each
   double max_v_d = 0, max_v_theta = 0;         // [m/s, rad/s]
   // (5.48)-(5.50): the static limits this trajectory leaves, and whether
   // the static set's limits (Table 5.4) are within them.
