@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdio>
 #include <stdexcept>
+#include <string>
 
 #include "model/integrators.h"
 #include "trajectory/problem.h"
@@ -49,18 +50,23 @@ void CheckEightWithinLimits(const trajectory::Trajectory& r, const FigureEightOp
       {"(c-i) |u|", c.max_u, lim.u_max, 1, "V", c.max_u_step},
       {"(c-iii) |i|", c.max_i, lim.i_max, 1, "A", c.max_i_step},
       {"(c-iv) |alpha|", c.max_alpha, lim.alpha_max, 180 / M_PI, "deg", c.max_alpha_step}};
+  std::string beyond;
   for (const Limit& l : limits) {
     if (l.worst <= l.max) continue;
-    char msg[400];
-    std::snprintf(msg, sizeof msg,
-                  "figure eight (half_width %g m, half_height %g m, period %g s, ramp %g s): "
-                  "its reference reaches %s = %.3g %s at t = %.3f s, beyond the trajectory "
-                  "limit %.3g %s of Section 4.2; a longer period or ramp, or a smaller eight, "
-                  "asks less",
-                  o.half_width, o.half_height, o.period, o.ramp, l.what, l.worst * l.scale,
-                  l.unit, static_cast<double>(l.k) * r.dt, l.max * l.scale, l.unit);
-    throw std::invalid_argument(msg);
+    char part[160];
+    std::snprintf(part, sizeof part, "%s%s = %.3g %s at t = %.3f s (limit %.3g %s)",
+                  beyond.empty() ? "" : ", ", l.what, l.worst * l.scale, l.unit,
+                  static_cast<double>(l.k) * r.dt, l.max * l.scale, l.unit);
+    beyond += part;
   }
+  if (beyond.empty()) return;
+  char head[160];
+  std::snprintf(head, sizeof head,
+                "figure eight (half_width %g m, half_height %g m, period %g s, ramp %g s): ",
+                o.half_width, o.half_height, o.period, o.ramp);
+  throw std::invalid_argument(head + ("its reference goes beyond the trajectory limits of "
+                                      "Section 4.2: " + beyond +
+                                      "; a longer period or ramp, or a smaller eight, asks less"));
 }
 
 }  // namespace

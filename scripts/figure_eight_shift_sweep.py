@@ -12,7 +12,9 @@ with its trajectory replaced by
 `twip run --scenario S --out OUT/NAME --no-report` and prints one row per run
 from summary.json's `trajectory_shift`: when the governor lets go, max
 |e_C,d|, max V(e_C) / eta_L of the allocation used, the tilt, saturated ticks,
-whether the robot fell. Eights whose reference goes beyond the trajectory
+whether the robot fell, and (from run.csv) the median angle between the
+robot's heading and the line of sight to its desired point over the last
+8 s while the governor is active and the point more than 0.5 m away. Eights whose reference goes beyond the trajectory
 limits of Section 4.2 are refused by `twip run` (exit 1); they are counted
 with the limit named. Then a summary.
 
@@ -21,6 +23,7 @@ Usage (from the worktree, after building; about 1 min for the default grid):
 Standard library only.
 """
 import argparse
+import csv
 import itertools
 import json
 import math
@@ -47,6 +50,22 @@ def eight_length(a, b, n=4000):
             length += math.hypot(x - px, y - py)
         px, py = x, y
     return length
+
+
+def line_of_sight_offset(run_csv, last=8.0):
+    # Median |angle to the desired point - heading| [deg]; None if no such tick.
+    with open(run_csv) as f:
+        rows = list(csv.DictReader(f))
+    t_end = float(rows[-1]["t"])
+    off = []
+    for r in rows:
+        if float(r["t"]) < t_end - last or r["governor"] == "0":
+            continue
+        dx, dy = float(r["des_x"]) - float(r["x"]), float(r["des_y"]) - float(r["y"])
+        if math.hypot(dx, dy) > 0.5:
+            a = math.atan2(dy, dx) - float(r["theta"])
+            off.append(abs(math.degrees(math.remainder(a, 2.0 * math.pi))))
+    return statistics.median(off) if off else None
 
 
 def main():
@@ -93,20 +112,22 @@ def main():
             why = p.stderr.strip().splitlines()[-1] if p.stderr.strip() else f"exit {p.returncode}"
             if "beyond the trajectory limit" not in why:
                 sys.exit(f"{label}: twip run failed ({p.returncode}): {why}")
-            refused.append((label, why[why.find("reaches"):why.find(" at t =")]))
+            refused.append((label, why[why.find("Section 4.2: ") + 13:why.find("; a longer")]))
             continue
         d = json.load(open(os.path.join(out, "summary.json")))
         t = d["trajectory_shift"]
         rows.append({"label": label, "released": t["governor_released_after_s"],
                      "e_C_d": t["max_e_C_d_m"], "V_eta_L": t["max_V_over_eta_L"],
                      "tilt": t["max_alpha_deg"], "saturated": t["saturated_ticks"],
-                     "fell": d["fell"]})
-    print("| eight | released after [s] | max |e_C,d| [m] | max V/eta_L | tilt [deg] | saturated | fell |")
-    print("|---|---|---|---|---|---|---|")
+                     "fell": d["fell"], "los": line_of_sight_offset(os.path.join(out, "run.csv"))})
+    print("| eight | released after [s] | max |e_C,d| [m] | max V/eta_L | tilt [deg] | saturated "
+          "| fell | line of sight off heading, last 8 s [deg] |")
+    print("|---|---|---|---|---|---|---|---|")
     for r in rows:
         rel = f"{r['released']:.3f}" if r["released"] >= 0 else "active"
+        los = f"{r['los']:.0f}" if r["los"] is not None else "-"
         print(f"| {r['label']} | {rel} | {r['e_C_d']:.3f} | {r['V_eta_L']:.2f} | {r['tilt']:.1f} "
-              f"| {r['saturated']} | {r['fell']} |")
+              f"| {r['saturated']} | {r['fell']} | {los} |")
     for label, why in refused:
         print(f"refused: {label}: {why}")
     if not rows:
@@ -121,6 +142,10 @@ def main():
           f"{sum(0 <= r['released'] <= 6 and r['e_C_d'] < 0.15 and r['V_eta_L'] <= 1 for r in rows)}; "
           f"V above eta_L in {sum(r['V_eta_L'] > 1 for r in rows)}; fell in "
           f"{sum(bool(r['fell']) for r in rows)}; saturated in {sum(r['saturated'] > 0 for r in rows)}")
+    los = [r["los"] for r in rows if r["released"] < 0 and r["los"] is not None]
+    if los:
+        print(f"still active: line of sight off heading over the last 8 s, median per run "
+              f"{min(los):.0f} to {max(los):.0f} deg (median {statistics.median(los):.0f})")
 
 
 if __name__ == "__main__":

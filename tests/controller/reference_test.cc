@@ -156,7 +156,7 @@ TEST(FigureEightTest, BeyondTheTrajectoryLimitsIsRefused) {
     const std::string what = e.what();
     EXPECT_NE(what.find("(c-i) |u| = 6.03 V"), std::string::npos) << what;
     EXPECT_NE(what.find("ramp 0.6 s"), std::string::npos) << what;
-    EXPECT_NE(what.find("limit 5 V"), std::string::npos) << what;
+    EXPECT_NE(what.find("(limit 5 V)"), std::string::npos) << what;
   }
   // Faster, from a gentle start (0.5 m/s on average): the tracking law runs
   // into the battery's 7.4 V (at 8.5 s).
@@ -166,7 +166,10 @@ TEST(FigureEightTest, BeyondTheTrajectoryLimitsIsRefused) {
     GenerateFigureEight(d, o);
     ADD_FAILURE() << "a 12 s eight was accepted";
   } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("(c-i) |u| = 7.4 V"), std::string::npos) << e.what();
+    // Every limit it passes is named: the battery's voltage and the tilt.
+    const std::string what = e.what();
+    EXPECT_NE(what.find("(c-i) |u| = 7.4 V"), std::string::npos) << what;
+    EXPECT_NE(what.find("(c-iv) |alpha| = "), std::string::npos) << what;
   }
   // The default eight is within the limits (3.41 V, 0.30 A, 1.7 deg).
   o = FigureEightOptions{};
