@@ -13,6 +13,7 @@ source "$here/scripts/versions.env"
 
 apt_packages=(
   build-essential cmake ninja-build pkg-config
+  ccache  # compiler cache shared by clones and worktrees (scripts/build.sh)
   libeigen3-dev libgtest-dev libgmock-dev libbenchmark-dev
   libcli11-dev nlohmann-json3-dev
   libsdpa-dev  # SDP solver of the controller's DoA (Debian 12: 7.3.16+dfsg-1; docs/decisions.md)
