@@ -1,25 +1,19 @@
-<!-- Balancing scene: floor, light, cameras, and the TWIP (mjcf/twip.xml) upright. -->
+<!-- Balancing scene: floor, light, cameras (mjcf/world.xml), and the TWIP
+     (mjcf/twip.xml) upright. -->
 <mujoco model="twip_scene">
   <include file="twip.xml"/>
+  <include file="world.xml"/>
   <!-- 1 ms physics step: five steps per 5 ms firmware tick. The motor current is
        integrated in closed form inside the step, so L/R = 0.27 ms does not limit
        it; scene_fast.xml trades accuracy for speed at 2.5 ms. docs/decisions.md
        gives the reasons and the measured step-size errors. -->
-  <option timestep="0.001" integrator="Euler" cone="elliptic" impratio="10"
-          gravity="0 0 -9.81"/>
-  <visual>
-    <global offwidth="1280" offheight="720"/>
-  </visual>
-  <asset>
-    <texture name="grid" type="2d" builtin="checker" rgb1="0.75 0.75 0.72" rgb2="0.62 0.62 0.6"
-             width="512" height="512"/>
-    <material name="floor" texture="grid" texrepeat="20 20"/>
-  </asset>
-  <worldbody>
-    <light name="sun" pos="0 0 3" dir="0 0 -1" directional="true"/>
-    <geom name="floor" type="plane" size="5 5 0.1" material="floor" friction="1 0.005 0.0001"
-          solref="0.005 1" solimp="0.95 0.99 0.0005"/>
-    <camera name="side" pos="0 -1.0 0.12" xyaxes="1 0 0 0 0 1"/>
-    <camera name="top" pos="0 0 3" xyaxes="1 0 0 0 1 0"/>
-  </worldbody>
+  <option timestep="0.001"/>
+  <!-- The back-EMF's implicit part for this timestep, n^2 k_E k_M / R times the
+       ramp factor 0.30277 (plugins/README.md); the motor plugin refuses a value
+       that does not fit the timestep and names the one it needs. -->
+  <default>
+    <default class="twip_motor_joint">
+      <joint damping="0.007214527829202833"/>
+    </default>
+  </default>
 </mujoco>

@@ -2,6 +2,8 @@
   The TWIP of the thesis (Table A.1), as an MJCF fragment to <include> in a scene.
   Names (bodies, joints, sites, tendons, actuators) are part of the twin's
   interface; see mjcf/README.md. Units: SI. Numbers: Table A.1 unless noted.
+  The including scene defines the default class twip_motor_joint of the wheel
+  joints: the motors' back-EMF damping for the scene's timestep (mjcf/scene.xml).
 
   Kinematic tree = the thesis's generalized coordinates (3.46):
     body "body": slide x, slide y, slide z (axle height, free so that the wheels
@@ -94,7 +96,7 @@
       <geom name="board" class="twip_visual" type="mesh" mesh="board" rgba="0.2 0.38 0.3 1"/>
 
       <body name="wheel_R" pos="0 -0.037396 0">
-        <joint name="wheel_R" type="hinge" axis="0 1 0"/>
+        <joint name="wheel_R" class="twip_motor_joint" type="hinge" axis="0 1 0"/>
         <inertial pos="0 0 0" mass="0.028" diaginertia="4.998e-6 7.404e-6 4.998e-6"/>
         <geom name="tyre_R" class="twip_tyre" pos="0 -0.011604 0"/>
         <geom name="wheel_R_visual" class="twip_visual" type="mesh" mesh="wheel" pos="0 -0.011604 0"
@@ -104,7 +106,7 @@
         <site name="contact_R" pos="0 -0.011604 -0.033" size="0.003" group="4"/>
       </body>
       <body name="wheel_L" pos="0 0.037396 0">
-        <joint name="wheel_L" type="hinge" axis="0 1 0"/>
+        <joint name="wheel_L" class="twip_motor_joint" type="hinge" axis="0 1 0"/>
         <inertial pos="0 0 0" mass="0.028" diaginertia="4.998e-6 7.404e-6 4.998e-6"/>
         <geom name="tyre_L" class="twip_tyre" pos="0 0.011604 0"/>
         <geom name="wheel_L_visual" class="twip_visual" type="mesh" mesh="wheel" pos="0 0.011604 0"

@@ -1,5 +1,6 @@
 #include "plugins/dc_motor.h"
 
+#include <charconv>
 #include <cmath>
 #include <string>
 
@@ -85,34 +86,44 @@ double DcMotorConfig::ImplicitDamping(double h) const {
   return n * n * k_E * k_M / circuit.R * BackEmfRampFactors(tau, h).mean;
 }
 
-void HandBackEmfDampingToJoints(mjModel* m, std::string* error) {
+std::string BackEmfDampingError(const mjModel* m, int a, const DcMotorConfig& config) {
+  const int joint = m->actuator_trnid[2 * a];
+  const double damping = m->dof_damping[m->jnt_dofadr[joint]];
+  const double need = config.ImplicitDamping(m->opt.timestep);
+  if (damping == 0 || std::abs(damping - need) <= kDampingTolerance * need) return "";
+  const char* name = mj_id2name(m, mjOBJ_JOINT, joint);
+  // Shortest round-trip forms: the value printed is the value to write.
+  auto shortest = [](double x) {
+    char buf[32];
+    const auto r = std::to_chars(buf, buf + sizeof(buf), x);
+    return std::string(buf, r.ptr);
+  };
+  return std::string(kDcMotorName) + " on " + ActuatorLabel(m, a) + ": joint '" + (name ? name : "?") +
+         "' has damping=\"" + shortest(damping) + "\", but the back-EMF's implicit part at timestep=\"" +
+         shortest(m->opt.timestep) + "\" is damping=\"" + shortest(need) +
+         "\" (n^2 k_E k_M / R times the ramp factor, plugins/README.md): set that value on the joint "
+         "for this timestep (0 couples the back-EMF explicitly); viscous wheel friction belongs to "
+         "twip.friction's 'viscous'";
+}
+
+void SetBackEmfDamping(mjModel* m) {
   for (int a = 0; a < m->nu; ++a) {
     const int instance = m->actuator_plugin[a];
     if (instance < 0) continue;
     const mjpPlugin* plugin = mjp_getPluginAtSlot(m->plugin[instance]);
     if (!plugin || std::string(plugin->name) != kDcMotorName) continue;
     const auto config = DcMotorConfig::FromModel(m, instance, nullptr);
-    if (!config) continue;  // the load reports the bad attribute
-    const int joint = m->actuator_trnid[2 * a];
-    mjtNum& damping = m->dof_damping[m->jnt_dofadr[joint]];
-    if (error && damping != 0) {
-      const char* name = mj_id2name(m, mjOBJ_JOINT, joint);
-      if (!error->empty()) *error += "; ";
-      *error += std::string(kDcMotorName) + " on " + ActuatorLabel(m, a) + ": joint '" +
-                (name ? name : "?") + "' has damping=\"" + std::to_string(damping) +
-                "\"; the motor sets its joint's damping itself (the back-EMF's implicit part): "
-                "remove the attribute and put viscous wheel friction into twip.friction's "
-                "'viscous'";
-      continue;
-    }
-    damping = config->ImplicitDamping(m->opt.timestep);
+    if (!config) continue;  // the plugin's creation reports the bad attribute
+    mjtNum& damping = m->dof_damping[m->jnt_dofadr[m->actuator_trnid[2 * a]]];
+    if (damping != 0) damping = config->ImplicitDamping(m->opt.timestep);
   }
 }
 
 DcMotor* DcMotor::Create(const mjModel* m, int instance) {
   std::string error;
   auto config = DcMotorConfig::FromModel(m, instance, &error);
-  if (!config) {
+  if (config) error = BackEmfDampingError(m, ActuatorOf(m, instance), *config);
+  if (!error.empty()) {
     mju_warning("%s", error.c_str());
     return nullptr;
   }
@@ -137,8 +148,8 @@ void DcMotor::Compute(const mjModel* m, mjData* d) const {
   start[kStateCurrent] = d->act[m->actuator_actadr[actuator_id_]];
   start[kStateTime] = d->time;
   // Torque n_WM k_M i on the wheel joint, mean over the step; the joint applies
-  // the reaction on the body. The joint's damping b (the handed-over back-EMF
-  // damping) takes b omega_end off in MuJoCo's implicit update; b omega_start
+  // the reaction on the body. The joint's damping b (the back-EMF's implicit
+  // part, from the MJCF) takes b omega_end off in MuJoCo's implicit update; b omega_start
   // here makes the total the circuit's torque, taken at the end-of-step speed.
   d->actuator_force[actuator_id_] =
       config_.n * config_.k_M * s.q / m->opt.timestep + m->dof_damping[j] * d->qvel[j];

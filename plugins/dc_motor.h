@@ -32,17 +32,22 @@ struct DcMotorConfig {
   double ImplicitDamping(double h) const;
 };
 
-// Sets the damping of every twip.dcmotor's joint to the motor's
-// ImplicitDamping at the model's timestep (sim::LoadMjcf calls it; call it
-// again after changing opt.timestep). MuJoCo's Euler integrator integrates
-// joint damping implicitly, so the torque the wheel gets is the circuit's at
-// the end-of-step speed instead of the start-of-step one: the plugin adds
-// damping * omega_start to its force, the joint takes damping * omega_end off.
-// The motor's joint must carry no other damping (viscous wheel friction is the
-// twip.friction plugin's d_V). Without this call the motor works explicitly.
-// With `error` (a freshly compiled model): a motor joint that already has
-// damping from the MJCF is left as it is and reported there.
-void HandBackEmfDampingToJoints(mjModel* m, std::string* error = nullptr);
+// The back-EMF's implicit part. MuJoCo's Euler and implicit integrators apply
+// joint damping at the end-of-step speed; a motor's wheel joint that carries
+// damping="ImplicitDamping(timestep)" in the MJCF gets the circuit's torque for
+// a speed that ramps over the step (the plugin adds damping * omega_start to
+// its force, the joint takes damping * omega_end off). damping="0" couples the
+// back-EMF explicitly (first order). Any other value is refused when the data
+// is made, naming the joint and the value the timestep needs; the relative
+// tolerance lets a value printed with 17 digits pass.
+inline constexpr double kDampingTolerance = 1e-12;
+// The message for actuator `a` (a twip.dcmotor with `config`), empty if its
+// joint's damping is 0 or the implicit part at the model's timestep.
+std::string BackEmfDampingError(const mjModel* m, int a, const DcMotorConfig& config);
+// Sets the damping of every twip.dcmotor joint that has one to the implicit
+// part at the model's timestep: after the timestep or a motor parameter was
+// changed on a compiled model (sim::Twin::SetTimestep, the robot's variants).
+void SetBackEmfDamping(mjModel* m);
 
 class DcMotor {
  public:
@@ -57,7 +62,7 @@ class DcMotor {
   CircuitStep Step(const mjModel* m, const mjData* d) const;
 
   // Actuator force: n k_M times the step's mean current, plus the joint
-  // damping times the start-of-step speed (see HandBackEmfDampingToJoints).
+  // damping times the start-of-step speed (see kDampingTolerance).
   // Keeps the step's start (speed, current, time) in plugin_state for Advance.
   void Compute(const mjModel* m, mjData* d) const;
   void ActDot(const mjModel* m, mjData* d) const;

@@ -26,26 +26,27 @@ void Collect(const char* msg) {
   *g_sink += msg;
 }
 
+// derive_damping: the model is a variant the twin built (motor parameters or
+// the timestep changed from the file's), so the motors' joint damping is set
+// to the implicit part for its parameters before the plugins check it.
 Loaded Finish(mjModel* m, const char* compile_error, const std::string& label,
-              std::string& warnings) {
+              std::string& warnings, bool derive_damping) {
   if (!m) {
     std::string msg = compile_error;
     if (!warnings.empty()) msg += (msg.empty() ? "" : "; ") + warnings;
     throw LoadError(label + ": " + msg);
   }
   ModelPtr model(m);
+  if (derive_damping) plugins::SetBackEmfDamping(m);
   DataPtr data(mj_makeData(m));
   if (!data || !warnings.empty()) {
     throw LoadError(label + ": " + (warnings.empty() ? "mj_makeData failed" : warnings));
   }
-  std::string damping_error;
-  plugins::HandBackEmfDampingToJoints(m, &damping_error);
-  if (!damping_error.empty()) throw LoadError(label + ": " + damping_error);
   return {std::move(model), std::move(data)};
 }
 
 template <typename LoadFn>
-Loaded LoadWith(LoadFn load, const std::string& label) {
+Loaded LoadWith(LoadFn load, const std::string& label, bool derive_damping = false) {
   plugins::RegisterPlugins();
   std::lock_guard<std::mutex> lock(g_load_mutex);
   std::string warnings;
@@ -56,7 +57,7 @@ Loaded LoadWith(LoadFn load, const std::string& label) {
   mjModel* m = load(error.data(), static_cast<int>(error.size()));
   Loaded out;
   try {
-    out = Finish(m, error.data(), label, warnings);
+    out = Finish(m, error.data(), label, warnings, derive_damping);
   } catch (...) {
     mju_user_warning = previous;
     g_sink = nullptr;
@@ -202,7 +203,8 @@ Loaded LoadMjcfVariant(const std::string& path, const std::vector<MjcfEdit>& edi
   const std::string name = main.filename().string();
   try {
     Loaded out = LoadWith(
-        [&](char* err, int n) { return mj_loadXML(name.c_str(), &vfs, err, n); }, path + " (variant)");
+        [&](char* err, int n) { return mj_loadXML(name.c_str(), &vfs, err, n); }, path + " (variant)",
+        /*derive_damping=*/true);
     mj_deleteVFS(&vfs);
     return out;
   } catch (...) {

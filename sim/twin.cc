@@ -92,7 +92,7 @@ void Twin::StepAfterForward() {
 
 void Twin::SetTimestep(double h) {
   model_->opt.timestep = h;
-  plugins::HandBackEmfDampingToJoints(model_.get());
+  plugins::SetBackEmfDamping(model_.get());
 }
 
 void Twin::ResetUpright(double alpha) {

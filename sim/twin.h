@@ -54,7 +54,7 @@ class Twin {
   double time() const { return data_->time; }
   double timestep() const { return model_->opt.timestep; }
   // Sets the physics step [s] and the motors' implicit back-EMF damping for
-  // it (plugins::HandBackEmfDampingToJoints).
+  // it (plugins::SetBackEmfDamping).
   void SetTimestep(double h);
 
   // Sets tilt alpha [rad] (body about the axle, wheels kept where they are),

@@ -4,6 +4,7 @@
 #include <string>
 
 #include "model/params.h"
+#include "plugins/dc_motor.h"
 #include "plugins/motor_circuit.h"
 #include "tests/twin/mujoco_fixture.h"
 
@@ -25,11 +26,23 @@ struct RigSpec {
   const char* bridge = "brake";
 };
 
+// The shaft's damping that couples the back-EMF of the plugin's default
+// motor semi-implicitly at step h (plugins::kDampingTolerance), printed so that
+// it parses back to the same double.
+std::string MotorDamping(double h) {
+  plugins::DcMotorConfig c;
+  c.n = (78.0 / 11.0) * (78.0 / 11.0);  // the plugin's default gear
+  char text[64];
+  snprintf(text, sizeof(text), "%.17g", c.ImplicitDamping(h));
+  return text;
+}
+
 // A wheel on a hinge to the world, driven by twip.dcmotor (actuator 0), and
 // optionally a twin rotor driven by MuJoCo's dcmotor (actuator 1).
 std::string Rig(const RigSpec& s) {
   const std::string J = std::to_string(s.inertia);
-  std::string xml = "<mujoco><option timestep='" + std::to_string(s.timestep) +
+  const std::string h = std::to_string(s.timestep);
+  std::string xml = "<mujoco><option timestep='" + h +
                     "' integrator='implicitfast' gravity='0 0 0'/><extension>"
                     "<plugin plugin='twip.dcmotor'/>";
   if (s.friction) {
@@ -39,7 +52,8 @@ std::string Rig(const RigSpec& s) {
   // A near-rigid friction constraint (solimpfriction 0.9999) so that native
   // dry friction holds instead of creeping (plugins/README.md).
   xml += "</extension><worldbody><body name='rotor'><joint name='shaft' axis='0 1 0' frictionloss='" +
-         std::to_string(s.frictionloss) + "' solimpfriction='0.9999 0.9999 0.001'/>"
+         std::to_string(s.frictionloss) + "' damping='" + MotorDamping(std::stod(h)) +
+         "' solimpfriction='0.9999 0.9999 0.001'/>"
          "<inertial pos='0 0 0' mass='1' diaginertia='" + J + " " + J + " " + J + "'/></body>";
   if (s.native) {
     xml += "<body name='rotor2' pos='1 0 0'><joint name='shaft2' axis='0 1 0'/>"

@@ -1,11 +1,17 @@
 // The MJCF model loads, carries Table A.1, and bad plugin attributes fail the
 // load with a message that names the attribute.
+#include <cmath>
+#include <cstring>
 #include <fstream>
 #include <regex>
 #include <sstream>
+#include <stdexcept>
 
 #include "model/params.h"
+#include "plugins/dc_motor.h"
 #include "plugins/motor_circuit.h"
+#include "plugins/register.h"
+#include "sim/twin.h"
 #include "tests/twin/mujoco_fixture.h"
 
 namespace twip::testing {
@@ -42,6 +48,87 @@ TEST_F(LoadTest, SceneLoadsWithNamedParts) {
                   plugins::BackEmfRampFactors(p.L_M / p.R_M, 2.5e-3).mean,
               1e-12);
   ExpectNoDataWarnings(twin.data());
+}
+
+// The MJCF is the twin: MuJoCo's plain C API, with only the plugin library
+// registered, runs the scenes as the twin does, to the bit (2 s at 1.5 V,
+// and the 2.5 ms scene). Nothing is added to the model after it compiles.
+TEST_F(LoadTest, PlainMuJoCoRunsTheScenesAsTheTwinDoes) {
+  for (const char* scene : {"scene.xml", "scene_fast.xml"}) {
+    SCOPED_TRACE(scene);
+    plugins::RegisterPlugins();
+    char error[1000] = "";
+    mjModel* m = mj_loadXML(Mjcf(scene).c_str(), nullptr, error, sizeof error);
+    ASSERT_NE(m, nullptr) << error;
+    mjData* d = mj_makeData(m);
+    ASSERT_NE(d, nullptr);
+    sim::Twin twin(Mjcf(scene));
+    ASSERT_EQ(twin.model()->nq, m->nq);
+    ASSERT_EQ(twin.model()->nsensordata, m->nsensordata);
+    for (int v = 0; v < m->nv; ++v) EXPECT_EQ(twin.model()->dof_damping[v], m->dof_damping[v]);
+    mj_forward(m, d);
+    twin.SetVoltages(1.5, 1.5);
+    d->ctrl[twin.layout().motor_R] = 1.5;
+    d->ctrl[twin.layout().motor_L] = 1.5;
+    const int steps = static_cast<int>(std::lround(2.0 / m->opt.timestep));
+    for (int k = 0; k < steps; ++k) {
+      mj_step(m, d);
+      twin.Step();
+    }
+    const mjData* t = twin.data();
+    EXPECT_EQ(t->time, d->time);
+    EXPECT_GT(d->qpos[twin.layout().x], 0.1);  // it drove
+    auto same = [](const mjtNum* a, const mjtNum* b, int n) {
+      return std::memcmp(a, b, sizeof(mjtNum) * n) == 0;
+    };
+    EXPECT_TRUE(same(t->qpos, d->qpos, m->nq));
+    EXPECT_TRUE(same(t->qvel, d->qvel, m->nv));
+    EXPECT_TRUE(same(t->act, d->act, m->na));
+    EXPECT_TRUE(same(t->sensordata, d->sensordata, m->nsensordata));
+    mj_deleteData(d);
+    mj_deleteModel(m);
+  }
+}
+
+// A model the plugin was not given the damping for is refused when its data
+// is made, naming the joint and the value; 0 (explicit coupling) is accepted.
+TEST_F(LoadTest, MotorJointDampingMustFitTheTimestep) {
+  plugins::RegisterPlugins();
+  char error[1000] = "";
+  mjModel* m = mj_loadXML(Mjcf("scene.xml").c_str(), nullptr, error, sizeof error);
+  ASSERT_NE(m, nullptr) << error;
+  const int wheel_R = m->jnt_dofadr[mj_name2id(m, mjOBJ_JOINT, "wheel_R")];
+  const int wheel_L = m->jnt_dofadr[mj_name2id(m, mjOBJ_JOINT, "wheel_L")];
+  m->opt.timestep = 0.002;
+  std::string warnings;
+  {
+    static std::string* sink;
+    sink = &warnings;
+    auto* previous = mju_user_warning;
+    mju_user_warning = +[](const char* msg) { *sink += msg; };
+    bool refused = false;
+    try {  // the fixture turns MuJoCo's error into an exception
+      mjData* d = mj_makeData(m);
+      if (d) mj_deleteData(d);
+    } catch (const std::runtime_error&) {
+      refused = true;
+    }
+    mju_user_warning = previous;
+    EXPECT_TRUE(refused);
+  }
+  EXPECT_TRUE(std::regex_search(warnings, std::regex("joint 'wheel_R' has damping=\"0.007214527829202833\""
+                                                     ".*timestep=\"0.002\" is damping=")))
+      << warnings;
+  // The twin's own change of step sets the damping that step needs.
+  plugins::SetBackEmfDamping(m);
+  mjData* d = mj_makeData(m);
+  EXPECT_NE(d, nullptr);
+  if (d) mj_deleteData(d);
+  m->dof_damping[wheel_R] = m->dof_damping[wheel_L] = 0;  // explicit coupling
+  d = mj_makeData(m);
+  EXPECT_NE(d, nullptr);
+  if (d) mj_deleteData(d);
+  mj_deleteModel(m);
 }
 
 // The compiled model carries the numbers of model/params.h (Table A.1).
@@ -93,9 +180,20 @@ struct BadAttribute {
 
 class BadAttributeTest : public MuJoCoTest, public ::testing::WithParamInterface<BadAttribute> {};
 
+// mjcf/twip.xml with what its scene adds for it (mjcf/scene.xml): the 1 ms
+// step and the motors' joint damping for it.
+std::string TwipWithScene() {
+  std::string xml = ReadFile(std::string(TWIP_MJCF_DIR) + "/twip.xml");
+  const std::string head = "<mujoco model=\"twip\">";
+  xml.replace(xml.find(head), head.size(),
+              head + "<option timestep=\"0.001\"/><default><default class=\"twip_motor_joint\">"
+                     "<joint damping=\"0.007214527829202833\"/></default></default>");
+  return xml;
+}
+
 TEST_P(BadAttributeTest, LoadFailsNamingTheAttribute) {
   const BadAttribute& bad = GetParam();
-  std::string xml = ReadFile(Mjcf("twip.xml"));
+  std::string xml = TwipWithScene();
   const size_t at = xml.find(bad.from);
   ASSERT_NE(at, std::string::npos) << bad.from;
   xml.replace(at, std::string(bad.from).size(), bad.to);
@@ -127,9 +225,13 @@ INSTANTIATE_TEST_SUITE_P(
                      "actdim=\"1\""},
         BadAttribute{R"(key="vbattery" value="7.4")", R"(key="vbatery" value="7.4")",
                      "vbatery"},
-        BadAttribute{R"(<joint name="wheel_R" type="hinge" axis="0 1 0"/>)",
-                     R"(<joint name="wheel_R" type="hinge" axis="0 1 0" damping="0.01"/>)",
-                     "motor_R.*joint 'wheel_R' has damping.*twip.friction's 'viscous'"}));
+        BadAttribute{R"(<joint name="wheel_R" class="twip_motor_joint" type="hinge" axis="0 1 0"/>)",
+                     R"(<joint name="wheel_R" class="twip_motor_joint" type="hinge" axis="0 1 0" damping="0.01"/>)",
+                     "motor_R.*joint 'wheel_R' has damping=\"0.01\".*timestep=\"0.001\" is "
+                     "damping=\"0.007214527829202833\".*twip.friction's 'viscous'"},
+        // The damping made for 1 ms at another step: the value that step needs.
+        BadAttribute{R"(<option timestep="0.001"/>)", R"(<option timestep="0.0025"/>)",
+                     "motor_R.*timestep=\"0.0025\" is damping=\"0.009643533493733649\""}));
 
 }  // namespace
 }  // namespace twip::testing

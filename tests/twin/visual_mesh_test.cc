@@ -31,8 +31,6 @@ mjModel* WithoutMeshGeoms(const std::string& path) {
   mjModel* m = mj_compile(spec, nullptr);
   EXPECT_NE(m, nullptr) << mjs_getError(spec);
   mj_deleteSpec(spec);
-  // What sim::LoadMjcf does after compiling: the motors' implicit damping.
-  if (m) plugins::HandBackEmfDampingToJoints(m);
   return m;
 }
 
