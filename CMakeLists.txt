@@ -20,22 +20,32 @@ include(TwipMuJoCo)   # defines mujoco::mujoco
 include(TwipCasADi)   # casadi::casadi with IPOPT (trajectory/), if installed
 include(TwipRuntimeLibrary)  # twip_runtime_library(): firmware-side library + generated header
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
-find_package(GTest REQUIRED)
-find_package(benchmark REQUIRED)
+# BUILD_TESTING (default ON): the GoogleTest suites and Google Benchmark
+# programs; -DBUILD_TESTING=OFF builds the libraries and the tool without either.
+include(CTest)
+if(BUILD_TESTING)
+  find_package(GTest REQUIRED)
+  find_package(benchmark REQUIRED)
+  include(GoogleTest)
+endif()
 
-# Where the MJCF models live; compiled into tests and tools so they run from
-# any working directory.
+# Where the MJCF models live in the source tree: the tests' models, and the
+# tool's when it runs from the build tree (apps/paths.h finds an installed
+# tool's own share/twip/ first).
 set(TWIP_MJCF_DIR ${PROJECT_SOURCE_DIR}/mjcf)
-
-enable_testing()
-include(GoogleTest)
+# Include directories of the public headers: the source tree when building,
+# include/twip/ when installed (find_package(twip), cmake/TwipInstall.cmake).
+set(TWIP_INCLUDES $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}> $<INSTALL_INTERFACE:include/twip>)
 
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json 3.11 REQUIRED)
 
-# Folders in dependency order (DESIGN.md); each appears when its code does.
-foreach(dir model controller estimator trajectory firmware plugins assets sim render apps tests bench)
-  if(EXISTS ${PROJECT_SOURCE_DIR}/${dir}/CMakeLists.txt)
-    add_subdirectory(${dir})
-  endif()
+# Folders in dependency order (ARCHITECTURE.md).
+set(_twip_dirs model controller estimator trajectory firmware plugins assets sim render apps)
+if(BUILD_TESTING)
+  list(APPEND _twip_dirs tests bench)
+endif()
+foreach(dir ${_twip_dirs})
+  add_subdirectory(${dir})
 endforeach()
+include(TwipInstall)  # cmake --install: the tool, the libraries, headers, data, find_package(twip)

@@ -2,10 +2,10 @@ file(GLOB _twip_cmds ${CMAKE_CURRENT_SOURCE_DIR}/cmd_*.cc)
 if(NOT TARGET twip_trajectory)  # needs CasADi (cmake/TwipCasADi.cmake)
   list(FILTER _twip_cmds EXCLUDE REGEX "cmd_trajopt\\.cc$")
 endif()
-add_executable(twip twip.cc ${_twip_cmds})
+add_executable(twip twip.cc paths.cc ${_twip_cmds})
 target_include_directories(twip PRIVATE ${PROJECT_SOURCE_DIR})
-target_compile_definitions(twip PRIVATE TWIP_MJCF_DIR="${TWIP_MJCF_DIR}"
-                                        TWIP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+# The source tree: the data folder of the tool in the build tree (apps/paths.h).
+target_compile_definitions(twip PRIVATE TWIP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_link_libraries(twip PRIVATE twip_sim CLI11::CLI11 nlohmann_json::nlohmann_json twip_warnings)
 if(TARGET twip_model)
   target_link_libraries(twip PRIVATE twip_model)
@@ -13,7 +13,7 @@ endif()
 if(TARGET twip_controller_design)
   target_link_libraries(twip PRIVATE twip_controller_design twip_control_experiment)
 endif()
-# The contract is build/twip (DESIGN.md).
+# The contract is build/twip (ARCHITECTURE.md).
 set_target_properties(twip PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
 if(TARGET twip_render)
   target_link_libraries(twip PRIVATE twip_render)

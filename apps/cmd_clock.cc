@@ -120,7 +120,7 @@ void AddClockCommand(CLI::App& app) {
       ->check(CLI::IsMember({"firmware", "data"}));
   cmd->add_flag("--no-plots", *no_plots, "Do not write the plots (scripts/plot_clock.py)");
   cmd->callback([=] {
-    sim::RunScenario rs = sim::LoadRunScenario(*scenario, DefaultScene(), TWIP_MJCF_DIR);
+    sim::RunScenario rs = sim::LoadRunScenario(*scenario, DefaultScene(), MjcfDir());
     if (*duration > 0) rs.base.duration = *duration;
     std::vector<std::unique_ptr<VariantRun>> runs;
     for (const std::string& name : *variants) {

@@ -21,7 +21,7 @@ namespace twip::apps {
 namespace {
 
 std::string SourceScenario(const std::string& name) {
-  return std::string(TWIP_SOURCE_DIR) + "/scenarios/" + name;
+  return DataDir() + "/scenarios/" + name;
 }
 
 void PrintSummary(const char* what, const sim::RunScenario& rs, const sim::RunSummary& r,
@@ -70,7 +70,7 @@ void AddDemoCommands(CLI::App& app) {
         ->check(CLI::Range(0.0, 1e6));
     cmd->callback([=] {
       sim::RunScenario rs = sim::LoadRunScenario(SourceScenario("square_2m.json"), DefaultScene(),
-                                                 TWIP_MJCF_DIR);
+                                                 MjcfDir());
       rs.speed = *speed;
       const sim::RunSummary r = sim::RunClosedLoop(rs, *dir);
       PrintSummary("twip demo", rs, r, *dir);
@@ -95,7 +95,7 @@ void AddDemoCommands(CLI::App& app) {
                   "Alternate the loop as run (Twin::StepAfterForward after a tick) with plain "
                   "mj_step after every tick, report both and check that the results are identical");
     cmd->callback([=] {
-      sim::RunScenario rs = sim::LoadRunScenario(*scenario, DefaultScene(), TWIP_MJCF_DIR);
+      sim::RunScenario rs = sim::LoadRunScenario(*scenario, DefaultScene(), MjcfDir());
       if (!model->empty()) rs.base.model = *model;
       struct Series {
         const char* name;

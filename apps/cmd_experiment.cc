@@ -56,8 +56,8 @@ void WriteOutputs(const std::string& dir, const std::string& name,
   std::ofstream(dir + "/" + name + ".json") << j.dump(2) << "\n";
   std::cerr << "wrote " << csv << " and " << dir << "/" << name << ".json\n";
   if (!plots) return;
-  const std::string python = std::string(TWIP_SOURCE_DIR) + "/.venv/bin/python";
-  const std::string script = std::string(TWIP_SOURCE_DIR) + "/scripts/plot_controller.py";
+  const std::string python = Python();
+  const std::string script = DataDir() + "/scripts/plot_controller.py";
   if (!std::filesystem::exists(python)) {
     std::cerr << "twip experiment: plots skipped: " << python
               << " is missing (scripts/bootstrap.sh installs it with matplotlib)\n";

@@ -10,8 +10,8 @@
 namespace twip::apps {
 
 bool RunPlotScript(const std::string& who, const std::string& script, const std::vector<std::string>& args) {
-  const std::string python = std::string(TWIP_SOURCE_DIR) + "/.venv/bin/python";
-  const std::string path = std::string(TWIP_SOURCE_DIR) + "/scripts/" + script;
+  const std::string python = Python();
+  const std::string path = DataDir() + "/scripts/" + script;
   if (!std::filesystem::exists(python)) {
     std::cerr << who << ": plots skipped: " << python
               << " is missing (scripts/bootstrap.sh installs it with matplotlib)\n";

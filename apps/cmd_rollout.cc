@@ -91,19 +91,17 @@ std::set<uint64_t> ParseList(const std::string& text) {
 // project's .venv (scripts/rollout_parquet.py). Returns false with a message
 // if it cannot: the CSV and JSONL are complete either way.
 void WriteParquet(const std::string& dir) {
-  const std::string py = std::string(TWIP_SOURCE_DIR) + "/.venv/bin/python";
-  const std::string script = std::string(TWIP_SOURCE_DIR) + "/scripts/rollout_parquet.py";
+  const std::string py = Python();
+  const std::string script = DataDir() + "/scripts/rollout_parquet.py";
   auto quote = [](const std::string& s) {
     std::string q = "'";
     for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
     return q + "'";
   };
-  const int rc = std::filesystem::exists(py)
-                     ? std::system((quote(py) + " " + quote(script) + " " + quote(dir)).c_str())
-                     : -1;
+  const int rc = std::system((quote(py) + " " + quote(script) + " " + quote(dir)).c_str());
   if (rc != 0) {
-    std::cerr << "twip rollout: warning: " << dir << "/summary.parquet not written (needs pyarrow in "
-              << TWIP_SOURCE_DIR << "/.venv: scripts/bootstrap.sh); summary.csv is complete, convert it "
+    std::cerr << "twip rollout: warning: " << dir << "/summary.parquet not written (needs pyarrow for "
+              << py << ", which scripts/bootstrap.sh installs into .venv/); summary.csv is complete, convert it "
               << "later with .venv/bin/python scripts/rollout_parquet.py " << dir << "\n";
   }
 }
@@ -159,7 +157,7 @@ void AddRolloutCommand(CLI::App& app) {
   replay->add_option("--run", *replay_run, "Index of the run in the batch")->required();
   replay->add_option("--out", *replay_out, "Output directory")->required();
   replay->callback([=] {
-    const sim::RolloutSpec spec = sim::LoadRolloutSpec(*replay_scenario, DefaultScene(), TWIP_MJCF_DIR);
+    const sim::RolloutSpec spec = sim::LoadRolloutSpec(*replay_scenario, DefaultScene(), MjcfDir());
     const sim::RolloutRun run = sim::PrepareRun(spec, *replay_run);
     const sim::RunSummary s = sim::RunClosedLoop(run.scenario, *replay_out);
     std::cerr << "twip rollout replay: run " << run.index << " (seed " << run.seed << "): "
@@ -199,7 +197,7 @@ void AddRolloutCommand(CLI::App& app) {
                                                       std::to_string(o.count));
       }
     }
-    const sim::RolloutSpec spec = sim::LoadRolloutSpec(*scenario, DefaultScene(), TWIP_MJCF_DIR);
+    const sim::RolloutSpec spec = sim::LoadRolloutSpec(*scenario, DefaultScene(), MjcfDir());
     auto bar = std::make_shared<ProgressBar>();
     o.progress = [bar](const sim::BatchProgress& p) { bar->Update(p); };
     const sim::BatchResult r = sim::RunBatch(spec, o);

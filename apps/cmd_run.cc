@@ -45,7 +45,7 @@ void AddRunCommand(CLI::App& app) {
         text = j.dump();
       }
     }
-    const sim::RunScenario rs = sim::ParseRunScenario(text, *scenario, DefaultScene(), TWIP_MJCF_DIR);
+    const sim::RunScenario rs = sim::ParseRunScenario(text, *scenario, DefaultScene(), MjcfDir());
     std::vector<sim::RunObserver*> observers;
     if (sim::RunObserver* v = video->Start(*dir)) observers.push_back(v);
     const sim::RunSummary r = sim::RunClosedLoop(rs, *dir, observers);

@@ -47,7 +47,7 @@ void AddSensorsCommand(CLI::App& app) {
         text = j.dump();
       }
     }
-    const sim::Scenario sc = sim::ParseScenario(text, *scenario, DefaultScene(), TWIP_MJCF_DIR);
+    const sim::Scenario sc = sim::ParseScenario(text, *scenario, DefaultScene(), MjcfDir());
     const sim::SensorRunSummary r = sim::RunSensorScenario(sc, *dir);
     std::cerr << "twip sensors: " << sc.duration << " s of " << sc.model << ": " << r.ticks
               << " ticks, " << r.images << " images, " << r.packets_received << " packets received ("
@@ -73,7 +73,7 @@ void AddDelaysCommand(CLI::App& app) {
   cmd->callback([=] {
     sim::LinkStudySpec spec;
     if (!scenario->empty()) {
-      const sim::Scenario sc = sim::LoadScenario(*scenario, DefaultScene(), TWIP_MJCF_DIR);
+      const sim::Scenario sc = sim::LoadScenario(*scenario, DefaultScene(), MjcfDir());
       spec.tracker = sc.tracker;
       spec.link = sc.link;
       spec.clock = sc.clock;

@@ -16,7 +16,7 @@ void AddValidateCommand(CLI::App& app) {
   auto* cmd = app.add_subcommand("validate", "Cross-validate the MuJoCo twin against the analytic model");
   auto o = std::make_shared<sim::ValidationOptions>();
   o->scene = DefaultScene();
-  o->ground_scene = std::string(TWIP_MJCF_DIR) + "/scene_ground.xml";
+  o->ground_scene = MjcfDir() + "/scene_ground.xml";
   auto out = std::make_shared<std::string>();
   cmd->add_option("--out", *out, "Folder for validation.json and the time series (CSV)");
   cmd->add_option("--scene", o->scene, "Balancing scene")->capture_default_str();

@@ -8,14 +8,14 @@
 
 #include <CLI/CLI.hpp>
 
+#include "apps/paths.h"
+
 namespace twip::sim {
 class RunObserver;
 }
 
 namespace twip::apps {
 
-// mjcf/scene.xml of the source tree (compiled in, so the tool runs anywhere).
-std::string DefaultScene();
 
 // "U_R,U_L" (--voltage) -> two voltages [V]; throws CLI::ValidationError naming --voltage.
 std::pair<double, double> ParseVoltages(const std::string& text);

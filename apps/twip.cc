@@ -7,10 +7,6 @@
 #include "apps/cmd_linearize.h"
 #include "sim/load.h"
 
-namespace twip::apps {
-std::string DefaultScene() { return std::string(TWIP_MJCF_DIR) + "/scene.xml"; }
-}  // namespace twip::apps
-
 int main(int argc, char** argv) {
   CLI::App app{"twip-twin: MuJoCo digital twin of a two-wheeled inverted pendulum"};
   app.require_subcommand(1);

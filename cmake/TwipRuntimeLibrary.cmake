@@ -25,7 +25,9 @@ function(twip_runtime_library name)
 
   add_library(twip_${name}_runtime STATIC ${ARG_SOURCES} ${header})
   add_dependencies(twip_${name}_runtime twip_${name}_params)
-  target_include_directories(twip_${name}_runtime PUBLIC ${PROJECT_SOURCE_DIR} ${gen_dir})
+  target_include_directories(twip_${name}_runtime PUBLIC ${TWIP_INCLUDES} $<BUILD_INTERFACE:${gen_dir}>)
+  # The generated header installs beside the sources (include/twip/<name>/generated/).
+  set_property(GLOBAL APPEND PROPERTY TWIP_GENERATED_INCLUDE_DIRS ${gen_dir})
   target_link_libraries(twip_${name}_runtime PRIVATE twip_warnings)
   target_compile_options(twip_${name}_runtime PRIVATE -fno-exceptions -fno-rtti)
 endfunction()

@@ -24,7 +24,7 @@ add_library(twip_controller_design STATIC
   reference_trajectory.cc
   sdp.cc
 )
-target_include_directories(twip_controller_design PUBLIC ${PROJECT_SOURCE_DIR})
+target_include_directories(twip_controller_design PUBLIC ${TWIP_INCLUDES})
 target_link_libraries(twip_controller_design PUBLIC twip_model twip_trajectory_file Eigen3::Eigen
                       PRIVATE twip_sdpa twip_warnings)
 target_sources(twip_controller_design PRIVATE codegen.cc codegen_text.cc)

@@ -6,7 +6,7 @@
 #     generated parameter header.
 
 add_library(twip_estimator_design STATIC design.cc codegen.cc)
-target_include_directories(twip_estimator_design PUBLIC ${PROJECT_SOURCE_DIR})
+target_include_directories(twip_estimator_design PUBLIC ${TWIP_INCLUDES})
 target_link_libraries(twip_estimator_design PUBLIC twip_model twip_controller_design Eigen3::Eigen
                       PRIVATE twip_warnings)
 

@@ -2,12 +2,12 @@
 # exceptions or RTTI) over the HAL of firmware/hal.h. Depends only on the
 # controller's and the estimator's runtimes.
 add_library(twip_firmware_protocol STATIC protocol.cc)
-target_include_directories(twip_firmware_protocol PUBLIC ${PROJECT_SOURCE_DIR})
+target_include_directories(twip_firmware_protocol PUBLIC ${TWIP_INCLUDES})
 target_link_libraries(twip_firmware_protocol PRIVATE twip_warnings)
 target_compile_options(twip_firmware_protocol PRIVATE -fno-exceptions -fno-rtti)
 
 add_library(twip_firmware STATIC firmware.cc)
-target_include_directories(twip_firmware PUBLIC ${PROJECT_SOURCE_DIR})
+target_include_directories(twip_firmware PUBLIC ${TWIP_INCLUDES})
 target_link_libraries(twip_firmware PUBLIC twip_firmware_protocol twip_controller_runtime
                       twip_estimator_runtime
                       PRIVATE twip_warnings)

@@ -8,5 +8,5 @@ add_library(twip_model STATIC
   models.cc
   variational.cc
 )
-target_include_directories(twip_model PUBLIC ${PROJECT_SOURCE_DIR})
+target_include_directories(twip_model PUBLIC ${TWIP_INCLUDES})
 target_link_libraries(twip_model PUBLIC Eigen3::Eigen PRIVATE twip_warnings)

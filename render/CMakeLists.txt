@@ -15,7 +15,7 @@ add_library(twip_render STATIC
   open_loop_video.cc
   run_video.cc
 )
-target_include_directories(twip_render PUBLIC ${PROJECT_SOURCE_DIR})
+target_include_directories(twip_render PUBLIC ${TWIP_INCLUDES})
 # OSMesa must be linked into the process: MuJoCo's GL loader finds the GL
 # functions through OSMesaGetProcAddress.
 target_link_libraries(twip_render PUBLIC twip_sim twip_model mujoco::mujoco PkgConfig::OSMESA

@@ -45,3 +45,13 @@ if(TARGET twip_assets)
 endif()
 add_subdirectory(firmware)
 add_subdirectory(trajectory)
+# The installed package: the tool from its prefix, and a consumer project
+# through find_package(twip) (tests/install/).
+add_test(NAME InstallTest.ConsumerProjectAndInstalledTool
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install/install_test.sh ${PROJECT_BINARY_DIR}
+                 ${PROJECT_SOURCE_DIR})
+add_test(NAME InstallTest.ConfiguresWithoutGoogleTestAndBenchmark
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install/configure_without_tests.sh
+                 ${PROJECT_SOURCE_DIR})
+set_tests_properties(InstallTest.ConsumerProjectAndInstalledTool
+                     InstallTest.ConfiguresWithoutGoogleTestAndBenchmark PROPERTIES TIMEOUT 300)

@@ -5,7 +5,7 @@
 # experiment` and `twip run`): no CasADi, so everything that only reads a
 # trajectory builds and links without it.
 add_library(twip_trajectory_file STATIC problem.cc trajectory_file.cc)
-target_include_directories(twip_trajectory_file PUBLIC ${PROJECT_SOURCE_DIR})
+target_include_directories(twip_trajectory_file PUBLIC ${TWIP_INCLUDES})
 target_link_libraries(twip_trajectory_file
   PUBLIC twip_model nlohmann_json::nlohmann_json Eigen3::Eigen
   PRIVATE twip_warnings)
@@ -42,7 +42,7 @@ add_library(twip_trajectory STATIC
   optimizer.cc
   symbolic.cc
 )
-target_include_directories(twip_trajectory PUBLIC ${PROJECT_SOURCE_DIR})
+target_include_directories(twip_trajectory PUBLIC ${TWIP_INCLUDES})
 target_link_libraries(twip_trajectory
   PUBLIC twip_trajectory_file twip_model nlohmann_json::nlohmann_json Eigen3::Eigen casadi::casadi
   PRIVATE twip_warnings ${CMAKE_DL_LIBS})
