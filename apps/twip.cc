@@ -23,6 +23,7 @@ int main(int argc, char** argv) {
   twip::apps::AddExperimentCommand(app);
   twip::apps::AddRenderCommand(app);
   twip::apps::AddReportCommand(app);
+  twip::apps::AddRobotCommand(app);
   twip::apps::AddMeshCommand(app);
 #ifdef TWIP_HAVE_TRAJOPT
   twip::apps::AddTrajoptCommand(app);

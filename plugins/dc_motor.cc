@@ -1,5 +1,6 @@
 #include "plugins/dc_motor.h"
 
+#include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <string>
@@ -106,7 +107,7 @@ std::string BackEmfDampingError(const mjModel* m, int a, const DcMotorConfig& co
          "twip.friction's 'viscous'";
 }
 
-void SetBackEmfDamping(mjModel* m) {
+void SetBackEmfDamping(mjModel* m, const std::vector<int>& joints) {
   for (int a = 0; a < m->nu; ++a) {
     const int instance = m->actuator_plugin[a];
     if (instance < 0) continue;
@@ -114,8 +115,10 @@ void SetBackEmfDamping(mjModel* m) {
     if (!plugin || std::string(plugin->name) != kDcMotorName) continue;
     const auto config = DcMotorConfig::FromModel(m, instance, nullptr);
     if (!config) continue;  // the plugin's creation reports the bad attribute
-    mjtNum& damping = m->dof_damping[m->jnt_dofadr[m->actuator_trnid[2 * a]]];
-    if (damping != 0) damping = config->ImplicitDamping(m->opt.timestep);
+    const int joint = m->actuator_trnid[2 * a];
+    mjtNum& damping = m->dof_damping[m->jnt_dofadr[joint]];
+    const bool listed = std::find(joints.begin(), joints.end(), joint) != joints.end();
+    if (damping != 0 || listed) damping = config->ImplicitDamping(m->opt.timestep);
   }
 }
 

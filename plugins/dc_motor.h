@@ -4,6 +4,7 @@
 
 #include <optional>
 #include <string>
+#include <vector>
 
 #include <mujoco/mujoco.h>
 
@@ -44,10 +45,11 @@ inline constexpr double kDampingTolerance = 1e-12;
 // The message for actuator `a` (a twip.dcmotor with `config`), empty if its
 // joint's damping is 0 or the implicit part at the model's timestep.
 std::string BackEmfDampingError(const mjModel* m, int a, const DcMotorConfig& config);
-// Sets the damping of every twip.dcmotor joint that has one to the implicit
-// part at the model's timestep: after the timestep or a motor parameter was
-// changed on a compiled model (sim::Twin::SetTimestep, the robot's variants).
-void SetBackEmfDamping(mjModel* m);
+// Sets the damping of every twip.dcmotor joint that has one, and of the
+// `joints` given (ids), to the implicit part at the model's timestep: after
+// the timestep or a motor parameter was changed on a compiled model
+// (sim::Twin::SetTimestep, the robot's variants of sim::LoadMjcfVariant).
+void SetBackEmfDamping(mjModel* m, const std::vector<int>& joints = {});
 
 class DcMotor {
  public:

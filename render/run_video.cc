@@ -4,6 +4,8 @@
 #include <cstdio>
 #include <filesystem>
 
+#include "sim/robot.h"
+
 namespace twip::render {
 namespace {
 
@@ -44,6 +46,9 @@ RunFrames::RunFrames(const mjModel* m, const sim::TraceHeader& header, const Run
                       ", the run's trace " + std::to_string(h_.nq) + ", " + std::to_string(h_.nv) +
                       " (render with the model the run used, --model)");
   }
+  // The ghost is the analytic model of the robot this model describes
+  // (its "robot" section or a rollout's perturbation, sim/robot.h).
+  params_ = sim::AnalyticParams(sim::RobotValuesOf(sim::ReadMjcfTargets(m, "run video")));
   layout_.x = h_.x;
   layout_.y = h_.y;
   layout_.z = h_.z;
@@ -91,7 +96,7 @@ void RunFrames::StartGhost(const sim::TraceRow& row) {
   model::CModel::State x;
   x << row.qpos[layout_.x], row.qpos[layout_.y], row.qpos[layout_.theta], row.qpos[layout_.alpha],
       row.qvel[layout_.alpha], row.v_d, row.qvel[layout_.theta], row.i_R, row.i_L;
-  ghost_ = std::make_unique<CModelGhost>(layout_, x, row.qpos, row.t);
+  ghost_ = std::make_unique<CModelGhost>(layout_, x, row.qpos, row.t, params_);
   ghost_start_ = row.t;
 }
 

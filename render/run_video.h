@@ -59,6 +59,7 @@ class RunFrames {
   mjData* d_ = nullptr;  // the state shown (kinematics from the row's qpos)
   std::unique_ptr<Recorder> recorder_;
   std::unique_ptr<CModelGhost> ghost_;
+  model::Params params_;  // the analytic model of the rendered robot
   double u_R_ = 0, u_L_ = 0, t_prev_ = 0;  // voltages held since the previous row
   double ghost_start_ = 0;                 // [s] the ghost's last start
   Overlays overlays_;

@@ -14,7 +14,8 @@ target_sources(twip_sim PRIVATE ideal_loop.cc)
 target_sources(twip_sim PRIVATE firmware_hal.cc run.cc run_trace.cc trajectory_ref.cc clock_log.cc clock_data.cc)
 target_link_libraries(twip_sim PUBLIC twip_firmware twip_estimator_design twip_trajectory_file)
 # Issue 10: batch rollouts over randomized robots (`twip rollout`, docs/rollout.md).
-target_sources(twip_sim PRIVATE rollout.cc)
+# The robot parameter table (sim/robot.h): scenarios' "robot", rollout's randomization.
+target_sources(twip_sim PRIVATE robot.cc rollout.cc)
 # Issue 6: the estimator tuning of thesis 6.3.6 on the rollouts (`twip tune`).
 target_sources(twip_sim PRIVATE tune.cc)
 # The controller experiments of Sections 5.7.2 and 5.8.5 with ideal state

@@ -26,18 +26,23 @@ void Collect(const char* msg) {
   *g_sink += msg;
 }
 
-// derive_damping: the model is a variant the twin built (motor parameters or
-// the timestep changed from the file's), so the motors' joint damping is set
-// to the implicit part for its parameters before the plugins check it.
+// damped: the joints of a variant the twin built (motor parameters changed
+// from the file's) whose back-EMF damping it compiled as 0 (sim::
+// LoadMjcfVariant): they get the implicit part for the new parameters
+// before the plugins check it.
 Loaded Finish(mjModel* m, const char* compile_error, const std::string& label,
-              std::string& warnings, bool derive_damping) {
+              std::string& warnings, const std::vector<std::string>& damped) {
   if (!m) {
     std::string msg = compile_error;
     if (!warnings.empty()) msg += (msg.empty() ? "" : "; ") + warnings;
     throw LoadError(label + ": " + msg);
   }
   ModelPtr model(m);
-  if (derive_damping) plugins::SetBackEmfDamping(m);
+  if (!damped.empty()) {
+    std::vector<int> joints;
+    for (const std::string& j : damped) joints.push_back(mj_name2id(m, mjOBJ_JOINT, j.c_str()));
+    plugins::SetBackEmfDamping(m, joints);
+  }
   DataPtr data(mj_makeData(m));
   if (!data || !warnings.empty()) {
     throw LoadError(label + ": " + (warnings.empty() ? "mj_makeData failed" : warnings));
@@ -46,7 +51,7 @@ Loaded Finish(mjModel* m, const char* compile_error, const std::string& label,
 }
 
 template <typename LoadFn>
-Loaded LoadWith(LoadFn load, const std::string& label, bool derive_damping = false) {
+Loaded LoadWith(LoadFn load, const std::string& label, const std::vector<std::string>& damped = {}) {
   plugins::RegisterPlugins();
   std::lock_guard<std::mutex> lock(g_load_mutex);
   std::string warnings;
@@ -57,7 +62,7 @@ Loaded LoadWith(LoadFn load, const std::string& label, bool derive_damping = fal
   mjModel* m = load(error.data(), static_cast<int>(error.size()));
   Loaded out;
   try {
-    out = Finish(m, error.data(), label, warnings, derive_damping);
+    out = Finish(m, error.data(), label, warnings, damped);
   } catch (...) {
     mju_user_warning = previous;
     g_sink = nullptr;
@@ -202,9 +207,32 @@ Loaded LoadMjcfVariant(const std::string& path, const std::vector<MjcfEdit>& edi
   }
   const std::string name = main.filename().string();
   try {
+    // The variant's motors may have other constants than the file's: the
+    // joints that carry the back-EMF damping compile with 0 (explicit, which
+    // the plugin accepts) and get the value for the new constants after.
+    std::vector<std::string> damped;
     Loaded out = LoadWith(
-        [&](char* err, int n) { return mj_loadXML(name.c_str(), &vfs, err, n); }, path + " (variant)",
-        /*derive_damping=*/true);
+        [&](char* err, int n) -> mjModel* {
+          mjSpec* spec = mj_parseXML(name.c_str(), &vfs, err, n);
+          if (!spec) return nullptr;
+          for (mjsElement* e = mjs_firstElement(spec, mjOBJ_ACTUATOR); e; e = mjs_nextElement(spec, e)) {
+            const mjsActuator* a = mjs_asActuator(e);
+            if (!a->plugin.active || a->trntype != mjTRN_JOINT) continue;
+            mjsElement* je = mjs_findElement(spec, mjOBJ_JOINT, mjs_getString(a->target));
+            mjsJoint* j = je ? mjs_asJoint(je) : nullptr;
+            if (!j || j->damping[0] == 0) continue;
+            j->damping[0] = 0;
+            damped.push_back(mjs_getString(a->target));
+          }
+          mjModel* m = mj_compile(spec, &vfs);
+          if (!m) {
+            const char* e = mjs_getError(spec);
+            if (e) snprintf(err, n, "%s", e);
+          }
+          mj_deleteSpec(spec);
+          return m;
+        },
+        path + " (variant)", damped);
     mj_deleteVFS(&vfs);
     return out;
   } catch (...) {

@@ -22,6 +22,7 @@
 #include <nlohmann/json.hpp>
 
 #include "plugins/seeded_random.h"
+#include "sim/robot.h"
 #include "sim/scenario_json.h"
 #include "sim/twin.h"
 
@@ -35,81 +36,6 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 // ---------------------------------------------------------------------------
-// Where the perturbed quantities live in the MJCF (names of mjcf/twip.xml,
-// mjcf/README.md): anchor, element and attribute for sim::MjcfAttribute, and
-// how to read the compiled value back from mjModel.
-struct TargetDef {
-  const char* key;
-  const char* anchor;
-  const char* element;
-  const char* attribute;
-  std::vector<double> (*read)(const mjModel* m, const TwipLayout& L);
-};
-
-std::vector<double> Vec(const double* p, int n) { return std::vector<double>(p, p + n); }
-
-// A plugin instance's numeric configuration attribute, or nothing.
-std::vector<double> PluginConfig(const mjModel* m, int instance, const char* key) {
-  if (instance < 0) return {};
-  const char* v = mj_getPluginConfig(m, instance, key);
-  if (!v || !*v) return {};
-  char* end = nullptr;
-  const double x = std::strtod(v, &end);
-  if (end == v) return {};
-  return {x};
-}
-int FrictionInstance(const mjModel* m) { return mj_name2id(m, mjOBJ_PLUGIN, "wheel_friction"); }
-int MotorInstance(const mjModel* m, int actuator) { return m->actuator_plugin[actuator]; }
-
-const TargetDef kTargets[] = {
-    {"body.mass", "<body name=\"body\"", "<inertial", "mass",
-     [](const mjModel* m, const TwipLayout& L) { return Vec(m->body_mass + L.body, 1); }},
-    {"body.diaginertia", "<body name=\"body\"", "<inertial", "diaginertia",
-     [](const mjModel* m, const TwipLayout& L) { return Vec(m->body_inertia + 3 * L.body, 3); }},
-    {"body.ipos", "<body name=\"body\"", "<inertial", "pos",
-     [](const mjModel* m, const TwipLayout& L) { return Vec(m->body_ipos + 3 * L.body, 3); }},
-    {"body.pos", "", "<body name=\"body\"", "pos",
-     [](const mjModel* m, const TwipLayout& L) { return Vec(m->body_pos + 3 * L.body, 3); }},
-    {"wheel_R.mass", "<body name=\"wheel_R\"", "<inertial", "mass",
-     [](const mjModel* m, const TwipLayout& L) { return Vec(m->body_mass + L.wheel_R_body, 1); }},
-    {"wheel_R.diaginertia", "<body name=\"wheel_R\"", "<inertial", "diaginertia",
-     [](const mjModel* m, const TwipLayout& L) { return Vec(m->body_inertia + 3 * L.wheel_R_body, 3); }},
-    {"wheel_L.mass", "<body name=\"wheel_L\"", "<inertial", "mass",
-     [](const mjModel* m, const TwipLayout& L) { return Vec(m->body_mass + L.wheel_L_body, 1); }},
-    {"wheel_L.diaginertia", "<body name=\"wheel_L\"", "<inertial", "diaginertia",
-     [](const mjModel* m, const TwipLayout& L) { return Vec(m->body_inertia + 3 * L.wheel_L_body, 3); }},
-    {"tyre_R.size", "", "<geom name=\"tyre_R\"", "size",
-     [](const mjModel* m, const TwipLayout& L) { return Vec(m->geom_size + 3 * L.tyre_R, 1); }},
-    {"tyre_L.size", "", "<geom name=\"tyre_L\"", "size",
-     [](const mjModel* m, const TwipLayout& L) { return Vec(m->geom_size + 3 * L.tyre_L, 1); }},
-    {"friction.viscous", "name=\"wheel_friction\"", "<config key=\"viscous\"", "value",
-     [](const mjModel* m, const TwipLayout&) { return PluginConfig(m, FrictionInstance(m), "viscous"); }},
-    {"friction.coulomb", "name=\"wheel_friction\"", "<config key=\"coulomb\"", "value",
-     [](const mjModel* m, const TwipLayout&) { return PluginConfig(m, FrictionInstance(m), "coulomb"); }},
-    {"motor_R.resistance", "name=\"motor_R\"", "<config key=\"resistance\"", "value",
-     [](const mjModel* m, const TwipLayout& L) { return PluginConfig(m, MotorInstance(m, L.motor_R), "resistance"); }},
-    {"motor_R.ke", "name=\"motor_R\"", "<config key=\"ke\"", "value",
-     [](const mjModel* m, const TwipLayout& L) { return PluginConfig(m, MotorInstance(m, L.motor_R), "ke"); }},
-    {"motor_R.km", "name=\"motor_R\"", "<config key=\"km\"", "value",
-     [](const mjModel* m, const TwipLayout& L) { return PluginConfig(m, MotorInstance(m, L.motor_R), "km"); }},
-    {"motor_L.resistance", "name=\"motor_L\"", "<config key=\"resistance\"", "value",
-     [](const mjModel* m, const TwipLayout& L) { return PluginConfig(m, MotorInstance(m, L.motor_L), "resistance"); }},
-    {"motor_L.ke", "name=\"motor_L\"", "<config key=\"ke\"", "value",
-     [](const mjModel* m, const TwipLayout& L) { return PluginConfig(m, MotorInstance(m, L.motor_L), "ke"); }},
-    {"motor_L.km", "name=\"motor_L\"", "<config key=\"km\"", "value",
-     [](const mjModel* m, const TwipLayout& L) { return PluginConfig(m, MotorInstance(m, L.motor_L), "km"); }},
-};
-
-using Targets = std::map<std::string, std::vector<double>>;
-
-Targets ReadTargets(const mjModel* m, const std::string& label) {
-  const TwipLayout L = TwipLayout::Find(m, label);
-  Targets t;
-  for (const TargetDef& d : kTargets) t[d.key] = d.read(m, L);
-  return t;
-}
-
-// ---------------------------------------------------------------------------
 // The randomized parameters: one table. Defaults are documented in
 // docs/scenarios.md ("randomize"); bounds are what the quantity physically
 // allows, and every possible draw must lie within them.
@@ -118,12 +44,16 @@ constexpr D Uniform(D::Mode mode, double s) { return {D::Kind::kUniform, mode, s
 constexpr D UniformRange(double lo, double hi) { return {D::Kind::kUniform, D::Mode::kRange, 0, lo, hi}; }
 constexpr D::Mode kRel = D::Mode::kRelative, kAbs = D::Mode::kAbsolute;
 
+using Targets = MjcfTargets;
+
 struct Context {
-  const Targets& model;  // nominal MJCF values
+  const Targets& model;  // nominal MJCF values (the scenario's robot)
   Targets* out;          // perturbed MJCF values
   RunScenario* rs;
 };
 
+// A randomized parameter: one of the robot's (sim/robot.h, nominal and
+// apply through its table) or of the run's scenario.
 struct ParamDef {
   const char* name;
   const char* unit;
@@ -134,89 +64,33 @@ struct ParamDef {
   const char* needs;   // the MJCF target it reads its nominal value from, or nullptr
   double (*nominal)(const Context& c);
   void (*apply)(double v, Context& c);
+  const RobotParameter* robot = nullptr;
+
+  double Nominal(const Context& c) const { return robot ? robot->nominal(c.model) : nominal(c); }
+  void Apply(double v, Context& c) const {
+    if (robot) {
+      robot->apply(v, c.model, c.out);
+    } else {
+      apply(v, c);
+    }
+  }
 };
 
-double& At(Targets* t, const char* key, size_t i) { return (*t)[key][i]; }
-double Nom(const Context& c, const char* key, size_t i) { return c.model.at(key)[i]; }
+// The default spreads of the robot's parameters (docs/scenarios.md,
+// "randomize"); the others of sim/robot.h are drawn only when given.
+const std::map<std::string, D> kRobotDefaults = {
+    {"body.mass", Uniform(kRel, 0.05)},        {"body.inertia_xx", Uniform(kRel, 0.10)},
+    {"body.inertia_yy", Uniform(kRel, 0.10)},  {"body.inertia_zz", Uniform(kRel, 0.10)},
+    {"body.com_x", Uniform(kAbs, 0.001)},      {"body.com_z", Uniform(kAbs, 0.003)},
+    {"wheel_R.mass", Uniform(kRel, 0.05)},     {"wheel_L.mass", Uniform(kRel, 0.05)},
+    {"wheel_R.inertia", Uniform(kRel, 0.10)},  {"wheel_L.inertia", Uniform(kRel, 0.10)},
+    {"wheel.radius", Uniform(kRel, 0.01)},     {"friction.viscous", Uniform(kRel, 0.20)},
+    {"friction.coulomb", Uniform(kRel, 0.20)}, {"motor_R.resistance", Uniform(kRel, 0.10)},
+    {"motor_L.resistance", Uniform(kRel, 0.10)}, {"motor_R.constant", Uniform(kRel, 0.05)},
+    {"motor_L.constant", Uniform(kRel, 0.05)},
+};
 
-const ParamDef kParams[] = {
-    // The body (housing, battery, PCB, motors): Table A.1 values as estimates.
-    {"body.mass", "kg", Uniform(kRel, 0.05), 0, 100, true, false, "body.mass",
-     [](const Context& c) { return Nom(c, "body.mass", 0); },
-     [](double v, Context& c) { At(c.out, "body.mass", 0) = v; }},
-    {"body.inertia_xx", "kg m^2", Uniform(kRel, 0.10), 0, 1, true, false, "body.diaginertia",
-     [](const Context& c) { return Nom(c, "body.diaginertia", 0); },
-     [](double v, Context& c) { At(c.out, "body.diaginertia", 0) = v; }},
-    {"body.inertia_yy", "kg m^2", Uniform(kRel, 0.10), 0, 1, true, false, "body.diaginertia",
-     [](const Context& c) { return Nom(c, "body.diaginertia", 1); },
-     [](double v, Context& c) { At(c.out, "body.diaginertia", 1) = v; }},
-    {"body.inertia_zz", "kg m^2", Uniform(kRel, 0.10), 0, 1, true, false, "body.diaginertia",
-     [](const Context& c) { return Nom(c, "body.diaginertia", 2); },
-     [](double v, Context& c) { At(c.out, "body.diaginertia", 2) = v; }},
-    // Centre of gravity in the body frame: x forward of the axle, z up the body (l_B).
-    {"body.com_x", "m", Uniform(kAbs, 0.001), -0.1, 0.1, false, false, "body.ipos",
-     [](const Context& c) { return Nom(c, "body.ipos", 0); },
-     [](double v, Context& c) { At(c.out, "body.ipos", 0) = v; }},
-    {"body.com_z", "m", Uniform(kAbs, 0.003), 0, 0.3, true, false, "body.ipos",
-     [](const Context& c) { return Nom(c, "body.ipos", 2); },
-     [](double v, Context& c) { At(c.out, "body.ipos", 2) = v; }},
-    // Wheels, each on its own; "inertia" scales all three moments (column: I_yy).
-    {"wheel_R.mass", "kg", Uniform(kRel, 0.05), 0, 10, true, false, "wheel_R.mass",
-     [](const Context& c) { return Nom(c, "wheel_R.mass", 0); },
-     [](double v, Context& c) { At(c.out, "wheel_R.mass", 0) = v; }},
-    {"wheel_L.mass", "kg", Uniform(kRel, 0.05), 0, 10, true, false, "wheel_L.mass",
-     [](const Context& c) { return Nom(c, "wheel_L.mass", 0); },
-     [](double v, Context& c) { At(c.out, "wheel_L.mass", 0) = v; }},
-    {"wheel_R.inertia", "kg m^2", Uniform(kRel, 0.10), 0, 1, true, false, "wheel_R.diaginertia",
-     [](const Context& c) { return Nom(c, "wheel_R.diaginertia", 1); },
-     [](double v, Context& c) {
-       const double f = v / Nom(c, "wheel_R.diaginertia", 1);
-       for (size_t i = 0; i < 3; ++i) At(c.out, "wheel_R.diaginertia", i) = Nom(c, "wheel_R.diaginertia", i) * f;
-       At(c.out, "wheel_R.diaginertia", 1) = v;
-     }},
-    {"wheel_L.inertia", "kg m^2", Uniform(kRel, 0.10), 0, 1, true, false, "wheel_L.diaginertia",
-     [](const Context& c) { return Nom(c, "wheel_L.diaginertia", 1); },
-     [](double v, Context& c) {
-       const double f = v / Nom(c, "wheel_L.diaginertia", 1);
-       for (size_t i = 0; i < 3; ++i) At(c.out, "wheel_L.diaginertia", i) = Nom(c, "wheel_L.diaginertia", i) * f;
-       At(c.out, "wheel_L.diaginertia", 1) = v;
-     }},
-    // Wheel radius r_W (both tyres; the body starts r_W above the floor). The
-    // encoders' own radius errors (+-1 % per wheel, 3.2.3) come with the sensor seed.
-    {"wheel.radius", "m", Uniform(kRel, 0.01), 0, 1, true, false, "tyre_R.size",
-     [](const Context& c) { return Nom(c, "tyre_R.size", 0); },
-     [](double v, Context& c) {
-       At(c.out, "tyre_R.size", 0) = v;
-       At(c.out, "tyre_L.size", 0) = v * Nom(c, "tyre_L.size", 0) / Nom(c, "tyre_R.size", 0);
-       At(c.out, "body.pos", 2) = Nom(c, "body.pos", 2) + v - Nom(c, "tyre_R.size", 0);
-     }},
-    // Body/wheel friction (3.37), d_V and d_C, both wheels (one plugin instance).
-    {"friction.viscous", "N m s/rad", Uniform(kRel, 0.20), 0, 10, false, false, "friction.viscous",
-     [](const Context& c) { return Nom(c, "friction.viscous", 0); },
-     [](double v, Context& c) { At(c.out, "friction.viscous", 0) = v; }},
-    {"friction.coulomb", "N m", Uniform(kRel, 0.20), 0, 10, false, false, "friction.coulomb",
-     [](const Context& c) { return Nom(c, "friction.coulomb", 0); },
-     [](double v, Context& c) { At(c.out, "friction.coulomb", 0) = v; }},
-    // Motors, each on its own: armature resistance R_M and the motor constant
-    // k_M = k_E (the same number in SI units; both scale together).
-    {"motor_R.resistance", "Ohm", Uniform(kRel, 0.10), 0, 1e3, true, false, "motor_R.resistance",
-     [](const Context& c) { return Nom(c, "motor_R.resistance", 0); },
-     [](double v, Context& c) { At(c.out, "motor_R.resistance", 0) = v; }},
-    {"motor_L.resistance", "Ohm", Uniform(kRel, 0.10), 0, 1e3, true, false, "motor_L.resistance",
-     [](const Context& c) { return Nom(c, "motor_L.resistance", 0); },
-     [](double v, Context& c) { At(c.out, "motor_L.resistance", 0) = v; }},
-    {"motor_R.constant", "N m/A", Uniform(kRel, 0.05), 0, 1, true, false, "motor_R.km",
-     [](const Context& c) { return Nom(c, "motor_R.km", 0); },
-     [](double v, Context& c) {
-       At(c.out, "motor_R.km", 0) = v;
-       At(c.out, "motor_R.ke", 0) = Nom(c, "motor_R.ke", 0) * v / Nom(c, "motor_R.km", 0);
-     }},
-    {"motor_L.constant", "N m/A", Uniform(kRel, 0.05), 0, 1, true, false, "motor_L.km",
-     [](const Context& c) { return Nom(c, "motor_L.km", 0); },
-     [](double v, Context& c) {
-       At(c.out, "motor_L.km", 0) = v;
-       At(c.out, "motor_L.ke", 0) = Nom(c, "motor_L.ke", 0) * v / Nom(c, "motor_L.km", 0);
-     }},
+const ParamDef kScenarioParams[] = {
     // Start state (thesis 6.3.6: "initialized with random non-zero state vectors").
     {"start.alpha_deg", "deg", Uniform(kAbs, 3), -90, 90, false, true, nullptr,
      [](const Context& c) { return c.rs->base.alpha0 * kDegPerRad; },
@@ -260,8 +134,23 @@ const ParamDef kParams[] = {
      [](double v, Context& c) { c.rs->base.link.byte_error_probability = v; }},
 };
 
+// The robot's parameters (sim/robot.h), then the scenario's.
+const std::vector<ParamDef>& Params() {
+  static const std::vector<ParamDef> all = [] {
+    std::vector<ParamDef> v;
+    for (const RobotParameter& r : RobotParameters()) {
+      auto d = kRobotDefaults.find(r.name);
+      v.push_back({r.name, r.unit, d == kRobotDefaults.end() ? D{} : d->second, r.lo, r.hi, r.lo_open,
+                   false, r.needs, nullptr, nullptr, &r});
+    }
+    for (const ParamDef& p : kScenarioParams) v.push_back(p);
+    return v;
+  }();
+  return all;
+}
+
 const ParamDef& Def(const std::string& name) {
-  for (const ParamDef& p : kParams) {
+  for (const ParamDef& p : Params()) {
     if (name == p.name) return p;
   }
   throw std::logic_error("rollout: no parameter " + name);
@@ -433,17 +322,10 @@ struct Perturbed {
   Targets targets;
 };
 
+// The scenario's robot (its "robot" section over the model file's values):
+// the nominal the randomization draws around.
 Targets NominalTargets(const RolloutSpec& spec) {
-  // Compiled once per process and model path (the nominal model does not change).
-  static std::mutex mu;
-  static std::map<std::string, Targets> cache;
-  std::lock_guard<std::mutex> lock(mu);
-  auto it = cache.find(spec.nominal.base.model);
-  if (it != cache.end()) return it->second;
-  Loaded l = LoadMjcf(spec.nominal.base.model);
-  Targets t = ReadTargets(l.model.get(), spec.nominal.base.model);
-  cache[spec.nominal.base.model] = t;
-  return t;
+  return ApplyRobot(FileMjcfTargets(spec.nominal.base.model), spec.nominal.robot);
 }
 
 Perturbed Perturb(const RolloutSpec& spec, uint64_t seed, RunScenario* rs) {
@@ -455,8 +337,8 @@ Perturbed Perturb(const RolloutSpec& spec, uint64_t seed, RunScenario* rs) {
   Context nominal_c{model, nullptr, &nominal_rs};
   for (const RandomParameter& rp : spec.parameters) {
     const ParamDef& def = Def(rp.name);
-    const double v = Draw(rp.dist, def.nominal(nominal_c), seed, rp.name, 0);
-    def.apply(v, c);
+    const double v = Draw(rp.dist, def.Nominal(nominal_c), seed, rp.name, 0);
+    def.Apply(v, c);
     p.values.push_back(v);
   }
   // The body's principal moments must be those of a body (A + B >= C for
@@ -473,23 +355,11 @@ Perturbed Perturb(const RolloutSpec& spec, uint64_t seed, RunScenario* rs) {
     for (size_t i = 0; i < spec.parameters.size(); ++i) {
       const ParamDef& def = Def(spec.parameters[i].name);
       if (!def.needs || std::string(def.needs) != "body.diaginertia") continue;
-      p.values[i] = Draw(spec.parameters[i].dist, def.nominal(nominal_c), seed, def.name, attempt);
-      def.apply(p.values[i], c);
+      p.values[i] = Draw(spec.parameters[i].dist, def.Nominal(nominal_c), seed, def.name, attempt);
+      def.Apply(p.values[i], c);
     }
   }
   return p;
-}
-
-std::vector<MjcfAttribute> Attributes(const Targets& model, const Targets& out) {
-  std::vector<MjcfAttribute> a;
-  for (const TargetDef& d : kTargets) {
-    const std::vector<double>& v = out.at(d.key);
-    if (v == model.at(d.key)) continue;
-    std::string text;
-    for (double x : v) text += (text.empty() ? "" : " ") + Num(x);
-    a.push_back({d.anchor, d.element, d.attribute, text});
-  }
-  return a;
 }
 
 }  // namespace
@@ -532,10 +402,10 @@ RolloutSpec ParseRolloutSpec(const std::string& text, const std::string& path,
       continue;
     }
     bool known = false;
-    for (const ParamDef& p : kParams) known = known || it.key() == p.name;
+    for (const ParamDef& p : Params()) known = known || it.key() == p.name;
     if (!known) {
       std::string list;
-      for (const ParamDef& p : kParams) list += (list.empty() ? "" : ", ") + std::string(p.name);
+      for (const ParamDef& p : Params()) list += (list.empty() ? "" : ", ") + std::string(p.name);
       FailField(path, "randomize." + it.key(), "is not known here (known: use_defaults, " + list + ")");
     }
     given[it.key()] = ParseDistribution(path, "randomize." + it.key(), *it);
@@ -545,7 +415,7 @@ RolloutSpec ParseRolloutSpec(const std::string& text, const std::string& path,
   RunScenario nominal_rs = spec.nominal;
   Context c{model, nullptr, &nominal_rs};
   const bool keyframe = !spec.nominal.base.keyframe.empty();
-  for (const ParamDef& p : kParams) {
+  for (const ParamDef& p : Params()) {
     const std::string field = "randomize." + std::string(p.name);
     auto g = given.find(p.name);
     D d = g != given.end() ? g->second : (use_defaults ? p.def : D{});
@@ -558,7 +428,7 @@ RolloutSpec ParseRolloutSpec(const std::string& text, const std::string& path,
       FailField(path, field, "needs '" + std::string(p.needs) + "' in " + spec.nominal.base.model +
                             ", which it does not have: set {\"dist\": \"none\"}");
     }
-    const double x0 = p.nominal(c);
+    const double x0 = p.Nominal(c);
     const auto [a, b] = Extremes(d, x0);
     if (a < p.lo || (p.lo_open && a <= p.lo) || b > p.hi) {
       FailField(path, field, "can reach [" + Short(a) + ", " + Short(b) + "] " + p.unit + " (nominal " +
@@ -600,7 +470,7 @@ RolloutRun PrepareRun(const RolloutSpec& spec, uint64_t index) {
   b.link.seed = seeded.base.link.seed;
   const Perturbed p = Perturb(spec, run.seed, &run.scenario);
   run.values = p.values;
-  run.scenario.mjcf_attributes = Attributes(NominalTargets(spec), p.targets);
+  run.scenario.mjcf_attributes = MjcfAttributesFor(FileMjcfTargets(spec.nominal.base.model), p.targets);
   return run;
 }
 
@@ -609,17 +479,7 @@ void CheckPerturbedModel(const RolloutSpec& spec, const RolloutRun& run) {
   const Perturbed p = Perturb(spec, run.seed, &rs);
   const std::string& model = spec.nominal.base.model;
   Loaded l = LoadMjcfVariant(model, {}, run.scenario.mjcf_attributes);
-  const Targets got = ReadTargets(l.model.get(), model);
-  for (const TargetDef& d : kTargets) {
-    if (got.at(d.key) != p.targets.at(d.key)) {
-      std::string want, have;
-      for (double x : p.targets.at(d.key)) want += " " + Num(x);
-      for (double x : got.at(d.key)) have += " " + Num(x);
-      throw LoadError(model + ": the perturbed model of run " + std::to_string(run.index) + " has " +
-                      d.key + " =" + have + " instead of" + want + " (attribute '" + d.attribute +
-                      "' of '" + d.element + "' after '" + d.anchor + "'): is the MJCF laid out like mjcf/twip.xml?");
-    }
-  }
+  CheckMjcfTargets(l.model.get(), model + " (run " + std::to_string(run.index) + ")", p.targets);
 }
 
 std::vector<Column> SummaryColumns(const RolloutSpec& spec) {

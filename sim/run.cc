@@ -52,7 +52,7 @@ double Num(const std::string& file, const std::string& field, const json& v, dou
 // ParseScenario, which checks it and rejects unknown fields.
 constexpr const char* kRunFields[] = {"mode",     "setpoints", "commands",          "pushes",
                                      "settle_time", "firmware", "estimator_weights", "trajectory",
-                                     "tracking_from"};
+                                     "tracking_from", "robot"};
 
 }  // namespace
 
@@ -310,6 +310,11 @@ RunScenario ParseRunScenario(const std::string& text, const std::string& path,
       FailField(path, have_file ? "trajectory.file" : "trajectory.figure_eight", e.what());
     }
     r.has_trajectory = true;
+  }
+  if (own.contains("robot")) {
+    r.robot = ParseRobotSection(own["robot"], path);
+    const MjcfTargets& file = FileMjcfTargets(r.base.model);
+    r.mjcf_attributes = MjcfAttributesFor(file, ApplyRobot(file, r.robot));
   }
   if (own.contains("estimator_weights")) {
     const json& w = own["estimator_weights"];
@@ -918,6 +923,8 @@ RunSummary RunClosedLoop(const RunScenario& rs, const std::string& dir,
            {"seq", r.seq}, {"sends", r.sends}, {"t_first_send_s", r.t_first},
            {"t_ack_s", r.t_ack}, {"given_up", r.given_up}});
     }
+    j["robot"] = json::object();
+    for (const auto& [name, value] : RobotValuesOf(ReadMjcfTargets(m, sc.model))) j["robot"][name] = value;
     for (const MjcfAttribute& a : rs.mjcf_attributes) {
       j["model_perturbation"].push_back({{"anchor", a.anchor}, {"element", a.element},
                                          {"attribute", a.attribute}, {"value", a.value}});

@@ -17,6 +17,7 @@
 
 #include "firmware/firmware.h"
 #include "sim/load.h"
+#include "sim/robot.h"
 #include "sim/run_observer.h"
 #include "sim/scenario.h"
 #include "sim/trajectory_ref.h"
@@ -67,9 +68,13 @@ struct RunScenario {
   std::shared_ptr<const trajectory::Trajectory> trajectory;
   double speed = 0.0;  // [-] simulated per wall second: 1 = real time (viewing); 0 = as fast as possible
   firmware::FirmwareParams params;  // with the scenario's "firmware" overrides
-  // The robot's model is base.model with these attributes set (a perturbed
-  // robot of `twip rollout`, sim/rollout.h); the firmware's parameters stay
-  // nominal: the robot's program does not know how its robot differs.
+  // "robot": the scenario's robot parameters over the model file's
+  // (sim/robot.h); `twip rollout` draws around them.
+  RobotValues robot;
+  // The robot's model is base.model with these attributes set (the "robot"
+  // section, a perturbed robot of `twip rollout`, sim/rollout.h); the
+  // firmware's parameters stay nominal: the robot's program does not know
+  // how its robot differs.
   std::vector<MjcfAttribute> mjcf_attributes;
   // Text edits of the model's files before the attributes (sim/load.h), e.g.
   // the noise-free gyro of `twip clock` (sim/clock_log.h).

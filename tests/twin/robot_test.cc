@@ -1,0 +1,175 @@
+// The robot parameter table (sim/robot.h): every parameter reaches the
+// compiled model and comes back from it, the nominal robot is the analytic
+// model's Table A.1, a scenario's "robot" section is checked, runs with it
+// and is recorded in summary.json, and rollouts draw around it.
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <regex>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "model/params.h"
+#include "sim/robot.h"
+#include "sim/rollout.h"
+#include "sim/run.h"
+#include "sim/scenario.h"
+#include "tests/support/shell.h"
+#include "tests/twin/mujoco_fixture.h"
+
+namespace twip::testing {
+namespace {
+
+using nlohmann::json;
+
+class RobotTest : public MuJoCoTest {};
+
+std::string Scene() { return std::string(TWIP_MJCF_DIR) + "/scene.xml"; }
+
+// The nominal robot of mjcf/scene.xml is the analytic model's (Table A.1 of
+// model/params.h): two routes to the same numbers.
+TEST_F(RobotTest, NominalRobotIsTheAnalyticModelsTableA1) {
+  const sim::RobotValues v = sim::RobotValuesOf(sim::FileMjcfTargets(Scene()));
+  EXPECT_EQ(v.size(), sim::RobotParameters().size());  // the twin's MJCF has every one
+  const model::Params got = sim::AnalyticParams(v), want;
+  auto near = [](double a, double b) { return std::abs(a - b) <= 1e-12 * std::abs(b); };
+  EXPECT_PRED2(near, got.m_B, want.m_B);
+  EXPECT_PRED2(near, got.l_B, want.l_B);
+  EXPECT_PRED2(near, got.I_Bxx, want.I_Bxx);
+  EXPECT_PRED2(near, got.I_Byy, want.I_Byy);
+  EXPECT_PRED2(near, got.I_Bzz, want.I_Bzz);
+  EXPECT_PRED2(near, got.m_W, want.m_W);
+  EXPECT_PRED2(near, got.I_Wxx, want.I_Wxx);
+  EXPECT_PRED2(near, got.I_Wyy, want.I_Wyy);
+  EXPECT_PRED2(near, got.I_Wzz, want.I_Wzz);
+  EXPECT_PRED2(near, got.r_W, want.r_W);
+  EXPECT_PRED2(near, got.d_V, want.d_V);
+  EXPECT_PRED2(near, got.d_C, want.d_C);
+  EXPECT_PRED2(near, got.d_0, want.d_0);
+  EXPECT_PRED2(near, got.R_M, want.R_M);
+  EXPECT_PRED2(near, got.k_M, want.k_M);
+  EXPECT_PRED2(near, got.k_E, want.k_E);
+  EXPECT_PRED2(near, got.L_M, want.L_M);
+  EXPECT_PRED2(near, got.u_battery, want.u_battery);
+  EXPECT_PRED2(near, got.i_max, want.i_max);
+}
+
+// Each parameter set 10 % off nominal on its own: the variant compiles (the
+// motors' damping follows their new constants), has the targets it was made
+// for, and reads back the value asked for while every other stays nominal.
+TEST_F(RobotTest, EveryParameterReachesTheModelAndComesBack) {
+  const sim::MjcfTargets& file = sim::FileMjcfTargets(Scene());
+  const sim::RobotValues nominal = sim::RobotValuesOf(file);
+  for (const sim::RobotParameter& p : sim::RobotParameters()) {
+    SCOPED_TRACE(p.name);
+    const double x0 = nominal.at(p.name);
+    const double v = x0 == 0 ? 1e-3 : 1.1 * x0;
+    const sim::MjcfTargets want = sim::ApplyRobot(file, {{p.name, v}});
+    const std::vector<sim::MjcfAttribute> edits = sim::MjcfAttributesFor(file, want);
+    EXPECT_FALSE(edits.empty());
+    sim::Loaded l = sim::LoadMjcfVariant(Scene(), {}, edits);
+    sim::CheckMjcfTargets(l.model.get(), p.name, want);
+    const sim::RobotValues got = sim::RobotValuesOf(sim::ReadMjcfTargets(l.model.get(), p.name));
+    for (const auto& [name, value] : got) {
+      EXPECT_EQ(value, name == p.name ? v : nominal.at(name)) << name;
+    }
+  }
+}
+
+TEST_F(RobotTest, SectionIsCheckedNamingTheField) {
+  auto error = [](const std::string& text) {
+    try {
+      sim::ParseRobotSection(json::parse(text), "robot.json");
+    } catch (const sim::ScenarioError& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  EXPECT_TRUE(std::regex_search(error(R"({"body.mass": 2000})"),
+                                std::regex("robot.json.*'robot.body.mass'.*\\(0, 100\\] kg.*2000")))
+      << error(R"({"body.mass": 2000})");
+  EXPECT_TRUE(std::regex_search(error(R"({"body.mass": 0})"), std::regex("'robot.body.mass'")));
+  EXPECT_TRUE(std::regex_search(error(R"({"body.mas": 0.3})"),
+                                std::regex("'robot.body.mas'.*not a robot parameter.*known: body.mass")));
+  EXPECT_TRUE(std::regex_search(error(R"({"friction.coulomb": "a lot"})"),
+                                std::regex("'robot.friction.coulomb'.*must be a number")));
+  EXPECT_TRUE(std::regex_search(error(R"([1, 2])"), std::regex("'robot' must be an object")));
+  EXPECT_EQ(error(R"({"body.mass": 0.308, "motor_L.resistance": 1.6})"), "");
+}
+
+std::string BalanceScenario(double duration, const std::string& robot) {
+  std::ifstream f(std::string(TWIP_MJCF_DIR) + "/../scenarios/balance_5deg.json");
+  json j = json::parse(f);
+  j["duration"] = duration;
+  j["settle_time"] = 1.0;
+  if (!robot.empty()) j["robot"] = json::parse(robot);
+  return j.dump();
+}
+
+// `twip run` with a heavier body: the twin runs it, summary.json records
+// every parameter's value with the one set, and it still balances.
+TEST_F(RobotTest, RunWithARobotSectionRecordsItsValues) {
+  const std::string dir = ::testing::TempDir() + "/robot_run";
+  std::filesystem::remove_all(dir);
+  const sim::RunScenario rs = sim::ParseRunScenario(BalanceScenario(3, R"({"body.mass": 0.308})"),
+                                                    "heavy.json", Scene(), TWIP_MJCF_DIR);
+  ASSERT_EQ(rs.mjcf_attributes.size(), 1u);
+  const sim::RunSummary s = sim::RunClosedLoop(rs, dir);
+  EXPECT_FALSE(s.fell);
+  std::ifstream in(dir + "/summary.json");
+  const json j = json::parse(in);
+  const sim::RobotValues nominal = sim::RobotValuesOf(sim::FileMjcfTargets(Scene()));
+  ASSERT_EQ(j["robot"].size(), nominal.size());
+  for (const auto& [name, value] : nominal) {
+    EXPECT_EQ(j["robot"][name].get<double>(), name == "body.mass" ? 0.308 : value) << name;
+  }
+  std::filesystem::remove_all(dir);
+}
+
+// A rollout draws around the scenario's robot, not the file's.
+TEST_F(RobotTest, RolloutDrawsAroundTheScenariosRobot) {
+  const sim::RolloutSpec spec = sim::ParseRolloutSpec(BalanceScenario(1, R"({"body.mass": 0.308})"),
+                                                      "heavy.json", Scene(), TWIP_MJCF_DIR);
+  bool found = false;
+  for (const sim::RandomParameter& p : spec.parameters) {
+    if (p.name != "body.mass") continue;
+    found = true;
+    EXPECT_EQ(p.nominal, 0.308);
+  }
+  EXPECT_TRUE(found);
+  const sim::RolloutRun run = sim::PrepareRun(spec, 3);
+  sim::Loaded l = sim::LoadMjcfVariant(Scene(), {}, run.scenario.mjcf_attributes);
+  const double mass = sim::RobotValuesOf(sim::ReadMjcfTargets(l.model.get(), "run 3")).at("body.mass");
+  EXPECT_NE(mass, 0.308);
+  EXPECT_LE(std::abs(mass / 0.308 - 1), 0.05);  // the default spread, 5 % around 0.308 kg
+}
+
+// `twip robot` prints the library's values; `twip run` refuses an
+// out-of-range value naming the field and its range (exit 1, bad input).
+TEST_F(RobotTest, CommandLineShowsAndChecksTheTable) {
+  const sim::RobotValues nominal = sim::RobotValuesOf(sim::FileMjcfTargets(Scene()));
+  CommandResult r = RunTwip("robot --json", Stderr::kDiscard);
+  ASSERT_EQ(r.status, 0) << r.output;
+  json j = json::parse(r.output);
+  ASSERT_EQ(j.size(), nominal.size());
+  for (const auto& [name, value] : nominal) EXPECT_EQ(j[name]["value"].get<double>(), value) << name;
+
+  const std::string file = ::testing::TempDir() + "/robot_heavy.json";
+  std::ofstream(file) << BalanceScenario(2, R"({"body.mass": 0.308})");
+  r = RunTwip("robot --json --scenario " + file, Stderr::kDiscard);
+  ASSERT_EQ(r.status, 0) << r.output;
+  j = json::parse(r.output);
+  EXPECT_EQ(j["body.mass"]["value"].get<double>(), 0.308);
+  EXPECT_EQ(j["body.inertia_yy"]["value"].get<double>(), nominal.at("body.inertia_yy"));
+
+  std::ofstream(file) << BalanceScenario(2, R"({"body.mass": 2000})");
+  r = RunTwip("run --no-report --scenario " + file + " --out " + ::testing::TempDir() + "/robot_bad");
+  EXPECT_EQ(r.status, 1) << r.output;
+  EXPECT_TRUE(std::regex_search(r.output, std::regex("robot_heavy.json.*'robot.body.mass'.*\\(0, 100\\] kg")))
+      << r.output;
+  std::filesystem::remove(file);
+}
+
+}  // namespace
+}  // namespace twip::testing
