@@ -1,6 +1,8 @@
 #include "sim/twin.h"
 
 #include <cmath>
+#include <string>
+#include <utility>
 
 #include "plugins/dc_motor.h"
 
@@ -14,6 +16,54 @@ int Require(const mjModel* m, mjtObj type, const char* name, const std::string& 
                     "' (see mjcf/README.md for the names of mjcf/twip.xml)");
   }
   return id;
+}
+
+// The plugin type of instance `i` ("twip.dcmotor"), "" if there is none.
+std::string PluginName(const mjModel* m, int instance) {
+  if (instance < 0 || instance >= m->nplugin) return "";
+  const mjpPlugin* p = mjp_getPluginAtSlot(m->plugin[instance]);
+  return p && p->name ? p->name : "";
+}
+
+// What the harness relies on beyond the names (sim/twin.h): each motor a
+// twip.dcmotor plugin on its own wheel joint, no other actuator (a motor on
+// `alpha` would balance the robot for the firmware), the friction plugin
+// between body and wheels, and the sensor chips of the firmware's HAL.
+void CheckStructure(const mjModel* m, const TwipLayout& l, const std::string& label) {
+  const std::string hint = " (mjcf/twip.xml and mjcf/README.md show the robot the harness needs)";
+  for (const auto& [id, joint] : {std::pair{l.motor_R, "wheel_R"}, std::pair{l.motor_L, "wheel_L"}}) {
+    const char* name = mj_id2name(m, mjOBJ_ACTUATOR, id);
+    if (PluginName(m, m->actuator_plugin[id]) != "twip.dcmotor") {
+      throw LoadError(label + ": actuator '" + name + "' must be a twip.dcmotor plugin actuator" + hint);
+    }
+    const int j = mj_name2id(m, mjOBJ_JOINT, joint);
+    if (m->actuator_trntype[id] != mjTRN_JOINT || m->actuator_trnid[2 * id] != j) {
+      throw LoadError(label + ": actuator '" + name + "' must drive joint '" + joint + "'" + hint);
+    }
+  }
+  for (int a = 0; a < m->nu; ++a) {
+    if (a == l.motor_R || a == l.motor_L) continue;
+    const char* name = mj_id2name(m, mjOBJ_ACTUATOR, a);
+    const std::string joint = m->actuator_trntype[a] == mjTRN_JOINT && m->actuator_trnid[2 * a] >= 0
+                                  ? std::string(" on joint '") + mj_id2name(m, mjOBJ_JOINT, m->actuator_trnid[2 * a]) + "'"
+                                  : "";
+    throw LoadError(label + ": actuator " + (name ? "'" + std::string(name) + "'" : "#" + std::to_string(a)) +
+                    joint + " is not one of the robot's motors motor_R, motor_L: the harness drives only "
+                    "those; remove it" + hint);
+  }
+  bool friction = false;
+  for (int i = 0; i < m->nplugin; ++i) friction = friction || PluginName(m, i) == "twip.friction";
+  if (!friction) {
+    throw LoadError(label + ": the twin needs an instance of the twip.friction plugin (the body-wheel "
+                    "friction of (3.37))" + hint);
+  }
+  for (const auto& [sensor, type] : {std::pair{"accelerometer", "twip.accelerometer"}, std::pair{"gyro", "twip.gyro"},
+                                     std::pair{"encoder_R", "twip.encoder"}, std::pair{"encoder_L", "twip.encoder"}}) {
+    const int s = mj_name2id(m, mjOBJ_SENSOR, sensor);
+    if (s < 0 || PluginName(m, m->sensor_plugin[s]) != type) {
+      throw LoadError(label + ": the twin needs a " + type + " plugin sensor named '" + sensor + "'" + hint);
+    }
+  }
 }
 
 }  // namespace
@@ -43,6 +93,7 @@ TwipLayout TwipLayout::Find(const mjModel* m, const std::string& label) {
   l.i_L = m->actuator_actadr[l.motor_L];
   l.tyre_R = Require(m, mjOBJ_GEOM, "tyre_R", label);
   l.tyre_L = Require(m, mjOBJ_GEOM, "tyre_L", label);
+  CheckStructure(m, l, label);
   return l;
 }
 

@@ -3,6 +3,7 @@
 #include <fstream>
 #include <regex>
 #include <sstream>
+#include <vector>
 
 #include "model/params.h"
 #include "plugins/motor_circuit.h"
@@ -130,6 +131,35 @@ INSTANTIATE_TEST_SUITE_P(
         BadAttribute{R"(<joint name="wheel_R" type="hinge" axis="0 1 0"/>)",
                      R"(<joint name="wheel_R" type="hinge" axis="0 1 0" damping="0.01"/>)",
                      "motor_R.*joint 'wheel_R' has damping.*twip.friction's 'viscous'"}));
+
+// A robot that loads but lacks what the harness relies on is refused by the
+// twin, naming what is missing: the friction plugin, the motors on their
+// wheels, no other actuator, the firmware's sensor chips.
+TEST_F(LoadTest, TwinRefusesARobotTheHarnessCannotRunNamingWhatIsMissing) {
+  struct Case {
+    std::vector<sim::MjcfEdit> edits;
+    const char* expect;
+  };
+  const Case cases[] = {
+      {{{"twip.xml", "<plugin plugin=\"twip.friction\">", "<!--"}, {"twip.xml", "</instance>\n    </plugin>", "-->"}},
+       "needs an instance of the twip.friction plugin"},
+      {{{"twip.xml", "name=\"motor_R\" joint=\"wheel_R\"", "name=\"motor_R\" joint=\"alpha\""}},
+       "actuator 'motor_R' must drive joint 'wheel_R'"},
+      {{{"twip.xml", "<actuator>", "<actuator>\n    <motor name=\"hold\" joint=\"alpha\"/>"}},
+       "actuator 'hold' on joint 'alpha' is not one of the robot's motors"},
+      {{{"twip.xml", "name=\"gyro\" plugin=\"twip.gyro\"", "name=\"gyro_chip\" plugin=\"twip.gyro\""}},
+       "needs a twip.gyro plugin sensor named 'gyro'"},
+  };
+  for (const Case& c : cases) {
+    try {
+      sim::Twin twin(sim::LoadMjcfVariant(Mjcf("scene.xml"), c.edits), "scene.xml (edited)");
+      ADD_FAILURE() << "accepted; expected: " << c.expect;
+    } catch (const sim::LoadError& e) {
+      EXPECT_NE(std::string(e.what()).find(c.expect), std::string::npos) << e.what();
+      EXPECT_EQ(std::string(e.what()).find("scene.xml"), 0u) << e.what();
+    }
+  }
+}
 
 }  // namespace
 }  // namespace twip::testing
