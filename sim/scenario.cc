@@ -97,6 +97,11 @@ class Fields {
   std::set<std::string> known_;
 };
 
+// [s] The shortest period of the robot's tick and of the tracker's images
+// (1 kHz): every period costs physics steps, sensor reads and log rows, so a
+// microsecond period would turn seconds of a run into minutes and gigabytes.
+constexpr double kMinPeriod = 1e-3;
+
 uint64_t Derived(uint64_t seed, const char* what) {
   // 53 bits, so that the seed is exact where it is stored as a double.
   return random::Hash(seed, random::StreamId(what), 0) >> 11;
@@ -139,11 +144,36 @@ VoltageSegment Scenario::VoltagesAt(double t) const {
 }
 
 json ParseScenarioObject(const std::string& text, const std::string& path) {
+  // JSON keeps the last of two equal keys in one object; a scenario refuses
+  // them (one would be ignored without a word). The parser's callback sees
+  // every key of every open object; the enclosing objects' keys name it.
+  std::vector<std::set<std::string>> keys;
+  std::vector<std::string> names;  // the key being read in each open object
+  std::string duplicate;
+  const json::parser_callback_t check = [&](int, json::parse_event_t event, json& parsed) {
+    if (event == json::parse_event_t::object_start) {
+      keys.emplace_back();
+      names.emplace_back();
+    } else if (event == json::parse_event_t::object_end && !keys.empty()) {
+      keys.pop_back();
+      names.pop_back();
+    } else if (event == json::parse_event_t::key && !keys.empty()) {
+      const std::string k = parsed.get<std::string>();
+      names.back() = k;
+      if (!keys.back().insert(k).second && duplicate.empty()) {
+        for (const std::string& n : names) duplicate += (duplicate.empty() ? "" : ".") + n;
+      }
+    }
+    return true;
+  };
   json j;
   try {
-    j = json::parse(text);
+    j = json::parse(text, check);
   } catch (const json::parse_error& e) {
     throw ScenarioError(path + ": not valid JSON: " + e.what());
+  }
+  if (!duplicate.empty()) {
+    throw ScenarioError(path + ": field '" + duplicate + "' is given twice in one object: keep one");
   }
   if (!j.is_object()) throw ScenarioError(path + ": the file must be a JSON object");
   return j;
@@ -154,11 +184,13 @@ void FailField(const std::string& file, const std::string& field, const std::str
 }
 
 Scenario ParseScenario(const std::string& text, const std::string& path,
-                       const std::string& default_model, const std::string& mjcf_dir) {
+                       const std::string& default_model, const std::string& mjcf_dir,
+                       const std::vector<std::string>& closed_loop_fields) {
   const json j = ParseScenarioObject(text, path);
   Scenario s;
   s.file = path;
   Fields top(j, path, "");
+  for (const std::string& k : closed_loop_fields) top.Has(k);  // read by the caller
   if (top.Has("version")) {
     const json& v = top.At("version");
     if (v != 1) top.FailField("version", "must be 1 (got " + v.dump() + ")");
@@ -194,7 +226,7 @@ Scenario ParseScenario(const std::string& text, const std::string& path,
   }
 
   s.voltages.push_back({0, 0, 0});
-  if (top.Has("input")) {
+  if (closed_loop_fields.empty() && top.Has("input")) {
     Fields input(top.At("input"), path, "input");
     if (input.Has("voltage")) {
       const json& v = input.At("voltage");
@@ -236,7 +268,7 @@ Scenario ParseScenario(const std::string& text, const std::string& path,
 
   if (top.Has("robot_clock")) {
     Fields c(top.At("robot_clock"), path, "robot_clock");
-    s.clock.nominal_period = c.Number("period", s.clock.nominal_period, 0, 1, "s", true);
+    s.clock.nominal_period = c.Number("period", s.clock.nominal_period, kMinPeriod, 0.1, "s");
     s.clock.ppm = c.Number("ppm", 0, -1000, 1000, "ppm");
     s.clock.start = c.Number("start", 0, 0, 1e6, "s");
     c.RejectUnknown();
@@ -246,13 +278,13 @@ Scenario ParseScenario(const std::string& text, const std::string& path,
   if (top.Has("tracker")) {
     Fields t(top.At("tracker"), path, "tracker");
     TrackerConfig& c = s.tracker;
-    c.sample_time = t.Number("sample_time", c.sample_time, 0, 10, "s", true);
+    c.sample_time = t.Number("sample_time", c.sample_time, kMinPeriod, 1, "s");
     const double offset = t.Number("offset", static_cast<double>(c.offset), 0, 4e9, "samples");
     if (offset != std::floor(offset)) t.FailField("offset", "must be an integer number of samples");
     c.offset = static_cast<int64_t>(offset);
     c.noise_xy = t.Number("noise_xy", c.noise_xy, 0, 1, "m");
     c.noise_theta = t.Number("noise_theta_deg", c.noise_theta * 180 / M_PI, 0, 180, "deg") * M_PI / 180;
-    c.latency = t.Number("latency", c.latency, 0, 10, "s");
+    c.latency = t.Number("latency", c.latency, 0, 1, "s");
     if (t.Has("marker")) {
       const json& v = t.At("marker");
       if (!v.is_array() || v.size() != 3) t.FailField("marker", "must be [x, y, z] in metres (body frame)");
@@ -268,17 +300,17 @@ Scenario ParseScenario(const std::string& text, const std::string& path,
   if (top.Has("link")) {
     Fields l(top.At("link"), path, "link");
     LinkConfig& c = s.link;
-    c.poll_period = l.Number("poll_period", c.poll_period, 0, 10, "s");
-    c.hold_mean = l.Number("hold_mean", c.hold_mean, 0, 10, "s", true);
+    c.poll_period = l.Number("poll_period", c.poll_period, 0, 1, "s");
+    c.hold_mean = l.Number("hold_mean", c.hold_mean, 0, 1, "s", true);
     c.hold_shape = l.Number("hold_shape", c.hold_shape, 0, 1e6, "", true);
-    c.radio_latency = l.Number("radio_latency", c.radio_latency, 0, 10, "s");
-    c.baud = l.Number("baud", c.baud, 0, 1e8, "bit/s", true);
+    c.radio_latency = l.Number("radio_latency", c.radio_latency, 0, 1, "s");
+    c.baud = l.Number("baud", c.baud, 300, 1e7, "bit/s");
     c.drop_probability = l.Number("drop_probability", c.drop_probability, 0, 1, "");
     const double buffer = l.Number("buffer_packets", c.buffer_packets, 1, 1e6, "packets");
     if (buffer != std::floor(buffer)) l.FailField("buffer_packets", "must be an integer");
     c.buffer_packets = static_cast<int>(buffer);
-    c.outage_rate = l.Number("outage_rate", c.outage_rate, 0, 1e3, "1/s");
-    c.outage_mean = l.Number("outage_mean", c.outage_mean, 0, 1e4, "s", true);
+    c.outage_rate = l.Number("outage_rate", c.outage_rate, 0, 10, "1/s");
+    c.outage_mean = l.Number("outage_mean", c.outage_mean, 0, 1e3, "s", true);
     c.byte_error_probability = l.Number("byte_error_probability", c.byte_error_probability, 0, 1, "");
     c.seed = l.Seed("seed", c.seed);
     l.RejectUnknown();

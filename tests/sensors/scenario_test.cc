@@ -68,6 +68,10 @@ TEST(Scenario, ErrorsNameTheFileAndTheField) {
       {R"({"duration": 1, "model": "nothere.xml"})", "field 'model' names 'nothere.xml'"},
       {R"({"duration": 1, "version": 2})", "field 'version' must be 1"},
       {R"({"duration": 1,})", "s.json: not valid JSON"},
+      {R"({"duration": 1, "duration": 2})", "s.json: field 'duration' is given twice in one object"},
+      {R"({"duration": 1, "link": {"seed": 1, "baud": 9600, "seed": 2}})", "field 'link.seed' is given twice"},
+      {R"({"duration": 3, "tracker": {"sample_time": 1e-6}})", "field 'tracker.sample_time' must lie in [0.001, 1] s"},
+      {R"({"duration": 3, "robot_clock": {"period": 1e-5}})", "field 'robot_clock.period' must lie in [0.001, 0.1] s"},
   };
   for (const auto& [text, expected] : cases) {
     const std::string e = ErrorOf(text);
