@@ -22,6 +22,7 @@
 #include <nlohmann/json.hpp>
 
 #include "plugins/seeded_random.h"
+#include "sim/output_file.h"
 #include "sim/scenario_json.h"
 #include "sim/twin.h"
 
@@ -289,8 +290,8 @@ const Metric kMetrics[] = {
     {"t_fall_s", "s", T::kDouble, [](const RunSummary& s) { return s.t_fall >= 0 ? s.t_fall : kNaN; }},
     {"final_mode", "-", T::kInt, [](const RunSummary& s) { return double(int(s.final_mode)); }},
     {"max_abs_alpha_deg", "deg", T::kDouble, [](const RunSummary& s) { return s.max_abs_alpha * kDegPerRad; }},
-    {"hold_max_m", "m", T::kDouble, [](const RunSummary& s) { return s.hold_max; }},
-    {"hold_rms_m", "m", T::kDouble, [](const RunSummary& s) { return s.hold_rms; }},
+    {"hold_max_m", "m", T::kDouble, [](const RunSummary& s) { return s.hold_ticks ? s.hold_max : kNaN; }},
+    {"hold_rms_m", "m", T::kDouble, [](const RunSummary& s) { return s.hold_ticks ? s.hold_rms : kNaN; }},
     {"alpha_max_settled_deg", "deg", T::kDouble, [](const RunSummary& s) { return s.alpha_max_settled * kDegPerRad; }},
     {"alpha_rms_settled_deg", "deg", T::kDouble, [](const RunSummary& s) { return s.alpha_rms_settled * kDegPerRad; }},
     {"est_alpha_rms_deg", "deg", T::kDouble, [](const RunSummary& s) { return s.est_alpha_rms * kDegPerRad; }},
@@ -520,6 +521,13 @@ RolloutSpec ParseRolloutSpec(const std::string& text, const std::string& path,
     if (it.key() == "setpoint_error_max") spec.success.setpoint_error_max = v.get<double>();
     else if (it.key() == "hold_max") spec.success.hold_max = v.get<double>();
     else FailField(path, f, "is not known here (known: hold_max, setpoint_error_max)");
+  }
+  if (spec.success.hold_max >= 0 && spec.nominal.base.duration - HoldFrom(spec.nominal) < kMinHoldWindow) {
+    std::ostringstream msg;
+    msg << "needs a hold window of at least " << kMinHoldWindow << " s, but the hold metrics start at "
+        << HoldFrom(spec.nominal) << " s (settle_time, after the last set point if there are set points) of a "
+        << spec.nominal.base.duration << " s run: lower settle_time or lengthen the duration";
+    FailField(path, "success.hold_max", msg.str());
   }
 
   if (!randomize.is_object()) FailField(path, "randomize", "must be a JSON object (parameter -> distribution)");
@@ -775,16 +783,6 @@ std::vector<ResultRow> ReadRecords(const fs::path& dir, const Manifest& m, bool 
   return rows;
 }
 
-void WriteAtomically(const fs::path& p, const std::string& text) {
-  const fs::path tmp = p.string() + ".tmp";
-  {
-    std::ofstream out(tmp, std::ios::binary);
-    out << text;
-    if (!out) throw std::runtime_error("cannot write " + tmp.string());
-  }
-  fs::rename(tmp, p);
-}
-
 std::string Cell(double x, T type) {
   if (std::isnan(x)) return "";
   if (type != T::kDouble) return std::to_string(static_cast<long long>(x));
@@ -819,7 +817,7 @@ void WriteOutputs(const fs::path& dir, const Manifest& m, const std::vector<Resu
     for (size_t i = 0; i < r.cells.size(); ++i) csv += (i ? "," : "") + Cell(r.cells[i], m.columns[i].type);
     csv += "\n";
   }
-  WriteAtomically(dir / "summary.csv", csv);
+  WriteFileAtomically(dir / "summary.csv", csv);
 
   // Aggregate statistics; a pure function of the rows (the same for one run
   // and for merged shards).
@@ -852,7 +850,7 @@ void WriteOutputs(const fs::path& dir, const Manifest& m, const std::vector<Resu
   }
   agg["all_runs"] = all;
   agg["successful_runs"] = ok;
-  WriteAtomically(dir / "aggregate.json", agg.dump(2) + "\n");
+  WriteFileAtomically(dir / "aggregate.json", agg.dump(2) + "\n");
 }
 
 Manifest ManifestOf(const RolloutSpec& spec, const BatchOptions& o) {
@@ -924,6 +922,10 @@ double CpuSeconds() {
 }  // namespace
 
 BatchResult RunBatch(const RolloutSpec& spec, const BatchOptions& o) {
+  if (o.count == 0 || o.count > kMaxRuns) {
+    throw std::invalid_argument("--count N needs 1 <= N <= " + std::to_string(kMaxRuns) + " (got " +
+                                std::to_string(o.count) + ")");
+  }
   if (o.shard.count == 0 || o.shard.index >= o.shard.count) {
     throw std::invalid_argument("--shard I/N needs 0 <= I < N (got " + std::to_string(o.shard.index) + "/" +
                                 std::to_string(o.shard.count) + ")");
@@ -953,7 +955,7 @@ BatchResult RunBatch(const RolloutSpec& spec, const BatchOptions& o) {
       if (fs::exists(dir / "runs.jsonl")) {
         throw std::runtime_error(o.out_dir + " has runs.jsonl but no rollout.json: not resuming over it");
       }
-      WriteAtomically(dir / "rollout.json", ToJson(manifest).dump(2) + "\n");
+      WriteFileAtomically(dir / "rollout.json", ToJson(manifest).dump(2) + "\n");
       log = std::make_unique<Appender>(dir / "runs.jsonl");
     }
   }
@@ -1059,10 +1061,10 @@ BatchResult MergeBatches(const std::vector<std::string>& dirs, const std::string
   for (auto& [i, r] : all) result.rows.push_back(std::move(r));
   first.shard = {0, 1};
   fs::create_directories(out);
-  WriteAtomically(out / "rollout.json", ToJson(first).dump(2) + "\n");
+  WriteFileAtomically(out / "rollout.json", ToJson(first).dump(2) + "\n");
   std::string lines;
   for (const ResultRow& r : result.rows) lines += RecordLine(r);
-  WriteAtomically(out / "runs.jsonl", lines);
+  WriteFileAtomically(out / "runs.jsonl", lines);
   WriteOutputs(out, first, result.rows);
   return result;
 }

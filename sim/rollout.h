@@ -111,8 +111,12 @@ struct BatchProgress {
   double sim_time = 0;                        // [s] simulated by this invocation
   double elapsed = 0;                         // [s] wall time of this invocation
 };
+// The largest batch: the pending run indices alone take 8 bytes each, and
+// ten million runs of even one simulated second are weeks of CPU time.
+constexpr uint64_t kMaxRuns = 10'000'000;
+
 struct BatchOptions {
-  uint64_t count = 0;
+  uint64_t count = 0;  // in [1, kMaxRuns]
   int threads = 1;
   Shard shard;
   std::set<uint64_t> keep_logs;  // full logs (run.csv, telemetry.csv, summary.json) in out_dir/logs/run_NNNNNN

@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 
 #include "model/params.h"
+#include "sim/output_file.h"
 #include "sim/run.h"
 #include "sim/serial_frame.h"
 
@@ -26,8 +27,7 @@ constexpr const char* kTrackerColumns =
     "index,t,x,y,theta,x_true,y_true,theta_true,t_ready,dropped,t_arrival,delay";
 
 std::ofstream OpenOut(const fs::path& p) {
-  std::ofstream out(p);
-  if (!out) throw std::runtime_error("cannot write " + p.string());
+  std::ofstream out = OpenOutput(p);
   out << std::setprecision(17);
   return out;
 }
@@ -230,7 +230,11 @@ void TraceWriter::OnStart(const RunScenario& rs, const Twin& twin, const PcLink&
             // Friction between body and wheel (3.37), for P_diss,fric (3.100).
             {"friction", {{"d_V", p.d_V}, {"d_C", p.d_C}, {"d_0", p.d_0}}},
             {"columns", "trace.csv: " + std::string(kFixedColumns) + ",qpos_0..,qvel_0.."}};
-  OpenOut(fs::path(dir_) / "trace.json") << std::setw(2) << j << "\n";
+  {
+    std::ostringstream text;
+    text << std::setprecision(17) << std::setw(2) << j << "\n";
+    WriteFileAtomically(fs::path(dir_) / "trace.json", text.str());
+  }
   csv_ = OpenOut(fs::path(dir_) / "trace.csv");
   csv_ << kFixedColumns;
   for (int i = 0; i < h.nq; ++i) csv_ << ",qpos_" << i;
@@ -256,7 +260,7 @@ void TraceWriter::OnSend(uint64_t id, double t_ready, const std::vector<uint8_t>
 }
 
 void TraceWriter::OnEnd(const Twin& twin, const PcLink& link) {
-  csv_.close();
+  CloseOutput(csv_, fs::path(dir_) / "trace.csv");
   tracker_.Update(link, twin.time());  // what arrives after the end has not arrived
   std::ofstream out = OpenOut(fs::path(dir_) / "tracker.csv");
   out << kTrackerColumns << '\n';
@@ -265,6 +269,7 @@ void TraceWriter::OnEnd(const Twin& twin, const PcLink& link) {
         << r.y_true << ',' << r.theta_true << ',' << r.t_ready << ',' << int(r.dropped) << ','
         << r.t_arrival << ',' << (r.t_arrival >= 0 ? r.t_arrival - r.t : -1.0) << '\n';
   }
+  CloseOutput(out, fs::path(dir_) / "tracker.csv");
 }
 
 TraceHeader ReadTraceHeader(const std::string& dir) {
