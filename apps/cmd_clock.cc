@@ -105,7 +105,7 @@ void AddClockCommand(CLI::App& app) {
                   "Output directory: clock.json, VARIANT/clock.csv, VARIANT/optimizations.csv, "
                   "clock_T_m.png, clock_T_o.png, clock_error.png")
       ->required();
-  cmd->add_option("--duration", *duration, "Override the scenario's duration [s]")->check(CLI::PositiveNumber);
+  cmd->add_option("--duration", *duration, "Override the scenario's duration [s]")->check(PositiveSeconds(1e6));
   cmd->add_option("--threads", *threads, "Runs at a time (results do not depend on it)")
       ->capture_default_str()
       ->check(CLI::Range(1, 3));
@@ -122,6 +122,7 @@ void AddClockCommand(CLI::App& app) {
   cmd->callback([=] {
     sim::RunScenario rs = sim::LoadRunScenario(*scenario, DefaultScene(), TWIP_MJCF_DIR);
     if (*duration > 0) rs.base.duration = *duration;
+    PrepareOutputDir("--out", *dir);
     std::vector<std::unique_ptr<VariantRun>> runs;
     for (const std::string& name : *variants) {
       auto r = std::make_unique<VariantRun>();

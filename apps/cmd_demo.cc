@@ -68,12 +68,20 @@ void AddDemoCommands(CLI::App& app) {
                     "as possible)")
         ->capture_default_str()
         ->check(CLI::Range(0.0, 1e6));
+    auto no_report = std::make_shared<bool>(false);
+    cmd->add_flag("--no-report", *no_report, "Do not write DIR/report.md and its plots");
+    const std::shared_ptr<RunVideoCli> video = AddRunVideoOptions(cmd);  // --video (cmd_render.cc)
     cmd->callback([=] {
       sim::RunScenario rs = sim::LoadRunScenario(SourceScenario("square_2m.json"), DefaultScene(),
                                                  TWIP_MJCF_DIR);
       rs.speed = *speed;
-      const sim::RunSummary r = sim::RunClosedLoop(rs, *dir);
+      PrepareRunDir(*dir);
+      std::vector<sim::RunObserver*> observers;
+      if (sim::RunObserver* v = video->Start(*dir)) observers.push_back(v);
+      const sim::RunSummary r = sim::RunClosedLoop(rs, *dir, observers);
       PrintSummary("twip demo", rs, r, *dir);
+      video->Finish();
+      if (!*no_report) WriteRunReport("twip demo", *dir);
       if (r.fell) throw ExitStatus{1};
     });
   }

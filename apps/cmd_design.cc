@@ -5,12 +5,14 @@
 #include <cmath>
 #include <fstream>
 #include <iostream>
+#include <sstream>
 #include <vector>
 
 #include <nlohmann/json.hpp>
 
 #include "apps/cmd_linearize.h"
 #include "apps/commands.h"
+#include "sim/output_file.h"
 #include "apps/trajectory_check_json.h"
 #include "controller/codegen.h"
 #include "controller/design.h"
@@ -81,6 +83,7 @@ void AddDesignCommand(CLI::App& app) {
                   "allocation needs; 'figure-eight' checks the analytic reference. Exit 1 if "
                   "either does not fit.");
   cmd->callback([=] {
+    if (!header->empty()) PrepareOutputFile("--header", *header);
     (void)json;  // keeps the flag's storage alive as long as the callback (CLI11 writes into it)
     const controller::ControllerDesign d = controller::DesignController();
     if (!check->empty()) {
@@ -116,9 +119,9 @@ void AddDesignCommand(CLI::App& app) {
       j["doa"].push_back(DoaJson(doa.back()));
     }
     if (!header->empty()) {
-      std::ofstream out(*header);
-      controller::WriteRuntimeHeader(out, d, doa);
-      if (!out) throw CLI::ValidationError("--header", "cannot write '" + *header + "'");
+      std::ostringstream text;
+      controller::WriteRuntimeHeader(text, d, doa);
+      sim::WriteFileAtomically(*header, text.str());
     }
     std::cout << j.dump(2) << "\n";
   });

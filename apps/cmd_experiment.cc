@@ -12,6 +12,7 @@
 #include <nlohmann/json.hpp>
 
 #include "apps/commands.h"
+#include "sim/output_file.h"
 #include "apps/trajectory_check_json.h"
 #include "controller/design.h"
 #include "controller/doa.h"
@@ -48,12 +49,10 @@ nlohmann::json MetricsJson(const sim::ExperimentMetrics& m) {
 // DIR/<name>.csv, DIR/<name>.json and the plots (matplotlib of the project's .venv).
 void WriteOutputs(const std::string& dir, const std::string& name,
                   const std::vector<sim::ControlSample>& log, const nlohmann::json& j, bool plots) {
-  std::error_code ec;
-  std::filesystem::create_directories(dir, ec);
-  if (ec) throw CLI::ValidationError("--out", "cannot create '" + dir + "': " + ec.message());
+  PrepareOutputDir("--out", dir);
   const std::string csv = dir + "/" + name + ".csv";
   sim::WriteControlCsv(log, csv);
-  std::ofstream(dir + "/" + name + ".json") << j.dump(2) << "\n";
+  sim::WriteFileAtomically(dir + "/" + name + ".json", j.dump(2) + "\n");
   std::cerr << "wrote " << csv << " and " << dir << "/" << name << ".json\n";
   if (!plots) return;
   const std::string python = std::string(TWIP_SOURCE_DIR) + "/.venv/bin/python";
@@ -64,7 +63,7 @@ void WriteOutputs(const std::string& dir, const std::string& name,
     return;
   }
   const std::string command = "'" + python + "' '" + script + "' '" + csv + "' 1>&2";
-  if (std::system(command.c_str()) != 0) {
+  if (RunChild(command) != 0) {
     std::cerr << "twip experiment: the plot script failed: " << command << "\n";
     throw ExitStatus{1};
   }
@@ -117,6 +116,7 @@ void AddExperimentCommand(CLI::App& app) {
                  "Also write the trajectory used to this CSV");
 
   sp->callback([=] {
+    if (!out->empty()) PrepareOutputDir("--out", *out);
     sim::SetpointExperimentOptions o;
     o.scene = *scene;
     o.governor = !*no_governor;
@@ -142,6 +142,7 @@ void AddExperimentCommand(CLI::App& app) {
     }
   });
   tr->callback([=] {
+    if (!out->empty()) PrepareOutputDir("--out", *out);
     const controller::ControllerDesign d = controller::DesignController();
     twip::trajectory::Trajectory r;
     try {

@@ -192,6 +192,7 @@ void AddRender(CLI::App& app) {
       f.quality = o->quality;
       const std::string out = o->out.empty() ? o->run_dir + "/render" : o->out;
       if (o->no_mp4 && !o->png) throw CLI::ValidationError("--no-mp4", "needs --png (nothing to write otherwise)");
+      PrepareOutputDir("--out", out);
       const auto t0 = std::chrono::steady_clock::now();
       const std::string model = model_opt->count() > 0 ? o->model : std::string();
       const render::RecordingSummary s = render::RenderRunLog(o->run_dir, f.Options(out, !o->no_mp4), model);
@@ -206,6 +207,7 @@ void AddRender(CLI::App& app) {
     if (o->quality.width % 2 || o->quality.height % 2) {
       throw CLI::ValidationError("--width/--height", "must be even (H.264 with yuv420p)");
     }
+    PrepareOutputDir("--out", o->out);
     render::OpenLoopVideoSpec spec;
     spec.run = o->run;
     spec.ghost = o->ghost;

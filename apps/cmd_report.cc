@@ -19,7 +19,7 @@ bool RunPlotScript(const std::string& who, const std::string& script, const std:
   }
   std::string cmd = "'" + python + "' '" + path + "'";
   for (const std::string& a : args) cmd += " '" + a + "'";
-  if (std::system(cmd.c_str()) != 0) {
+  if (RunChild(cmd) != 0) {
     std::cerr << who << ": the plot script failed: " << cmd << "\n";
     throw ExitStatus{1};
   }

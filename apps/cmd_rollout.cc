@@ -61,28 +61,25 @@ class ProgressBar {
   uint64_t last_ = 0;
 };
 
-// "0,5,17" or "0-9,20".
-std::set<uint64_t> ParseList(const std::string& text) {
+// "0,5,17" or "0-9,20": run indices of a batch of `count` runs.
+std::set<uint64_t> ParseList(const std::string& text, uint64_t count) {
   std::set<uint64_t> out;
   std::stringstream s(text);
   std::string item;
   while (std::getline(s, item, ',')) {
     if (item.empty()) continue;
     const size_t dash = item.find('-');
-    try {
-      size_t used = 0;
-      if (dash == std::string::npos) {
-        const uint64_t v = std::stoull(item, &used);
-        if (used != item.size()) throw std::invalid_argument(item);
-        out.insert(v);
-      } else {
-        const uint64_t a = std::stoull(item.substr(0, dash)), b = std::stoull(item.substr(dash + 1));
-        if (b < a) throw std::invalid_argument(item);
-        for (uint64_t i = a; i <= b; ++i) out.insert(i);
-      }
-    } catch (const std::exception&) {
+    const std::optional<uint64_t> a = ParseUnsigned(item.substr(0, dash), UINT64_MAX);
+    const std::optional<uint64_t> b =
+        dash == std::string::npos ? a : ParseUnsigned(item.substr(dash + 1), UINT64_MAX);
+    if (!a || !b || *b < *a) {
       throw CLI::ValidationError("--keep-logs", "'" + item + "' is not a run index or a range a-b");
     }
+    if (*b >= count) {
+      throw CLI::ValidationError("--keep-logs", "run " + std::to_string(*b) + " is not in a batch of " +
+                                                    std::to_string(count));
+    }
+    for (uint64_t i = *a; i <= *b; ++i) out.insert(i);
   }
   return out;
 }
@@ -99,7 +96,7 @@ void WriteParquet(const std::string& dir) {
     return q + "'";
   };
   const int rc = std::filesystem::exists(py)
-                     ? std::system((quote(py) + " " + quote(script) + " " + quote(dir)).c_str())
+                     ? RunChild(quote(py) + " " + quote(script) + " " + quote(dir))
                      : -1;
   if (rc != 0) {
     std::cerr << "twip rollout: warning: " << dir << "/summary.parquet not written (needs pyarrow in "
@@ -133,7 +130,8 @@ void AddRolloutCommand(CLI::App& app) {
   auto shard = std::make_shared<std::string>("0/1");
   auto keep = std::make_shared<std::string>();
   cmd->add_option("--scenario", *scenario, "Scenario file (JSON; \"randomize\" and \"success\": docs/scenarios.md)");
-  cmd->add_option("--count", *count, "Number of runs N of the whole batch (run i has its own seed)");
+  cmd->add_option("--count", *count, "Number of runs N of the whole batch (run i has its own seed)")
+      ->check(UnsignedValidator(1, sim::kMaxRuns));
   cmd->add_option("--threads", *threads, "Worker threads (default: all cores)")->check(CLI::Range(0, 1024));
   cmd->add_option("--shard", *shard, "I/N: this process runs the runs i with i % N == I (cluster array jobs)");
   cmd->add_option("--keep-logs", *keep, "Runs whose full logs to keep, e.g. 0,5,10-12 (DIR/logs/run_NNNNNN)");
@@ -145,6 +143,7 @@ void AddRolloutCommand(CLI::App& app) {
   merge->add_option("dirs", *dirs, "Shard directories")->required()->check(CLI::ExistingDirectory);
   merge->add_option("--out", *merge_out, "Output directory (new)")->required();
   merge->callback([=] {
+    PrepareOutputDir("--out", *merge_out);
     const sim::BatchResult r = sim::MergeBatches(*dirs, *merge_out);
     WriteParquet(*merge_out);
     Report("twip rollout merge", r, *merge_out);
@@ -156,11 +155,14 @@ void AddRolloutCommand(CLI::App& app) {
   auto replay_run = std::make_shared<uint64_t>(0);
   auto replay_out = std::make_shared<std::string>();
   replay->add_option("--scenario", *replay_scenario, "The batch's scenario file")->required();
-  replay->add_option("--run", *replay_run, "Index of the run in the batch")->required();
+  replay->add_option("--run", *replay_run, "Index of the run in the batch")
+      ->required()
+      ->check(UnsignedValidator(0, sim::kMaxRuns - 1));
   replay->add_option("--out", *replay_out, "Output directory")->required();
   replay->callback([=] {
     const sim::RolloutSpec spec = sim::LoadRolloutSpec(*replay_scenario, DefaultScene(), TWIP_MJCF_DIR);
     const sim::RolloutRun run = sim::PrepareRun(spec, *replay_run);
+    PrepareRunDir(*replay_out);
     const sim::RunSummary s = sim::RunClosedLoop(run.scenario, *replay_out);
     std::cerr << "twip rollout replay: run " << run.index << " (seed " << run.seed << "): "
               << (sim::Succeeded(spec.success, run.scenario, s) ? "successful" : "FAILED")
@@ -177,29 +179,24 @@ void AddRolloutCommand(CLI::App& app) {
     o.count = *count;
     o.threads = *threads;
     o.out_dir = *out;
-    o.keep_logs = ParseList(*keep);
+    o.keep_logs = ParseList(*keep, o.count);
     {
       const size_t slash = shard->find('/');
-      try {
-        size_t a = 0, b = 0;
-        if (slash == std::string::npos) throw std::invalid_argument(*shard);
-        o.shard.index = std::stoull(shard->substr(0, slash), &a);
-        o.shard.count = std::stoull(shard->substr(slash + 1), &b);
-        if (a != slash || b != shard->size() - slash - 1) throw std::invalid_argument(*shard);
-      } catch (const std::exception&) {
-        throw CLI::ValidationError("--shard", "must be I/N, e.g. 3/8 (got '" + *shard + "')");
+      const std::optional<uint64_t> i = ParseUnsigned(shard->substr(0, slash), sim::kMaxRuns);
+      const std::optional<uint64_t> n =
+          slash == std::string::npos ? std::nullopt : ParseUnsigned(shard->substr(slash + 1), sim::kMaxRuns);
+      if (!i || !n) {
+        throw CLI::ValidationError("--shard", "must be I/N with 0 <= I < N <= " + std::to_string(sim::kMaxRuns) +
+                                                  ", e.g. 3/8 (got '" + *shard + "')");
       }
+      o.shard.index = *i;
+      o.shard.count = *n;
       if (o.shard.count == 0 || o.shard.index >= o.shard.count) {
         throw CLI::ValidationError("--shard", "I/N needs 0 <= I < N (got '" + *shard + "')");
       }
     }
-    for (uint64_t i : o.keep_logs) {
-      if (i >= o.count) {
-        throw CLI::ValidationError("--keep-logs", "run " + std::to_string(i) + " is not in a batch of " +
-                                                      std::to_string(o.count));
-      }
-    }
     const sim::RolloutSpec spec = sim::LoadRolloutSpec(*scenario, DefaultScene(), TWIP_MJCF_DIR);
+    PrepareOutputDir("--out", *out);
     auto bar = std::make_shared<ProgressBar>();
     o.progress = [bar](const sim::BatchProgress& p) { bar->Update(p); };
     const sim::BatchResult r = sim::RunBatch(spec, o);

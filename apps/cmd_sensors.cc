@@ -16,6 +16,7 @@
 #include "apps/commands.h"
 #include "sim/delay_stats.h"
 #include "sim/link_study.h"
+#include "sim/output_file.h"
 #include "sim/scenario.h"
 #include "sim/sensor_run.h"
 
@@ -29,25 +30,12 @@ void AddSensorsCommand(CLI::App& app) {
   auto seed = std::make_shared<int64_t>(-1);
   cmd->add_option("--scenario", *scenario, "Scenario file (JSON, docs/scenarios.md)")->required();
   cmd->add_option("--csv", *dir, "Output directory")->required();
-  cmd->add_option("--seed", *seed, "Override the scenario's master seed (and the seeds derived from it)");
+  cmd->add_option("--seed", *seed, "Override the scenario's master seed (and the seeds derived from it)")
+      ->check(SeedValidator());
   cmd->callback([=] {
-    std::string text;
-    {
-      std::ifstream in(*scenario);
-      if (!in) throw sim::ScenarioError(*scenario + ": cannot read the scenario file");
-      std::stringstream s;
-      s << in.rdbuf();
-      text = s.str();
-    }
-    if (*seed >= 0) {
-      // The master seed replaces the file's; explicit per-part seeds in the file stay.
-      auto j = nlohmann::json::parse(text, nullptr, false);
-      if (!j.is_discarded() && j.is_object()) {
-        j["seed"] = *seed;
-        text = j.dump();
-      }
-    }
+    const std::string text = ReadScenarioText(*scenario, *seed, -1);
     const sim::Scenario sc = sim::ParseScenario(text, *scenario, DefaultScene(), TWIP_MJCF_DIR);
+    PrepareOutputDir("--csv", *dir);
     const sim::SensorRunSummary r = sim::RunSensorScenario(sc, *dir);
     std::cerr << "twip sensors: " << sc.duration << " s of " << sc.model << ": " << r.ticks
               << " ticks, " << r.images << " images, " << r.packets_received << " packets received ("
@@ -66,8 +54,8 @@ void AddDelaysCommand(CLI::App& app) {
   auto lags = std::make_shared<int>(20);
   cmd->add_option("--scenario", *scenario, "Take tracker, link and clock settings from this scenario");
   cmd->add_option("--duration", *duration, "Simulated time [s] (thesis 7.6.2: 4700 s)")
-      ->capture_default_str()->check(CLI::PositiveNumber);
-  cmd->add_option("--seed", *seed, "Link seed (default: the scenario's or 1)");
+      ->capture_default_str()->check(PositiveSeconds(1e7));
+  cmd->add_option("--seed", *seed, "Link seed (default: the scenario's or 1)")->check(SeedValidator());
   cmd->add_option("--lags", *lags, "Ljung-Box lags")->capture_default_str()->check(CLI::Range(1, 1000));
   cmd->add_option("--csv", *dir, "Output directory (delays.csv, distribution.csv, delays.json)")->required();
   cmd->callback([=] {
@@ -80,6 +68,7 @@ void AddDelaysCommand(CLI::App& app) {
     }
     spec.duration = *duration;
     if (*seed >= 0) spec.link.seed = static_cast<uint64_t>(*seed);
+    PrepareOutputDir("--csv", *dir);
     const sim::LinkStudy r = sim::RunLinkStudy(spec);
     if (r.delay_tick.size() < 2) throw std::runtime_error("too few packets delivered for statistics");
     const sim::DelaySummary s = sim::Summarize(r.delay_tick);
@@ -91,15 +80,15 @@ void AddDelaysCommand(CLI::App& app) {
     const sim::LjungBox lb_iid = sim::LjungBoxTest(iid, *lags);
 
     namespace fs = std::filesystem;
-    fs::create_directories(*dir);
-    std::ofstream d(fs::path(*dir) / "delays.csv");
+    std::ofstream d = sim::OpenOutput(fs::path(*dir) / "delays.csv");
     d << std::setprecision(9) << "t_image,delay,delay_tick,burst_position,iid_gamma\n";
     for (size_t i = 0; i < r.delay_tick.size(); ++i) {
       d << r.t_image[i] << ',' << r.delay[i] << ',' << r.delay_tick[i] << ','
         << r.burst_position[i] << ',' << iid[i] << '\n';
     }
+    sim::CloseOutput(d, fs::path(*dir) / "delays.csv");
     // Histogram (1 ms bins) and the fitted densities and CDFs at the bin centres.
-    std::ofstream h(fs::path(*dir) / "distribution.csv");
+    std::ofstream h = sim::OpenOutput(fs::path(*dir) / "distribution.csv");
     h << std::setprecision(9) << "delay,pdf,cdf,gamma_pdf,gamma_cdf,lognormal_pdf,lognormal_cdf\n";
     const double bin = 1e-3;
     const int nbins = static_cast<int>(std::ceil(s.max / bin)) + 10;
@@ -113,6 +102,7 @@ void AddDelaysCommand(CLI::App& app) {
         << cum / r.delay_tick.size() << ',' << g.Pdf(c) << ',' << g.Cdf((b + 1) * bin) << ','
         << ln.Pdf(c) << ',' << ln.Cdf((b + 1) * bin) << '\n';
     }
+    sim::CloseOutput(h, fs::path(*dir) / "distribution.csv");
     std::map<int, int> sizes;
     for (int c : r.clump_sizes) ++sizes[c];
     nlohmann::json clumps;
@@ -147,7 +137,7 @@ void AddDelaysCommand(CLI::App& app) {
         {"gamma_fit", {{"shape", g.shape}, {"scale_s", g.scale}, {"ks_distance", ks_gamma}}},
         {"lognormal_fit", {{"mu", ln.mu}, {"sigma", ln.sigma}, {"ks_distance", ks_lognormal}}},
     };
-    std::ofstream(fs::path(*dir) / "delays.json") << j.dump(2) << "\n";
+    sim::WriteFileAtomically(fs::path(*dir) / "delays.json", j.dump(2) + "\n");
     std::cout << j.dump(2) << "\n";
   });
 }

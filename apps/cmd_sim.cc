@@ -8,6 +8,7 @@
 
 #include "sim/bench.h"
 #include "sim/open_loop.h"
+#include "sim/output_file.h"
 
 namespace twip::apps {
 
@@ -38,14 +39,16 @@ void AddSimCommand(CLI::App& app) {
   cmd->callback([=] {
     std::tie(spec->u_R, spec->u_L) = ParseVoltages(*voltage);
     spec->alpha0 = *alpha0_deg * M_PI / 180.0;
+    PrepareOutputFile("--csv", *csv);
     sim::Twin twin(*model);
     if (*csv == "-") {
       sim::RunOpenLoop(twin, *spec, std::cout);
+      sim::FlushOutput(std::cout, "the CSV to stdout");
       return;
     }
-    std::ofstream out(*csv);
-    if (!out) throw CLI::ValidationError("--csv", "cannot write '" + *csv + "'");
+    std::ofstream out = sim::OpenOutput(*csv);
     sim::RunOpenLoop(twin, *spec, out);
+    sim::CloseOutput(out, *csv);
     std::cerr << "twip sim: " << spec->duration << " s of " << *model << " written to " << *csv
               << "\n";
   });

@@ -12,6 +12,7 @@
 #include <nlohmann/json.hpp>
 
 #include "apps/commands.h"
+#include "sim/output_file.h"
 #include "trajectory/optimizer.h"
 #include "trajectory/problem.h"
 #include "trajectory/trajectory_file.h"
@@ -55,6 +56,9 @@ void RunTrajopt(const TrajoptArgs& a) {
   RefuseToOverwrite(a.problem, report_path,
                     a.report.empty() ? "trajopt: the report (--out with .json)" : "trajopt: --report");
   RefuseToOverwrite(a.out, report_path, "trajopt: --report");
+  // Before the solve, which takes up to a minute: a missing folder is made, an unwritable one refused.
+  PrepareOutputFile("--out", a.out);
+  PrepareOutputFile(a.report.empty() ? "--out" : "--report", report_path);
   trajectory::Problem p = trajectory::LoadProblem(a.problem);
   if (!a.scheme.empty()) {
     nlohmann::json s = {{"method", a.scheme}};
@@ -107,7 +111,7 @@ void RunTrajopt(const TrajoptArgs& a) {
   rep["trajectory_file"] = a.out;
   const bool ok = s.stages.back().success && r.Max() <= kConstraintTol;
   rep["ok"] = ok;
-  std::ofstream(report_path) << std::setw(2) << rep << "\n";
+  sim::WriteFileAtomically(report_path, rep.dump(2) + "\n");
 
   std::cout << "trajopt: energy J = " << s.stages.back().objective << " J; largest constraint "
             << "violation in the model " << r.Max() << "; total " << total << " s\n";
@@ -134,6 +138,7 @@ struct SliceArgs {
 
 void RunTrajslice(const SliceArgs& a) {
   RefuseToOverwrite(a.in, a.out, "trajslice: --out");
+  PrepareOutputFile("--out", a.out);
   const trajectory::Trajectory t = trajectory::ReadTrajectoryCsv(a.in);
   auto step = [&](double sec, const char* name) {
     const double k = std::round(sec / t.dt);

@@ -56,6 +56,7 @@ void AddTuneCommand(CLI::App& app) {
     }
     opt.search.max_step = std::max(opt.search.max_step, opt.search.initial_step);
     const sim::RolloutSpec spec = sim::LoadRolloutSpec(*scenario, DefaultScene(), TWIP_MJCF_DIR);
+    PrepareOutputDir("--out", *out);
     const double dur = opt.duration > 0 ? opt.duration : spec.nominal.base.duration;
     std::cerr << "twip tune: " << opt.robots << " robots x " << dur << " s, " << opt.weights.size()
               << " weights, up to " << opt.search.iterations << " iterations of up to " << 2 * opt.weights.size()

@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 
 #include "apps/commands.h"
+#include "sim/output_file.h"
 #include "controller/design.h"
 #include "sim/validate.h"
 
@@ -31,6 +32,7 @@ void AddValidateCommand(CLI::App& app) {
   cmd->callback([=] {
     // Check 4 uses the thesis's LQR (Section 5.4, controller/design.h).
     o->step_gain = controller::DesignController().K;
+    if (!out->empty()) PrepareOutputDir("--out", *out);
     const sim::ValidationReport rep = sim::RunValidation(*o);
     std::cout << std::left << std::setw(64) << "check" << std::right << std::setw(12) << "analytic"
               << std::setw(12) << "MuJoCo" << std::setw(12) << "difference" << std::setw(11)
@@ -43,7 +45,6 @@ void AddValidateCommand(CLI::App& app) {
     }
     for (const auto& n : rep.notes) std::cout << "note: " << n << "\n";
     if (!out->empty()) {
-      std::filesystem::create_directories(*out);
       nlohmann::json j;
       j["pass"] = rep.all_pass();
       for (const auto& r : rep.rows) {
@@ -52,9 +53,10 @@ void AddValidateCommand(CLI::App& app) {
                                {"unit", r.unit}, {"pass", r.pass}});
       }
       j["notes"] = rep.notes;
-      std::ofstream(*out + "/validation.json") << j.dump(2) << "\n";
+      sim::WriteFileAtomically(*out + "/validation.json", j.dump(2) + "\n");
       for (const auto& s : rep.series) {
-        std::ofstream f(*out + "/" + s.name + ".csv");
+        const std::string path = *out + "/" + s.name + ".csv";
+        std::ofstream f = sim::OpenOutput(path);
         f.precision(10);
         for (size_t c = 0; c < s.columns.size(); ++c) f << (c ? "," : "") << s.columns[c];
         f << "\n";
@@ -62,6 +64,7 @@ void AddValidateCommand(CLI::App& app) {
           for (size_t c = 0; c < row.size(); ++c) f << (c ? "," : "") << row[c];
           f << "\n";
         }
+        sim::CloseOutput(f, path);
       }
       std::cout << "wrote " << *out << "/validation.json and the time series\n";
       // Plots with matplotlib from the project's .venv (scripts/bootstrap.sh), then the report.

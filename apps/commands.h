@@ -1,7 +1,9 @@
 // Subcommands of the `twip` tool; each file adds one to the CLI11 app.
 #pragma once
 
+#include <cstdint>
 #include <memory>
+#include <optional>
 #include <string>
 #include <utility>
 #include <vector>
@@ -53,6 +55,38 @@ class RunVideoCli {
   virtual void Finish() = 0;
 };
 std::shared_ptr<RunVideoCli> AddRunVideoOptions(CLI::App* cmd);
+
+// Output folders, made and probed before a command's long work: `dir`
+// created with its parents and a file written and removed in it; for a file,
+// its folder likewise ("-", stdout, passes). Throw CLI::ValidationError
+// naming `option` and the path (exit status 1).
+void PrepareOutputDir(const std::string& option, const std::string& dir);
+void PrepareOutputFile(const std::string& option, const std::string& path);
+
+// The --out folder of a closed-loop run (`twip run`, `twip demo`, `twip
+// rollout replay`), prepared as PrepareOutputDir does, with the outputs an
+// earlier run left there (run.csv ... report.md, plots/*.png of the report,
+// run.mp4) removed; no other file is touched.
+void PrepareRunDir(const std::string& dir);
+
+// Checks for options: --seed (a decimal integer in [0, 2^63 - 1]: no sign,
+// no wrap, no clipping) and durations (finite, in (0, max] seconds; "nan",
+// 0 and negative values are refused).
+CLI::Validator SeedValidator();
+// A decimal integer in [min, max] (no sign: "-5" does not wrap to 2^64 - 5).
+CLI::Validator UnsignedValidator(uint64_t min, uint64_t max);
+// `text` as a decimal integer <= max; nullopt for anything else (signs, spaces, overflow).
+std::optional<uint64_t> ParseUnsigned(const std::string& text, uint64_t max);
+CLI::Validator PositiveSeconds(double max);
+
+// The text of the scenario file `path` with the master seed and the duration
+// replaced where given (seed >= 0, duration > 0); throws ScenarioError
+// naming the file if it cannot be read or is not a JSON object.
+std::string ReadScenarioText(const std::string& path, int64_t seed, double duration);
+
+// std::system(command) after flushing std::cout and std::cerr, so that what
+// the tool printed comes before what the child prints (`twip validate > file`).
+int RunChild(const std::string& command);
 
 // Runs scripts/<script> with the project's .venv Python (matplotlib,
 // scripts/bootstrap.sh) on `args`; `who` names the command in messages.

@@ -1,5 +1,6 @@
 // twip: the command-line tool of the twin. `twip --help` lists the commands.
 #include <iostream>
+#include <string>
 
 #include <CLI/CLI.hpp>
 
@@ -34,10 +35,24 @@ int main(int argc, char** argv) {
   twip::apps::AddValidateCommand(app);
   twip::apps::AddLinearizeCommand(app);
   twip::apps::RegisterMuJoCoLinearizeSource();
+  // Exit status (README, "Exit status"): 0 success, 1 bad input (options,
+  // scenario, an output that cannot be written), 2 bad model, 3 a check failed.
+  std::string commands;
+  bool known = false;
+  for (const CLI::App* sub : app.get_subcommands([](CLI::App*) { return true; })) {
+    commands += (commands.empty() ? "" : ", ") + sub->get_name();
+    known = known || (argc >= 2 && sub->check_name(argv[1]));
+  }
+  if (argc < 2 || (argv[1][0] != '-' && !known)) {
+    std::cerr << "twip: " << (argc < 2 ? "a command is required" : "unknown command '" + std::string(argv[1]) + "'")
+              << "; the commands: " << commands << " (twip COMMAND --help for one)\n";
+    return 1;
+  }
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return app.exit(e);
+    const int code = app.exit(e);  // prints the message, or the help text for --help
+    return code == 0 ? 0 : 1;
   } catch (const twip::apps::ExitStatus& e) {
     return e.code;
   } catch (const twip::sim::LoadError& e) {

@@ -22,6 +22,7 @@
 #include "sim/control_sender.h"
 #include "sim/firmware_hal.h"
 #include "sim/ideal_loop.h"
+#include "sim/output_file.h"
 #include "sim/pc_link.h"
 #include "sim/run_trace.h"
 #include "sim/serial_frame.h"
@@ -77,7 +78,8 @@ RunScenario ParseRunScenario(const std::string& text, const std::string& path,
     }
   }
   RunScenario r;
-  r.base = ParseScenario(top.dump(), path, default_model, mjcf_dir);
+  r.base = ParseScenario(top.dump(), path, default_model, mjcf_dir,
+                         std::vector<std::string>(std::begin(kRunFields), std::end(kRunFields)));
   if (own.contains("mode")) {
     const json& m = own["mode"];
     if (m == "balancing") {
@@ -141,7 +143,15 @@ RunScenario ParseRunScenario(const std::string& text, const std::string& path,
       r.pushes.push_back(p);
     }
   }
-  if (own.contains("settle_time")) r.settle_time = Num(path, "settle_time", own["settle_time"], 0, T, "s");
+  if (own.contains("settle_time")) {
+    r.settle_time = Num(path, "settle_time", own["settle_time"], 0, T, "s");
+    if (T - r.settle_time < kMinHoldWindow) {
+      std::ostringstream msg;
+      msg << "leaves " << T - r.settle_time << " s of the " << T << " s run for the settled metrics; they "
+          << "need at least " << kMinHoldWindow << " s: lower settle_time or lengthen the duration";
+      FailField(path, "settle_time", msg.str());
+    }
+  }
   if (own.contains("tracking_from")) {
     r.tracking_from = Num(path, "tracking_from", own["tracking_from"], 0, T, "s, within the duration");
   }
@@ -365,8 +375,7 @@ Pose PoseOf(const mjData* d, const TwipLayout& L) {
 }
 
 std::ofstream Open(const std::filesystem::path& p) {
-  std::ofstream out(p);
-  if (!out) throw std::runtime_error("cannot write " + p.string());
+  std::ofstream out = OpenOutput(p);
   out << std::setprecision(9);
   return out;
 }
@@ -394,6 +403,10 @@ struct Outgoing {
 };
 
 }  // namespace
+
+double HoldFrom(const RunScenario& rs) {
+  return rs.setpoints.empty() ? rs.settle_time : rs.setpoints.back().t + rs.settle_time;
+}
 
 double PhysicsStepForTicks(double step, const RobotClock& clock) {
   const double n = std::max(1.0, std::round(clock.true_period() / step));
@@ -506,7 +519,11 @@ RunSummary RunClosedLoop(const RunScenario& rs, const std::string& dir,
 
   RunSummary sum;
   const double h = m->opt.timestep;
-  const double x0 = d->qpos[L.x], y0 = d->qpos[L.y];
+  // The hold metrics: the axle's distance from where it is told to stay (its
+  // start, or the last set point in a run with set points), from HoldFrom on.
+  const double hold_x = rs.setpoints.empty() ? d->qpos[L.x] : rs.setpoints.back().x;
+  const double hold_y = rs.setpoints.empty() ? d->qpos[L.y] : rs.setpoints.back().y;
+  const double hold_from = HoldFrom(rs);
   double d_true = 0;
   double hold_sq = 0, alpha_sq = 0;
   size_t n_settled = 0;
@@ -631,8 +648,8 @@ RunSummary RunClosedLoop(const RunScenario& rs, const std::string& dir,
                                std::abs(WrapAngle(s.theta - sp.theta)) >= kArriveHeading;
           setpoint_band.Tick(t_tick, outside);
         }
-        if (t_tick >= rs.settle_time) {
-          const double r = std::hypot(s.x - x0, s.y - y0);
+        if (t_tick >= hold_from) {
+          const double r = std::hypot(s.x - hold_x, s.y - hold_y);
           sum.hold_max = std::max(sum.hold_max, r);
           hold_sq += r * r;
           sum.alpha_max_settled = std::max(sum.alpha_max_settled, std::abs(s.alpha));
@@ -753,6 +770,7 @@ RunSummary RunClosedLoop(const RunScenario& rs, const std::string& dir,
   sum.control.unacknowledged = control.unacknowledged();
   sum.control.max_ack_delay = control.max_ack_delay();
   if (sum.firmware_fall) sum.fell = true;
+  sum.hold_ticks = n_settled;
   if (n_settled > 0) {
     sum.hold_rms = std::sqrt(hold_sq / n_settled);
     sum.alpha_rms_settled = std::sqrt(alpha_sq / n_settled);
@@ -800,6 +818,8 @@ RunSummary RunClosedLoop(const RunScenario& rs, const std::string& dir,
   sum.real_time_factor = sum.wall_time > 0 ? d->time / sum.wall_time : 0;
 
   if (!dir.empty()) {
+    CloseOutput(csv, fs::path(dir) / "run.csv");
+    CloseOutput(tel, fs::path(dir) / "telemetry.csv");
     const firmware::Counters& c = sum.counters;
     const double deg = kDegPerRad;
     const auto& tr = sum.tracking;
@@ -838,9 +858,13 @@ RunSummary RunClosedLoop(const RunScenario& rs, const std::string& dir,
         {"max_abs_alpha_deg", sum.max_abs_alpha * deg},
         {"settle_time_s", rs.settle_time},
         {"tracking_from_s", rs.tracking_from},
-        {"hold", {{"max_m", sum.hold_max}, {"rms_m", sum.hold_rms},
-                  {"alpha_max_deg", sum.alpha_max_settled * deg},
-                  {"alpha_rms_deg", sum.alpha_rms_settled * deg}}},
+        {"hold", sum.hold_ticks == 0
+                     ? json{{"max_m", nullptr}, {"rms_m", nullptr}, {"alpha_max_deg", nullptr},
+                            {"alpha_rms_deg", nullptr}}
+                     : json{{"max_m", sum.hold_max}, {"rms_m", sum.hold_rms},
+                            {"alpha_max_deg", sum.alpha_max_settled * deg},
+                            {"alpha_rms_deg", sum.alpha_rms_settled * deg}}},
+        {"hold_from_s", HoldFrom(rs)},
         {"estimation", {{"alpha_rms_deg", sum.est_alpha_rms * deg},
                         {"alpha_max_deg", sum.est_alpha_max * deg},
                         {"d_rms_m", sum.est_d_rms}, {"v_d_rms_mps", sum.est_v_d_rms},
@@ -922,7 +946,7 @@ RunSummary RunClosedLoop(const RunScenario& rs, const std::string& dir,
       j["model_perturbation"].push_back({{"anchor", a.anchor}, {"element", a.element},
                                          {"attribute", a.attribute}, {"value", a.value}});
     }
-    Open(fs::path(dir) / "summary.json") << j.dump(2) << "\n";
+    WriteFileAtomically(fs::path(dir) / "summary.json", j.dump(2) + "\n");
   }
   return sum;
 }

@@ -55,7 +55,7 @@ struct RunScenario {
   std::vector<TimedSetpoint> setpoints;
   std::vector<TimedCommand> commands;
   std::vector<Push> pushes;
-  double settle_time = 5.0;  // [s] metrics of holding start here
+  double settle_time = 5.0;  // [s] metrics of holding and of the settled estimate start here
   // [s] trajectory tracking (RunSummary::tracking) counts ticks from here,
   // e.g. one loop of a repeated trajectory, as the thesis's Tables 5.1/5.2.
   double tracking_from = 0.0;
@@ -101,6 +101,15 @@ struct RunScenario {
 // tick reads the same fraction of a step late.
 double PhysicsStepForTicks(double step, const RobotClock& clock);
 
+// [s] Where the hold metrics (RunSummary::hold_max ...) start: settle_time,
+// or settle_time after the last set point in a run with set points (the robot
+// is given settle_time to get there). They measure the axle's distance from
+// the last set point (from its start in a run without set points).
+double HoldFrom(const RunScenario& rs);
+// [s] The shortest window a scenario may leave after settle_time (and, when
+// rollout checks success.hold_max, after HoldFrom): 100 ticks of 5 ms, so
+// that a settled metric is never a maximum over no samples at all.
+constexpr double kMinHoldWindow = 0.5;
 
 // Reads `path`: the fields of sim/scenario.h plus mode, setpoints, commands,
 // pushes, settle_time and firmware; every field checked, errors name file and field
@@ -118,8 +127,11 @@ struct RunSummary {
   double alpha_at_fall = 0;     // [rad] true tilt at that tick
   firmware::Mode final_mode = firmware::Mode::kIdle;
   double max_abs_alpha = 0;           // [rad] true, whole run
-  double hold_max = 0, hold_rms = 0;  // [m] axle distance from its start, t >= settle_time
-  double alpha_max_settled = 0, alpha_rms_settled = 0;  // [rad] true tilt, t >= settle_time
+  // [m] axle distance from its start or the last set point, t >= HoldFrom;
+  // hold_ticks = 0: the run ended before HoldFrom (summary.json: null)
+  double hold_max = 0, hold_rms = 0;
+  size_t hold_ticks = 0;
+  double alpha_max_settled = 0, alpha_rms_settled = 0;  // [rad] true tilt, t >= HoldFrom
   double est_alpha_rms = 0, est_alpha_max = 0;  // [rad] estimate - truth, armed ticks
   double est_d_rms = 0, est_v_d_rms = 0;        // [m, m/s]
   // Estimate - truth over armed ticks at t >= settle_time (Tables 6.1, 6.2):

@@ -45,3 +45,7 @@ if(TARGET twip_assets)
 endif()
 add_subdirectory(firmware)
 add_subdirectory(trajectory)
+# The command line's exit statuses, option ranges, output folders and full disks (README "Exit status").
+twip_add_gtest(apps_cli_test SOURCES apps/cli_test.cc LIBS nlohmann_json::nlohmann_json TIMEOUT 120)
+target_compile_definitions(apps_cli_test PRIVATE TWIP_EXE="$<TARGET_FILE:twip>")
+add_dependencies(apps_cli_test twip)

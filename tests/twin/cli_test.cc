@@ -112,6 +112,12 @@ TEST(TwipCli, ValidatePrintsTheTableAndPasses) {
   const Result r = RunTwip("validate --out " + dir);
   EXPECT_EQ(r.status, 0) << r.output;
   EXPECT_NE(r.output.find("all checks pass"), std::string::npos) << r.output;
+  // What twip printed before it started the plot scripts comes before their
+  // lines, also into a pipe or a file (its output is flushed first).
+  const size_t table = r.output.find("wrote " + dir + "/validation.json");
+  const size_t plot = r.output.find(".png");
+  ASSERT_NE(table, std::string::npos) << r.output;
+  EXPECT_LT(table, plot) << r.output;
   std::ifstream json(dir + "/validation.json");
   EXPECT_TRUE(json.good());
   std::ifstream series(dir + "/switch_off.csv");

@@ -1,0 +1,190 @@
+// The `twip` tool as a hostile or unlucky user meets it: exit statuses
+// (README "Exit status and outputs"), options out of range, missing output
+// folders, a full disk, duplicate keys, an earlier run's outputs.
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "../support/shell.h"
+
+namespace {
+
+namespace fs = std::filesystem;
+using Result = twip::testing::CommandResult;
+using twip::testing::RunTwip;
+using twip::testing::Shell;
+
+constexpr int kBadInput = 1;  // README: exit status 1, bad input
+constexpr int kBadModel = 2;  // README: exit status 2, bad model
+
+std::string Temp(const std::string& name) { return ::testing::TempDir() + "twip_apps_" + name; }
+
+bool Has(const Result& r, const std::string& text) { return r.output.find(text) != std::string::npos; }
+
+// A short balancing run (balance_5deg.json's settings): `fields` are added to it.
+std::string WriteScenario(const std::string& name, const std::string& fields = "",
+                          double duration = 1.0) {
+  const std::string path = Temp(name + ".json");
+  std::ofstream(path) << R"({"version": 1, "model": ")" << TWIP_MJCF_DIR << R"(/scene.xml", "duration": )"
+                      << duration << R"(, "seed": 7, "start": {"alpha_deg": 5}, "mode": "balancing",
+  "settle_time": 0.5)" << fields << "}\n";
+  return path;
+}
+
+std::string ReadFile(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+TEST(AppsCli, ParseErrorsAndUnknownCommandsExitWithBadInputAndListTheCommands) {
+  Result r = RunTwip("sim --no-such-option");
+  EXPECT_EQ(r.status, kBadInput) << r.output;
+  EXPECT_TRUE(Has(r, "--no-such-option")) << r.output;
+  r = RunTwip("frobnicate");
+  EXPECT_EQ(r.status, kBadInput) << r.output;
+  EXPECT_TRUE(Has(r, "unknown command 'frobnicate'")) << r.output;
+  EXPECT_TRUE(Has(r, "sim, bench")) << r.output;
+  EXPECT_TRUE(Has(r, "rollout")) << r.output;
+  r = RunTwip("");
+  EXPECT_EQ(r.status, kBadInput) << r.output;
+  EXPECT_TRUE(Has(r, "the commands: sim")) << r.output;
+  r = RunTwip("--help");
+  EXPECT_EQ(r.status, 0) << r.output;
+  r = RunTwip("sim --model /nonexistent/scene.xml --csv " + Temp("x.csv"));
+  EXPECT_EQ(r.status, kBadModel) << r.output;
+}
+
+// `--csv out/run.csv` on a fresh clone: the folder is made.
+TEST(AppsCli, OutputFoldersAreCreatedAndAnUnwritableOneIsRefusedFirst) {
+  const std::string dir = Temp("fresh");
+  fs::remove_all(dir);
+  Result r = RunTwip("sim --duration 0.01 --csv " + dir + "/a/b/run.csv");
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_TRUE(fs::exists(dir + "/a/b/run.csv"));
+  // A file where a folder should be: refused naming the option and the path.
+  std::ofstream(dir + "/file") << "x";
+  r = RunTwip("sim --duration 0.01 --csv " + dir + "/file/run.csv");
+  EXPECT_EQ(r.status, kBadInput) << r.output;
+  EXPECT_TRUE(Has(r, "--csv")) << r.output;
+  EXPECT_TRUE(Has(r, dir + "/file")) << r.output;
+  // `twip trajopt` (built with CasADi) refuses at once, before its solve.
+  r = RunTwip("trajopt --problem " + std::string(TWIP_MJCF_DIR) + "/../trajectory/problems/small.json --out " +
+              dir + "/file/t.csv");
+  EXPECT_EQ(r.status, kBadInput) << r.output;
+  EXPECT_TRUE(Has(r, "--out") || Has(r, "unknown command 'trajopt'")) << r.output;
+  EXPECT_FALSE(Has(r, " steps of ")) << r.output;  // the first line of the solve
+}
+
+TEST(AppsCli, AFullDiskIsAnErrorNamingTheOutput) {
+  Result r = Shell("{ " + std::string(TWIP_EXE) + " sim --duration 0.2 --csv - > /dev/full; }");
+  EXPECT_EQ(r.status, kBadInput) << r.output;
+  EXPECT_TRUE(Has(r, "stdout")) << r.output;
+  r = RunTwip("sim --duration 0.2 --csv /dev/full");
+  EXPECT_EQ(r.status, kBadInput) << r.output;
+  EXPECT_TRUE(Has(r, "/dev/full")) << r.output;
+  // `twip run` into a folder on a "disk" that holds 16 blocks per file (the
+  // shell's file size limit; SIGXFSZ ignored, so writes fail with EFBIG):
+  // the CSVs cannot be written whole, the command fails naming the first,
+  // and no summary.json (complete or not) is left.
+  const std::string dir = Temp("full_run");
+  fs::remove_all(dir);
+  const std::string scenario = WriteScenario("full_run");
+  r = Shell("trap '' XFSZ; ulimit -f 16; " + std::string(TWIP_EXE) + " run --no-report --scenario " +
+            scenario + " --out " + dir);
+  EXPECT_EQ(r.status, kBadInput) << r.output;
+  EXPECT_TRUE(Has(r, "writing " + dir + "/")) << r.output;
+  EXPECT_TRUE(Has(r, "File too large")) << r.output;
+  EXPECT_FALSE(fs::exists(dir + "/summary.json"));
+}
+
+TEST(AppsCli, CountsSeedsAndDurationsOutOfRangeAreRefusedBeforeAnyWork) {
+  const std::string scenario = WriteScenario("counts");
+  const std::string out = " --out " + Temp("counts_out");
+  struct Case {
+    std::string args, expect;
+  };
+  for (const Case& c : {
+           Case{"rollout --scenario " + scenario + " --count -5" + out, "--count"},
+           Case{"rollout --scenario " + scenario + " --count 18446744073709551611" + out, "--count"},
+           Case{"rollout --scenario " + scenario + " --count 2 --shard 1/-2" + out, "--shard"},
+           Case{"rollout --scenario " + scenario + " --count 2 --keep-logs 0-18446744073709551615" + out,
+                "--keep-logs"},
+           Case{"rollout replay --scenario " + scenario + " --run -1" + out, "--run"},
+           Case{"run --scenario " + scenario + " --seed -5" + out, "--seed"},
+           Case{"run --scenario " + scenario + " --seed 9223372036854775808" + out, "--seed"},
+           Case{"run --scenario " + scenario + " --duration -1" + out, "--duration"},
+           Case{"run --scenario " + scenario + " --duration 0" + out, "--duration"},
+           Case{"run --scenario " + scenario + " --duration nan" + out, "--duration"},
+       }) {
+    const Result r = RunTwip(c.args);
+    EXPECT_EQ(r.status, kBadInput) << c.args << "\n" << r.output;
+    EXPECT_TRUE(Has(r, c.expect)) << c.args << "\n" << r.output;
+  }
+  // The largest seed is taken as it is.
+  const std::string dir = Temp("seed_max");
+  const Result r = RunTwip("run --no-report --scenario " + scenario + " --seed 9223372036854775807 --out " + dir);
+  ASSERT_EQ(r.status, 0) << r.output;
+  const nlohmann::json j = nlohmann::json::parse(ReadFile(dir + "/summary.json"));
+  EXPECT_EQ(j["seeds"]["master"].get<uint64_t>(), 9223372036854775807ull);
+}
+
+TEST(AppsCli, ScenarioErrorsNameTheField) {
+  struct Case {
+    std::string text, expect;
+  };
+  const std::string model = std::string(R"("model": ")") + TWIP_MJCF_DIR + R"(/scene.xml")";
+  for (const Case& c : {
+           Case{"{" + model + R"(, "duration": 2, "duration": 3})", "field 'duration' is given twice"},
+           Case{"{" + model + R"(, "duration": 2, "tracker": {"latency": 0.01, "latency": 0.02}})",
+                "field 'tracker.latency' is given twice"},
+           Case{"{" + model + R"(, "duration": 3, "tracker": {"sample_time": 1e-6}})",
+                "field 'tracker.sample_time' must lie in [0.001, 1] s"},
+           Case{"{" + model + R"(, "duration": 3, "link": {"baud": 1}})", "field 'link.baud' must lie in"},
+           Case{"{" + model + R"(, "duration": 3, "settle_time": 3})", "field 'settle_time' leaves 0 s"},
+           Case{"{" + model + R"(, "duration": 3, "setpoint": []})", "field 'setpoint' is not known here"},
+       }) {
+    const std::string path = Temp("bad.json");
+    std::ofstream(path) << c.text;
+    const Result r = RunTwip("run --scenario " + path + " --out " + Temp("bad_out"));
+    EXPECT_EQ(r.status, kBadInput) << c.text << "\n" << r.output;
+    EXPECT_TRUE(Has(r, path + ": " + c.expect)) << c.text << "\n" << r.output;
+  }
+  // The unknown-field message lists what `twip run` reads, not the open-loop input.
+  std::ofstream(Temp("bad.json")) << "{" + model + R"(, "duration": 3, "setpoint": []})";
+  const Result r = RunTwip("run --scenario " + Temp("bad.json") + " --out " + Temp("bad_out"));
+  for (const char* field : {"setpoints", "mode", "pushes", "settle_time", "firmware", "trajectory",
+                            "estimator_weights", "tracker", "link", "duration"}) {
+    EXPECT_TRUE(Has(r, std::string(field))) << field << "\n" << r.output;
+  }
+  EXPECT_FALSE(Has(r, "input")) << r.output;
+}
+
+// An earlier run's outputs do not stay beside the new run's; the user's own files do.
+TEST(AppsCli, RunRemovesAnEarlierRunsOutputsOnly) {
+  const std::string dir = Temp("rerun");
+  fs::remove_all(dir);
+  fs::create_directories(dir + "/plots");
+  for (const char* f : {"report.md", "run.mp4", "plots/states.png", "summary.json", "notes.txt",
+                        "plots/mine.png"}) {
+    std::ofstream(dir + "/" + f) << "earlier\n";
+  }
+  const Result r = RunTwip("run --no-report --scenario " + WriteScenario("rerun") + " --out " + dir);
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_FALSE(fs::exists(dir + "/report.md"));
+  EXPECT_FALSE(fs::exists(dir + "/run.mp4"));
+  EXPECT_FALSE(fs::exists(dir + "/plots/states.png"));
+  EXPECT_TRUE(fs::exists(dir + "/notes.txt"));
+  EXPECT_TRUE(fs::exists(dir + "/plots/mine.png"));
+  EXPECT_NE(ReadFile(dir + "/summary.json"), "earlier\n");
+  for (const auto& e : fs::directory_iterator(dir)) {
+    EXPECT_EQ(e.path().string().find(".tmp"), std::string::npos) << e.path();  // no temporary left
+  }
+}
+
+}  // namespace
