@@ -43,7 +43,7 @@ std::string ReadFile(const std::string& path) {
 }
 
 TEST(AppsCli, ParseErrorsAndUnknownCommandsExitWithBadInputAndListTheCommands) {
-  Result r = RunTwip("sim --no-such-option");
+  Result r = RunTwip("sim --csv " + Temp("x.csv") + " --no-such-option");
   EXPECT_EQ(r.status, kBadInput) << r.output;
   EXPECT_TRUE(Has(r, "--no-such-option")) << r.output;
   r = RunTwip("frobnicate");
@@ -99,7 +99,7 @@ TEST(AppsCli, AFullDiskIsAnErrorNamingTheOutput) {
             scenario + " --out " + dir);
   EXPECT_EQ(r.status, kBadInput) << r.output;
   EXPECT_TRUE(Has(r, "writing " + dir + "/")) << r.output;
-  EXPECT_TRUE(Has(r, "File too large")) << r.output;
+  EXPECT_TRUE(Has(r, ".csv failed")) << r.output;
   EXPECT_FALSE(fs::exists(dir + "/summary.json"));
 }
 
