@@ -52,7 +52,16 @@ int main(int argc, char** argv) {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     const int code = app.exit(e);  // prints the message, or the help text for --help
-    return code == 0 ? 0 : 1;
+    if (code == 0) return 0;
+    // A command with commands of its own (`twip experiment`) names them too.
+    CLI::App* at = &app;
+    while (!at->get_subcommands().empty()) at = at->get_subcommands().front();
+    std::string own;
+    for (const CLI::App* sub : at->get_subcommands([](CLI::App*) { return true; })) {
+      own += (own.empty() ? "" : ", ") + sub->get_name();
+    }
+    if (at != &app && !own.empty()) std::cerr << "twip " << at->get_name() << ": its commands: " << own << "\n";
+    return 1;
   } catch (const twip::apps::ExitStatus& e) {
     return e.code;
   } catch (const twip::sim::LoadError& e) {

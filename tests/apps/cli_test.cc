@@ -51,6 +51,9 @@ TEST(AppsCli, ParseErrorsAndUnknownCommandsExitWithBadInputAndListTheCommands) {
   EXPECT_TRUE(Has(r, "unknown command 'frobnicate'")) << r.output;
   EXPECT_TRUE(Has(r, "sim, bench")) << r.output;
   EXPECT_TRUE(Has(r, "rollout")) << r.output;
+  r = RunTwip("experiment frobnicate");
+  EXPECT_EQ(r.status, kBadInput) << r.output;
+  EXPECT_TRUE(Has(r, "its commands: setpoint, trajectory")) << r.output;
   r = RunTwip("");
   EXPECT_EQ(r.status, kBadInput) << r.output;
   EXPECT_TRUE(Has(r, "the commands: sim")) << r.output;

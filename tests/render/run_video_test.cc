@@ -27,7 +27,7 @@ namespace fs = std::filesystem;
 // the tracker's packets arrive from about 0.07 s on.
 constexpr const char* kScenario = R"({
   "version": 1, "model": "scene.xml", "duration": 0.6, "seed": 3,
-  "start": {"alpha_deg": 2}, "mode": "balancing", "settle_time": 0.5,
+  "start": {"alpha_deg": 2}, "mode": "balancing", "settle_time": 0.1,
   "setpoints": [[0.1, 0.3, 0.0, 0.0]]
 })";
 
