@@ -60,7 +60,7 @@ int main(int argc, char** argv) {
     for (const CLI::App* sub : at->get_subcommands([](CLI::App*) { return true; })) {
       own += (own.empty() ? "" : ", ") + sub->get_name();
     }
-    if (at != &app && !own.empty()) std::cerr << "twip " << at->get_name() << ": its commands: " << own << "\n";
+    if (at != &app && at->get_require_subcommand_min() > 0 && !own.empty()) std::cerr << "twip " << at->get_name() << ": its commands: " << own << "\n";
     return 1;
   } catch (const twip::apps::ExitStatus& e) {
     return e.code;
