@@ -3,6 +3,7 @@
 // folders, a full disk, duplicate keys, an earlier run's outputs.
 #include <filesystem>
 #include <fstream>
+#include <set>
 #include <sstream>
 #include <string>
 
@@ -168,25 +169,35 @@ TEST(AppsCli, ScenarioErrorsNameTheField) {
   EXPECT_FALSE(Has(r, "input")) << r.output;
 }
 
-// An earlier run's outputs do not stay beside the new run's; the user's own files do.
+// An earlier run's outputs do not stay beside the new run's; the user's own
+// files do. A run with its report, then one whose model fails to load (so it
+// stops right after preparing the folder): what is left is the user's.
 TEST(AppsCli, RunRemovesAnEarlierRunsOutputsOnly) {
   const std::string dir = Temp("rerun");
   fs::remove_all(dir);
-  fs::create_directories(dir + "/plots");
-  for (const char* f : {"report.md", "run.mp4", "plots/states.png", "summary.json", "notes.txt",
-                        "plots/mine.png"}) {
-    std::ofstream(dir + "/" + f) << "earlier\n";
-  }
-  const Result r = RunTwip("run --no-report --scenario " + WriteScenario("rerun") + " --out " + dir);
+  Result r = RunTwip("run --scenario " + WriteScenario("rerun") + " --out " + dir);
   ASSERT_EQ(r.status, 0) << r.output;
-  EXPECT_FALSE(fs::exists(dir + "/report.md"));
-  EXPECT_FALSE(fs::exists(dir + "/run.mp4"));
-  EXPECT_FALSE(fs::exists(dir + "/plots/states.png"));
+  ASSERT_TRUE(fs::exists(dir + "/report.md")) << r.output;
+  std::ofstream(dir + "/notes.txt") << "mine\n";
+  std::ofstream(dir + "/plots/mine.png") << "mine\n";
+  std::ofstream(dir + "/run.mp4") << "an earlier run's video\n";
+  std::ofstream(Temp("broken.xml")) << "<mujoco><worldbody><body/></worldbody></mujoco>\n";
+  const std::string broken = Temp("broken_run.json");
+  std::ofstream(broken) << R"({"model": ")" << Temp("broken.xml") << R"(", "duration": 1})";
+  r = RunTwip("run --no-report --scenario " + broken + " --out " + dir);
+  EXPECT_EQ(r.status, kBadModel) << r.output;
+  std::set<std::string> left;
+  for (const auto& e : fs::recursive_directory_iterator(dir)) {
+    if (e.is_regular_file()) left.insert(fs::relative(e.path(), dir).string());
+  }
+  EXPECT_EQ(left, (std::set<std::string>{"notes.txt", "plots/mine.png"}));
+  // A run over it again: its outputs, the user's files, no temporary file.
+  r = RunTwip("run --no-report --scenario " + WriteScenario("rerun") + " --out " + dir);
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_TRUE(fs::exists(dir + "/summary.json"));
   EXPECT_TRUE(fs::exists(dir + "/notes.txt"));
-  EXPECT_TRUE(fs::exists(dir + "/plots/mine.png"));
-  EXPECT_NE(ReadFile(dir + "/summary.json"), "earlier\n");
   for (const auto& e : fs::directory_iterator(dir)) {
-    EXPECT_EQ(e.path().string().find(".tmp"), std::string::npos) << e.path();  // no temporary left
+    EXPECT_EQ(e.path().string().find(".tmp"), std::string::npos) << e.path();
   }
 }
 
