@@ -90,6 +90,12 @@ TEST(Rollout, ScenarioSectionsAreCheckedAndNameFileAndField) {
   const std::string ground = R"({"model": "scene_ground.xml", "duration": 1, "start": {"keyframe": "lying"},
       "mode": "idle", "randomize": {"start.alpha_deg": {"dist": "uniform", "abs": 1}}})";
   EXPECT_EQ(Error("", ground), "runs/mc.json: field 'randomize.start.alpha_deg' cannot be combined with 'start.keyframe'");
+  // success.hold_max over no ticks would always pass: the hold window
+  // (settle_time after the last set point at 0.8 s) must hold 0.5 s.
+  const std::string no_window =
+      "runs/mc.json: field 'success.hold_max' needs a hold window of at least 0.5 s, but the hold metrics start";
+  EXPECT_EQ(Error(R"(, "setpoints": [[0.8, 0.1, 0, 0]], "success": {"hold_max": 0.01})").substr(0, no_window.size()),
+            no_window);
   // `twip run` does not silently run the nominal robot of a randomized scenario.
   try {
     ParseRunScenario(ScenarioText(1, R"(, "randomize": {})"), "runs/mc.json", kScene, TWIP_MJCF_DIR);
@@ -102,6 +108,22 @@ TEST(Rollout, ScenarioSectionsAreCheckedAndNameFileAndField) {
   const RolloutSpec none = Spec(1, R"(, "randomize": {"use_defaults": false, "body.mass": {"dist": "normal", "abs": 0.01}})");
   ASSERT_EQ(none.parameters.size(), 1u);
   EXPECT_EQ(none.parameters[0].name, "body.mass");
+}
+
+// A count from a wrapped negative number (2^64 - 5) is refused before the
+// batch allocates its index list.
+TEST(Rollout, AbsurdCountsAreRefusedBeforeAnyAllocation) {
+  const RolloutSpec s = Spec(1);
+  for (uint64_t count : {uint64_t{0}, kMaxRuns + 1, ~uint64_t{0} - 4}) {
+    BatchOptions o;
+    o.count = count;
+    try {
+      RunBatch(s, o);
+      ADD_FAILURE() << "count " << count << " accepted";
+    } catch (const std::invalid_argument& e) {
+      EXPECT_EQ(std::string(e.what()).substr(0, 40), "--count N needs 1 <= N <= 10000000 (got ") << e.what();
+    }
+  }
 }
 
 TEST(Rollout, SeedsArePureFunctionsOfTheMasterSeedAndTheIndex) {
