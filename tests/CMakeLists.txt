@@ -58,3 +58,7 @@ add_test(NAME InstallTest.ConfiguresWithoutGoogleTestAndBenchmark
                  ${PROJECT_SOURCE_DIR})
 set_tests_properties(InstallTest.ConsumerProjectAndInstalledTool
                      InstallTest.ConfiguresWithoutGoogleTestAndBenchmark PROPERTIES TIMEOUT 300)
+# The command line's exit statuses, option ranges, output folders and full disks (README "Exit status").
+twip_add_gtest(apps_cli_test SOURCES apps/cli_test.cc LIBS nlohmann_json::nlohmann_json TIMEOUT 120)
+target_compile_definitions(apps_cli_test PRIVATE TWIP_EXE="$<TARGET_FILE:twip>")
+add_dependencies(apps_cli_test twip)
