@@ -59,7 +59,11 @@ def main():
     ap.add_argument("--after", required=True, type=pathlib.Path)
     ap.add_argument("--base-root", required=True)
     ap.add_argument("--after-root", required=True)
+    ap.add_argument("--changed", action="append", default=[],
+                    help="a summary.json field (top level, e.g. hold) a change meant to move: "
+                         "not compared, and named in the result")
     a = ap.parse_args()
+    WALL_CLOCK.update(a.changed)
     diffs, compared = [], 0
     for b in sorted(a.base.rglob("*")):
         rel = b.relative_to(a.base)
@@ -92,7 +96,8 @@ def main():
         for d in diffs:
             print("  " + d)
         return 1
-    print(f"compare_outputs: {compared} files identical")
+    skipped = f" (summary.json fields not compared: {', '.join(a.changed)})" if a.changed else ""
+    print(f"compare_outputs: {compared} files identical{skipped}")
     return 0
 
 

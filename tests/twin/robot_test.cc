@@ -129,7 +129,7 @@ TEST_F(RobotTest, RunWithARobotSectionRecordsItsValues) {
 
 // A rollout draws around the scenario's robot, not the file's.
 TEST_F(RobotTest, RolloutDrawsAroundTheScenariosRobot) {
-  const sim::RolloutSpec spec = sim::ParseRolloutSpec(BalanceScenario(1, R"({"body.mass": 0.308})"),
+  const sim::RolloutSpec spec = sim::ParseRolloutSpec(BalanceScenario(2, R"({"body.mass": 0.308})"),
                                                       "heavy.json", Scene(), TWIP_MJCF_DIR);
   bool found = false;
   for (const sim::RandomParameter& p : spec.parameters) {
