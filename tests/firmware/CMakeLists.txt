@@ -50,6 +50,7 @@ twip_add_gtest(firmware_measurement_model_test SOURCES measurement_model_test.cc
                TIMEOUT 60)
 
 # `twip demo` and `twip bench-loop`.
-twip_add_gtest(firmware_cli_test SOURCES cli_test.cc LIBS nlohmann_json::nlohmann_json TIMEOUT 120)
-target_compile_definitions(firmware_cli_test PRIVATE TWIP_EXE="$<TARGET_FILE:twip>")
+twip_add_gtest(firmware_cli_test SOURCES cli_test.cc LIBS twip_sim nlohmann_json::nlohmann_json TIMEOUT 120)
+target_compile_definitions(firmware_cli_test PRIVATE TWIP_EXE="$<TARGET_FILE:twip>"
+                           TWIP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(firmware_cli_test twip)

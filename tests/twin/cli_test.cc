@@ -1,12 +1,22 @@
-// `twip sim` and `twip bench` from the outside: output format and errors.
+// `twip sim`, `twip bench`, `twip linearize --source mujoco` and the
+// others from the outside: output format, numbers against the library's,
+// and errors.
+#include <algorithm>
+#include <complex>
 #include <cstdio>
 #include <fstream>
 #include <iterator>
 #include <string>
+#include <vector>
 
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 
 #include "../support/shell.h"
+#include "model/linearize.h"
+#include "sim/load.h"
+#include "sim/mujoco_linearize.h"
+#include "sim/twin.h"
 
 namespace {
 
@@ -80,11 +90,26 @@ TEST(TwipCli, TrajoptRefusesToOverwriteItsInput) {
   EXPECT_EQ(content(csv), "t\n");
 }
 
+// The JSON of `twip bench` is consistent in itself and with the scene: the
+// scene's step, the simulated time asked for, the median one of the
+// repeats' ratios, the step time the median's, one thread.
 TEST(TwipCli, BenchReportsARealTimeFactor) {
-  const Result r = RunTwip("bench --seconds 0.5 --repeats 1 --json");
+  const Result r = RunTwip("bench --seconds 0.5 --repeats 3 --json", twip::testing::Stderr::kDiscard);
   ASSERT_EQ(r.status, 0) << r.output;
-  EXPECT_NE(r.output.find("\"median_realtime_factor\""), std::string::npos) << r.output;
-  EXPECT_NE(r.output.find("\"timestep\": 0.001"), std::string::npos) << r.output;
+  const nlohmann::json j = nlohmann::json::parse(r.output);
+  twip::sim::Twin twin(std::string(TWIP_MJCF_DIR) + "/scene.xml");
+  EXPECT_EQ(j["timestep"].get<double>(), twin.timestep());
+  EXPECT_EQ(j["timestep"].get<double>(), 0.001);
+  EXPECT_EQ(j["simulated_s"].get<double>(), 0.5);
+  EXPECT_EQ(j["threads"].get<int>(), 1);
+  std::vector<double> ratios = j["ratios"].get<std::vector<double>>();
+  ASSERT_EQ(ratios.size(), 3u);
+  for (double q : ratios) EXPECT_GT(q, 0.0);
+  std::sort(ratios.begin(), ratios.end());
+  const double median = j["median_realtime_factor"].get<double>();
+  EXPECT_EQ(median, ratios[1]);
+  EXPECT_NEAR(j["median_step_us"].get<double>(), 1e6 * twin.timestep() / median,
+              1e-12 * j["median_step_us"].get<double>());
 }
 
 }  // namespace
@@ -93,15 +118,67 @@ namespace {
 
 // `twip linearize --source mujoco --json` (DESIGN.md contract): the twin's
 // full state, its discrete A and B, and its continuous eigenvalues matched to
-// the analytic model's; the validate command's exit status follows its checks.
+// the analytic model's: the numbers of sim::LinearizeTwin on the same model
+// (the scene with linear friction, Section 3.3.1), the analytic ones of
+// model::LinearizeUpright, and the 1 ms step's figures of docs/validation.md.
 TEST(TwipCli, LinearizeMuJoCoSourceFollowsTheContract) {
-  const Result r = RunTwip("linearize --source mujoco --json");
+  const Result r = RunTwip("linearize --source mujoco --json", twip::testing::Stderr::kDiscard);
   ASSERT_EQ(r.status, 0) << r.output;
-  for (const char* key : {"\"states\"", "\"inputs\"", "\"A\"", "\"B\"", "\"eigenvalues\"",
-                          "\"continuous_eigenvalues\"", "\"matched\"", "\"extra\"", "\"explanation\""}) {
-    EXPECT_NE(r.output.find(key), std::string::npos) << key;
+  const nlohmann::json j = nlohmann::json::parse(r.output);
+  twip::sim::Twin twin(twip::sim::LoadMjcfVariant(
+                           std::string(TWIP_MJCF_DIR) + "/scene.xml",
+                           {{"twip.xml", "key=\"coulomb\" value=\"32.6e-3\"", "key=\"coulomb\" value=\"0\""}}),
+                       "scene.xml (linear friction)");
+  const twip::sim::TwinLinearization lin = twip::sim::LinearizeTwin(twin);
+  EXPECT_EQ(j["states"].get<std::vector<std::string>>(), lin.states);
+  EXPECT_EQ(j["inputs"].get<std::vector<std::string>>(), lin.inputs);
+  EXPECT_NE(std::find(lin.states.begin(), lin.states.end(), "v_wheel_L"), lin.states.end());
+  EXPECT_EQ(j["physics_dt"].get<double>(), lin.dt);
+  EXPECT_EQ(j["z_equilibrium"].get<double>(), lin.z_equilibrium);
+  ASSERT_EQ(j["A"].size(), static_cast<size_t>(lin.A.rows()));
+  ASSERT_EQ(j["B"].size(), static_cast<size_t>(lin.B.rows()));
+  for (int i = 0; i < lin.A.rows(); ++i) {
+    for (int k = 0; k < lin.A.cols(); ++k) EXPECT_EQ(j["A"][i][k].get<double>(), lin.A(i, k)) << i << "," << k;
+    for (int k = 0; k < lin.B.cols(); ++k) EXPECT_EQ(j["B"][i][k].get<double>(), lin.B(i, k)) << i << "," << k;
   }
-  EXPECT_NE(r.output.find("\"v_wheel_L\""), std::string::npos);
+  ASSERT_EQ(j["continuous_eigenvalues"].size(), static_cast<size_t>(lin.eigenvalues.size()));
+  for (int i = 0; i < lin.eigenvalues.size(); ++i) {
+    EXPECT_EQ(j["continuous_eigenvalues"][i][0].get<double>(), lin.eigenvalues[i].real()) << i;
+    EXPECT_EQ(j["continuous_eigenvalues"][i][1].get<double>(), lin.eigenvalues[i].imag()) << i;
+  }
+  // The matched modes: the analytic ones are the decoupled c-model's, each
+  // against the twin's nearest of its subsystem.
+  const twip::model::LinearSystem c =
+      twip::model::LinearizeUpright(twip::model::ModelKind::kC, twip::model::Params{});
+  const twip::model::DecoupledSystem dec = twip::model::Decouple(twip::model::ModelKind::kC, c);
+  const Eigen::VectorXcd fw = twip::model::Eigenvalues(dec.forward.A);
+  const Eigen::VectorXcd he = twip::model::Eigenvalues(dec.heading.A);
+  ASSERT_EQ(j["matched"].size(), static_cast<size_t>(fw.size() + he.size()));
+  // docs/validation.md at the 1 ms step, to its printed digits: currents,
+  // velocities and the balancing pair (the integrators at 0).
+  const std::vector<std::pair<double, double>> expected = {
+      {-3667.6, 0.05}, {-3669.0, 0.05}, {-31.61, 0.005}, {-30.74, 0.005}, {-7.2100, 0.00005},
+      {7.5325, 0.00005}};
+  for (const auto& [value, half_digit] : expected) {
+    bool found = false;
+    for (const auto& m : j["matched"]) {
+      const double re = m["mujoco"][0].get<double>();
+      if (std::abs(re - value) <= half_digit) found = true;
+    }
+    EXPECT_TRUE(found) << "no matched twin eigenvalue at " << value;
+  }
+  for (const auto& m : j["matched"]) {
+    const std::complex<double> a(m["analytic"][0].get<double>(), m["analytic"][1].get<double>());
+    const Eigen::VectorXcd& sub = m["subsystem"].get<std::string>().rfind("forward", 0) == 0 ? fw : he;
+    double nearest = 1e300;
+    for (int i = 0; i < sub.size(); ++i) nearest = std::min(nearest, std::abs(sub[i] - a));
+    EXPECT_LT(nearest, 1e-9 * (1 + std::abs(a))) << m.dump();
+    // Within 2 % (issue 3) at the 1 ms step, the current modes 1.4 % (docs/validation.md).
+    EXPECT_LT(m["error"].get<double>(), 0.02) << m.dump();
+  }
+  // Extra modes: the 16 states less the c-model's 8, each explained.
+  EXPECT_EQ(j["extra"].size(), lin.states.size() - j["matched"].size());
+  for (const auto& e : j["extra"]) EXPECT_FALSE(e["explanation"].get<std::string>().empty());
   const Result bad = RunTwip("linearize --source mujoco --model g --json");
   EXPECT_NE(bad.status, 0);
   EXPECT_NE(bad.output.find("--model c"), std::string::npos) << bad.output;
