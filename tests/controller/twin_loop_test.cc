@@ -175,6 +175,12 @@ TEST(TwinLoopTest, SetpointExperimentThesisGuidanceSettlesAlongTheHeading) {
   EXPECT_LE(m.settled_along_at - o.command_time, kArriveWithin);
   // At rest (5.15) no longer steers: the lateral offset stays, inside R.
   EXPECT_LT(std::abs(m.final_lateral), kNearRadius);
+  // Against Figs. 5.5/5.6 (5.7.2, read off the plots): tilt "up to 15 deg",
+  // the governor active from 3.5 s to 7.3 s (3.8 s), "about 0.5 m/s"; held at
+  // the measured values (docs/controller.md, docs/thesis_comparison.md).
+  EXPECT_NEAR(m.max_alpha * 180 / M_PI, 15.2, 0.02 * 15.2);
+  EXPECT_NEAR(m.governor_active_time, 3.88, 0.02 * 3.88);
+  EXPECT_NEAR(m.max_v_d, 0.62, 0.02 * 0.62);
 }
 
 TEST(TwinLoopTest, SetpointExperimentWithFinalApproachMeetsTheAcceptance) {
@@ -338,6 +344,15 @@ TEST(TwinLoopTest, TrajectoryExperimentCatchesUpInsideTheDoa) {
   EXPECT_EQ(m.saturated_steps, 0);
   EXPECT_LT(m.max_alpha, gen::kDoaTrajectoryDynamic.e_alpha);
   EXPECT_GT(dynamic, 0);
+  // Against 5.8.5 (Figs. 5.8/5.9): released at t = 5.4 s (4.4 s after the
+  // shift), |e_C,d| below 0.15 m, v_d up to 0.85 m/s, tilt up to 6.5 deg; not
+  // met on this slower figure eight (its safe level, docs/decisions.md "5.8.5:
+  // e_C,d against the thesis's 0.15 m"), so held at the measured values
+  // (docs/thesis_comparison.md).
+  EXPECT_NEAR(m.released_at - o.shift_time, 5.93, 0.01 * 5.93);
+  EXPECT_NEAR(m.max_e_C_d, 0.199, 0.01 * 0.199);
+  EXPECT_NEAR(m.max_v_d, 0.68, 0.02 * 0.68);
+  EXPECT_NEAR(m.max_alpha * 180 / M_PI, 11.2, 0.02 * 11.2);
 }
 
 // 5.8.5 on the optimizer's reference trajectory (trajectory/reference/
@@ -383,6 +398,11 @@ TEST(TwinLoopTest, TrajectoryExperimentOnTheReferenceTrajectory) {
   // must (and does) keep to the dynamic set here.
   EXPECT_TRUE(c.dal_ok);
   EXPECT_LT(c.sal_e_alpha, controller::TrajectoryStaticDoaLimits().e_alpha);
+  // Against 5.8.5 (released 4.4 s after the shift, |e_C,d| below 0.15 m, tilt
+  // up to 6.5 deg): held at the measured values (docs/thesis_comparison.md).
+  EXPECT_NEAR(m.released_at - o.shift_time, 5.56, 0.01 * 5.56);
+  EXPECT_NEAR(m.max_e_C_d, 0.179, 0.01 * 0.179);
+  EXPECT_NEAR(m.max_alpha * 180 / M_PI, 10.7, 0.02 * 10.7);
   for (const auto& smp : log) {
     if (smp.state.t >= o.shift_time && smp.governor.active()) {
       ASSERT_EQ(smp.traj.method, rt::Allocation::kDynamic) << smp.state.t;

@@ -5,6 +5,7 @@
 #include "sim/run.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -13,11 +14,13 @@
 #include <vector>
 
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 
 #include "estimator/generated/runtime_params.h"
 #include "model/params.h"
 #include "trajectory/trajectory_file.h"
 #include "sim/clock_log.h"
+#include "sim/ideal_loop.h"
 #include "sim/run_observer.h"
 
 namespace twip::sim {
@@ -30,6 +33,21 @@ constexpr double kRefSeconds = 15.0;  // [s] of the reference trajectory in the 
 
 // Issue 7's evidence: "position held within 1 cm after settling".
 constexpr double kHoldLimit = 0.01;  // [m]
+
+// A run scenario file with its master seed (and the seeds derived from it)
+// replaced, as `twip run --seed N` does.
+RunScenario WithSeed(const std::string& path, uint64_t seed) {
+  std::ifstream in(path);
+  nlohmann::json j = nlohmann::json::parse(in);
+  j["seed"] = seed;
+  return ParseRunScenario(j.dump(), path, kScene, TWIP_MJCF_DIR);
+}
+
+double Median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  const size_t n = v.size();
+  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
 
 TEST(FirmwareClosedLoop, BalancesFromFiveDegreesWithFullSensorAndLinkModels) {
   RunScenario rs = LoadRunScenario(kScenario, kScene, TWIP_MJCF_DIR);
@@ -99,20 +117,29 @@ TEST(FirmwareClosedLoop, SetpointArrivesAlthoughTheLinkLosesItsFirstCopies) {
 // regime, selectable, stops beside the point (its equilibrium,
 // docs/decisions.md), more than 1 cm off but inside R.
 TEST(FirmwareClosedLoop, Setpoint572SettlesWithinOneCentimetreAndOneDegree) {
-  RunScenario rs = LoadRunScenario(std::string(TWIP_SOURCE_DIR) + "/scenarios/setpoint_5_7_2.json",
-                                   kScene, TWIP_MJCF_DIR);
+  const std::string path = std::string(TWIP_SOURCE_DIR) + "/scenarios/setpoint_5_7_2.json";
+  RunScenario rs = LoadRunScenario(path, kScene, TWIP_MJCF_DIR);
   ASSERT_TRUE(rs.params.setpoint_final_approach);  // the default
   ASSERT_EQ(rs.setpoints.size(), 1u);
   ASSERT_EQ(rs.setpoints[0].t, 3.5);
-  const RunSummary r = RunClosedLoop(rs, "");
-  std::printf("5.7.2, final approach: settled %.2f s after the command, final %.1f mm, %.2f deg\n",
-              r.setpoint_settled_after, r.setpoint_error * 1e3, r.setpoint_heading_error * 180 / M_PI);
-  EXPECT_FALSE(r.fell);
-  EXPECT_EQ(r.counters.saturated_ticks, 0u);
-  ASSERT_GE(r.setpoint_settled_after, 0.0) << "not within 1 cm / 1 deg at the end";
-  EXPECT_LE(r.setpoint_settled_after, 6.0) << "issue 5: within 6 s of the command";
-  EXPECT_LT(r.setpoint_error, kArrivePosition);
-  EXPECT_LT(std::abs(r.setpoint_heading_error), kArriveHeading);
+  std::vector<double> settled;
+  for (const uint64_t seed : {7, 1, 2, 3, 4}) {  // 7: the scenario's
+    SCOPED_TRACE("seed " + std::to_string(seed));
+    const RunSummary r = RunClosedLoop(WithSeed(path, seed), "");
+    std::printf("5.7.2, final approach, seed %llu: settled %.3f s after the command, final %.1f mm, "
+                "%.2f deg\n",
+                static_cast<unsigned long long>(seed), r.setpoint_settled_after,
+                r.setpoint_error * 1e3, r.setpoint_heading_error * 180 / M_PI);
+    EXPECT_FALSE(r.fell);
+    EXPECT_EQ(r.counters.saturated_ticks, 0u);
+    ASSERT_GE(r.setpoint_settled_after, 0.0) << "not within 1 cm / 1 deg at the end";
+    EXPECT_LT(r.setpoint_error, kArrivePosition);
+    EXPECT_LT(std::abs(r.setpoint_heading_error), kArriveHeading);
+    settled.push_back(r.setpoint_settled_after);
+  }
+  // Issue 5: within 6 s of the command, for the median and the worst draw.
+  EXPECT_LE(Median(settled), 6.0);
+  EXPECT_LE(*std::max_element(settled.begin(), settled.end()), 6.0);
 
   rs.params.setpoint_final_approach = false;  // "setpoint_guidance": "thesis"
   const RunSummary t = RunClosedLoop(rs, "");
@@ -150,6 +177,10 @@ TEST(FirmwareClosedLoop, PushesAreRejectedOrDetectedAsFalls) {
   // 0.1 ms 31.8 deg) puts the estimate's error at 8 deg, so 9 deg.
   constexpr double kFallingTiltError = 9.0 * M_PI / 180.0;
   EXPECT_NEAR(std::abs(f.alpha_at_fall), big.params.fall_tilt_limit, kFallingTiltError);
+  // And the measured true tilt itself (docs/firmware.md), to 2 %.
+  constexpr double kTiltAtFall = 32.1;  // [deg]
+  std::printf("fall detected at a true tilt of %.2f deg\n", std::abs(f.alpha_at_fall) * 180 / M_PI);
+  EXPECT_NEAR(std::abs(f.alpha_at_fall) * 180 / M_PI, kTiltAtFall, 0.02 * kTiltAtFall);
   // The twin's step does not move the tilt at which the fall is detected: the
   // same run at a quarter of the step agrees within 1 deg (with the back-EMF
   // at the start-of-step speed alone it was 2 deg off).
@@ -253,7 +284,7 @@ TEST(FirmwareClosedLoop, FigureEightTrajectoryThroughTheFirmware) {
 // scenarios/reference.json) through the firmware with the CQLKF and the full
 // sensor and link models: its first kRefSeconds (start, way to the working
 // area, the first half of eight no. 1; measured max 8.2 / 12.0 mm), tracked within the thesis's Tables
-// 5.1/5.2 (max |e| x, y 17 mm, theta 5.4 deg, alpha 2.3 deg; RMS x 7.3 mm,
+// 5.1/5.2 (max |e| x 17 mm, y 16 mm, theta 5.4 deg, alpha 2.3 deg; RMS x 7.3 mm,
 // y 7.0 mm, theta 2.1 deg, alpha 0.62 deg). The whole 86 s: docs/trajectory.md.
 TEST(FirmwareClosedLoop, ReferenceTrajectorySliceWithinTables51And52) {
   RunScenario rs = LoadRunScenario(std::string(TWIP_SOURCE_DIR) + "/scenarios/reference.json",
@@ -273,52 +304,194 @@ TEST(FirmwareClosedLoop, ReferenceTrajectorySliceWithinTables51And52) {
 // governor takes over, V(e_C) stays below the limiting level set of the
 // allocation used, the tilt stays inside the DoA's e_alpha of pi/8 (Table
 // 5.4) around the reference's, nothing saturates, and the governor lets go
-// and the robot is back within Table 5.1's 2 cm / 6 deg before the end.
+// and the robot is back within Table 5.1's 2 cm / 6 deg before the end. Over
+// the draws of seeds 7 (the scenario's), 1, 2, 3, 4. Not met yet
+// (docs/thesis_comparison.md), so held at their measured values: the
+// largest |e_C,d| (0.179 m in every draw against the thesis's "less than
+// 0.15 m": the safe level of our slower reference, docs/decisions.md "5.8.5:
+// e_C,d against the thesis's 0.15 m") and the release (the thesis: 4.4 s
+// after the shift, t = 5.4 s; here 5.83 s for seed 7); issue 5's "within
+// 6 s" holds for seed 7 and the median (10 of 11 draws, docs/controller.md).
 TEST(FirmwareClosedLoop, TrajectoryShiftOf585IsCaughtUpInsideTheDoa) {
-  const RunScenario rs = LoadRunScenario(
-      std::string(TWIP_SOURCE_DIR) + "/scenarios/trajectory_shift_5_8_5.json", kScene, TWIP_MJCF_DIR);
-  ASSERT_EQ(rs.trajectory_source.shift_t, 1.0);
-  const RunSummary r = RunClosedLoop(rs, "");
-  const auto& sh = r.shift;
-  std::printf("5.8.5 through the firmware: shift tracked from %.3f s, max e_d %.3f m, governor "
-              "active %zu ticks, released after %.3f s, within Table 5.1 after %.3f s, max |e_C,d| "
-              "%.3f m, max V/eta_L %.3f, tilt %.1f deg\n",
-              sh.t, sh.max_e_d, sh.active_ticks, sh.released_after, sh.caught_up_after, sh.max_e_C_d,
-              sh.max_V_over_eta_L, sh.max_alpha * 180 / M_PI);
-  ASSERT_FALSE(r.fell);
-  ASSERT_GE(sh.t, rs.trajectory_source.t + rs.trajectory_source.shift_t);
-  EXPECT_GT(sh.max_e_d, 1.5 * std::sqrt(2.0) - 0.1);  // the shift reached the controller
-  EXPECT_GT(sh.active_ticks, 0u);
-  EXPECT_LE(sh.max_V_over_eta_L, 1.0);  // "V never above the limiting level set"
-  EXPECT_LT(sh.max_e_C_d, 0.5 * sh.max_e_d);  // the governor, not the raw error, drives
-  EXPECT_EQ(sh.saturated_ticks, 0u);
-  constexpr double kDoaTilt = M_PI / 8;  // [rad] Table 5.4, dynamic allocation
-  double ref_tilt = 0;
-  for (int k = 0; k < rs.trajectory->rows(); ++k) ref_tilt = std::max(ref_tilt, std::abs(rs.trajectory->X(3, k)));
-  EXPECT_LT(sh.max_alpha, ref_tilt + kDoaTilt);
-  ASSERT_GE(sh.released_after, 0.0) << "the governor never let go";
-  ASSERT_GE(sh.caught_up_after, 0.0) << "not back on the trajectory by the end";
-  EXPECT_LE(sh.released_after, sh.caught_up_after + 1e-9);
+  const std::string path = std::string(TWIP_SOURCE_DIR) + "/scenarios/trajectory_shift_5_8_5.json";
+  constexpr double kMaxECd = 0.179;          // [m] measured, every draw (docs/controller.md)
+  constexpr double kReleasedSeed7 = 5.830;   // [s] measured
+  constexpr double kReleasedWorst = 5.995;   // [s] measured, seed 4 of these five
+  constexpr double kReleaseWithin = 6.0;     // [s] issue 5
+  constexpr double kDoaTilt = M_PI / 8;      // [rad] Table 5.4, dynamic allocation
+  std::vector<double> released;
+  for (const uint64_t seed : {7, 1, 2, 3, 4}) {
+    SCOPED_TRACE("seed " + std::to_string(seed));
+    const RunScenario rs = WithSeed(path, seed);
+    ASSERT_EQ(rs.trajectory_source.shift_t, 1.0);
+    const RunSummary r = RunClosedLoop(rs, "");
+    const auto& sh = r.shift;
+    std::printf("5.8.5 through the firmware, seed %llu: shift tracked from %.3f s, max e_d %.3f m, "
+                "governor active %zu ticks, released after %.3f s, within Table 5.1 after %.3f s, "
+                "max |e_C,d| %.4f m, max V/eta_L %.3f, tilt %.1f deg\n",
+                static_cast<unsigned long long>(seed), sh.t, sh.max_e_d, sh.active_ticks,
+                sh.released_after, sh.caught_up_after, sh.max_e_C_d, sh.max_V_over_eta_L,
+                sh.max_alpha * 180 / M_PI);
+    ASSERT_FALSE(r.fell);
+    ASSERT_GE(sh.t, rs.trajectory_source.t + rs.trajectory_source.shift_t);
+    EXPECT_GT(sh.max_e_d, 1.5 * std::sqrt(2.0) - 0.1);  // the shift reached the controller
+    EXPECT_GT(sh.active_ticks, 0u);
+    EXPECT_LE(sh.max_V_over_eta_L, 1.0);  // "V never above the limiting level set"
+    EXPECT_NEAR(sh.max_e_C_d, kMaxECd, 0.01 * kMaxECd);
+    EXPECT_EQ(sh.saturated_ticks, 0u);
+    double ref_tilt = 0;
+    for (int k = 0; k < rs.trajectory->rows(); ++k) ref_tilt = std::max(ref_tilt, std::abs(rs.trajectory->X(3, k)));
+    EXPECT_LT(sh.max_alpha, ref_tilt + kDoaTilt);
+    ASSERT_GE(sh.released_after, 0.0) << "the governor never let go";
+    ASSERT_GE(sh.caught_up_after, 0.0) << "not back on the trajectory by the end";
+    EXPECT_LE(sh.released_after, sh.caught_up_after + 1e-9);
+    released.push_back(sh.released_after);
+  }
+  // 1 % of 5.8 s: a shift of 12 ticks.
+  EXPECT_NEAR(released[0], kReleasedSeed7, 0.01 * kReleasedSeed7);
+  EXPECT_LE(released[0], kReleaseWithin);
+  EXPECT_LE(Median(released), kReleaseWithin);
+  EXPECT_NEAR(*std::max_element(released.begin(), released.end()), kReleasedWorst,
+              0.01 * kReleasedWorst);
 }
+
+// Tables 5.1/5.2's errors (true - the firmware's desired point over the
+// ticks in trajectory mode, as RunSummary::tracking) per loop of a repeated
+// trajectory: loop i covers the robot times [t0 + lead + i period, t0 + lead
+// + (i + 1) period), t0 the first tick in trajectory mode, lead the steps
+// before the repeated section (scripts/tracking_loops.py cuts run.csv the
+// same way); and, as a second route to the run's own metric, the ticks from
+// `from` on.
+class TrackingPerLoop : public RunObserver {
+ public:
+  // The columns of Tables 5.1 and 5.2 (i_R and i_L apart).
+  enum Column { kX, kY, kTheta, kAlpha, kVAlpha, kVD, kVTheta, kIR, kIL, kColumns };
+  struct Errors {
+    std::array<double, kColumns> max{}, rms{};  // [m, m, rad, rad, rad/s, m/s, rad/s, A, A]
+    size_t ticks = 0;
+  };
+  TrackingPerLoop(double lead, double period, double from) : lead_(lead), period_(period), from_(from) {}
+  void OnTick(int64_t, double t_tick, const Twin& twin, const firmware::Firmware& fw) override {
+    if (fw.mode() != firmware::Mode::kTrajectory) return;
+    if (t0_ < 0) t0_ = t_tick;
+    const TrueState s = ReadTrueState(twin, 0.0);
+    const firmware::TrajectoryPoint& dp = fw.desired();
+    const std::array<double, kColumns> e = {
+        s.x - dp.x, s.y - dp.y, WrapAngle(s.theta - dp.theta), s.alpha - dp.alpha,
+        s.v_alpha - dp.v_alpha, s.v_d - dp.v_d, s.v_theta - dp.v_theta, s.i_R - dp.i_R,
+        s.i_L - dp.i_L};
+    const double into = t_tick - (t0_ + lead_);
+    if (into >= 0) {
+      const size_t loop = static_cast<size_t>(into / period_);
+      if (loops_.size() <= loop) loops_.resize(loop + 1);
+      Add(e, loops_[loop]);
+    }
+    if (t_tick >= from_) Add(e, from_on_);
+  }
+  // RMS from the sums of squares, once the run is over.
+  void OnEnd(const Twin&, const PcLink&) override {
+    for (Errors* r : {&from_on_}) Finish(*r);
+    for (Errors& r : loops_) Finish(r);
+  }
+  const std::vector<Errors>& loops() const { return loops_; }
+  const Errors& from_on() const { return from_on_; }
+
+ private:
+  static void Add(const std::array<double, kColumns>& e, Errors& r) {
+    for (int c = 0; c < kColumns; ++c) {
+      r.max[c] = std::max(r.max[c], std::abs(e[c]));
+      r.rms[c] += e[c] * e[c];
+    }
+    ++r.ticks;
+  }
+  static void Finish(Errors& r) {
+    for (double& v : r.rms) v = std::sqrt(v / static_cast<double>(r.ticks));
+  }
+  double lead_, period_, from_;
+  double t0_ = -1;
+  std::vector<Errors> loops_;
+  Errors from_on_;
+};
 
 // The thesis's Tables 5.1/5.2 are "one loop of the trajectory ... sliced out
 // of the experimental data" of a long run (5.4.1). scenarios/reference_loops.json
 // repeats the reference's section between its equality points (48 s) 8 times
 // with the estimated clock; its 7th loop (299 s to 347 s of the run) comes
 // after the clock estimation's first optimizations and is within both tables
-// (docs/firmware.md: the loops before them are not, the time conversion
-// drifts on the first packet's parameters).
+// (docs/firmware.md). The loops before it are not (the time conversion
+// drifts on the first packet's parameters, docs/thesis_comparison.md): each
+// is held to its measured maxima and RMS values (the table of
+// docs/firmware.md) within kLoopTolerance, so that a change shows whether
+// they got better or worse. One run for all seven loops.
 TEST(FirmwareClosedLoop, ReferenceLoopAfterClockEstimationWithinTables51And52) {
+  const std::string reference = std::string(TWIP_SOURCE_DIR) + "/trajectory/reference/reference.csv";
+  const trajectory::Trajectory ref = trajectory::ReadTrajectoryCsv(reference);
+  ASSERT_TRUE(ref.repeat);
   RunScenario rs = LoadRunScenario(std::string(TWIP_SOURCE_DIR) + "/scenarios/reference_loops.json",
                                    kScene, TWIP_MJCF_DIR);
   ASSERT_TRUE(rs.has_trajectory);
   rs.base.duration = 347.0;
   rs.tracking_from = 299.0;
-  const RunSummary c = RunClosedLoop(rs, "");
+  TrackingPerLoop per_loop(ref.repeat->k_begin * ref.dt,
+                           (ref.repeat->k_end - ref.repeat->k_begin) * ref.dt, rs.tracking_from);
+  const RunSummary c = RunClosedLoop(rs, "", {&per_loop});
   ASSERT_FALSE(c.fell);
   EXPECT_GE(c.clock_optimizations, 2u);
   EXPECT_GT(c.tracking.ticks, static_cast<size_t>(200 * 47.5));
   ExpectWithinTables51And52(c, /*table_52=*/true);
+
+  // The observer's route gives the run's own figures over the same ticks.
+  using T = TrackingPerLoop;
+  const T::Errors& f = per_loop.from_on();
+  const auto& tr = c.tracking;
+  EXPECT_EQ(f.ticks, tr.ticks);
+  const std::array<double, T::kColumns> lib_max = {tr.x_max, tr.y_max, tr.theta_max, tr.alpha_max,
+                                                   tr.v_alpha_max, tr.v_d_max, tr.v_theta_max,
+                                                   tr.i_R_max, tr.i_L_max};
+  const std::array<double, T::kColumns> lib_rms = {tr.x_rms, tr.y_rms, tr.theta_rms, tr.alpha_rms,
+                                                   tr.v_alpha_rms, tr.v_d_rms, tr.v_theta_rms,
+                                                   tr.i_R_rms, tr.i_L_rms};
+  for (int k = 0; k < T::kColumns; ++k) {
+    EXPECT_DOUBLE_EQ(f.max[k], lib_max[k]) << k;
+    EXPECT_NEAR(f.rms[k], lib_rms[k], 1e-12 * lib_rms[k]) << k;
+  }
+
+  // Loops 1-7 as measured (printed below; docs/firmware.md to three digits):
+  // max |e| and RMS in the units of the table there: mm, mm, deg, deg, rad/s,
+  // m/s, rad/s, A, A.
+  struct Loop {
+    std::array<double, T::kColumns> max, rms;
+  };
+  const std::vector<Loop> measured = {
+      // clang-format off
+      {{16.61, 12.74, 7.042, 0.5703, 0.056, 0.02402, 0.3656, 0.1513, 0.2761}, {5.855, 5.729, 1.456, 0.1937, 0.01605, 0.007524, 0.09201, 0.01945, 0.02135}},
+      {{18.88, 17.04, 9.657, 0.5569, 0.05425, 0.02484, 0.6297, 0.1569, 0.1731}, {7.533, 7.184, 2.141, 0.1928, 0.01611, 0.007534, 0.1363, 0.02226, 0.02138}},
+      {{22.31, 21.35, 12.26, 0.6318, 0.07086, 0.02851, 0.6956, 0.162, 0.1483}, {9.903, 9.201, 2.951, 0.1921, 0.01658, 0.007573, 0.1808, 0.02529, 0.02444}},
+      {{27.9, 30.04, 23.77, 1.308, 0.4338, 0.04916, 6.41, 1.047, 1.093}, {12.49, 11.46, 5.893, 0.2836, 0.07211, 0.009715, 1.692, 0.2554, 0.2276}},
+      {{33.84, 37.71, 40.71, 2.138, 0.6031, 0.08069, 6.951, 1.202, 1.071}, {13.97, 14.46, 10.54, 0.5152, 0.1391, 0.01591, 3.062, 0.4293, 0.3751}},
+      {{25.5, 29.04, 27.17, 2.254, 0.4697, 0.06782, 7.272, 1.091, 1.081}, {6.74, 6.01, 3.359, 0.2776, 0.0462, 0.01055, 0.9728, 0.131, 0.114}},
+      {{16.48, 11.13, 4.423, 0.5817, 0.05972, 0.02348, 0.2738, 0.285, 0.3587}, {5.458, 4.578, 1.092, 0.2013, 0.01657, 0.007725, 0.07813, 0.02164, 0.02516}},
+      // clang-format on
+  };
+  // Four significant digits as printed; 2 % is a regression (or an improvement).
+  constexpr double kLoopTolerance = 0.02;
+  const std::array<double, T::kColumns> unit = {1e3, 1e3, 180 / M_PI, 180 / M_PI, 1, 1, 1, 1, 1};
+  ASSERT_GE(per_loop.loops().size(), measured.size());
+  for (size_t i = 0; i < measured.size(); ++i) {
+    const T::Errors& l = per_loop.loops()[i];
+    std::printf("loop %zu: %zu ticks, max", i + 1, l.ticks);
+    for (int k = 0; k < T::kColumns; ++k) std::printf(" %.4g", l.max[k] * unit[k]);
+    std::printf(" | rms");
+    for (int k = 0; k < T::kColumns; ++k) std::printf(" %.4g", l.rms[k] * unit[k]);
+    std::printf("\n");
+    EXPECT_GT(l.ticks, static_cast<size_t>(200 * 47.5)) << "loop " << i + 1;
+    for (int k = 0; k < T::kColumns; ++k) {
+      EXPECT_NEAR(l.max[k] * unit[k], measured[i].max[k], kLoopTolerance * measured[i].max[k])
+          << "loop " << i + 1 << ", max of column " << k;
+      EXPECT_NEAR(l.rms[k] * unit[k], measured[i].rms[k], kLoopTolerance * measured[i].rms[k])
+          << "loop " << i + 1 << ", rms of column " << k;
+    }
+  }
 }
 
 // Chapter 7 through the firmware: turning on the spot (set points 150 deg
@@ -379,6 +552,71 @@ TEST(FirmwareClosedLoop, ClockEstimationCorrectsTheTimeConversion) {
               1e3 * free_log.MaxErrorFrom(o2.t), 1e3 * est_log.MaxErrorFrom(t1),
               1e3 * first_log.MaxErrorFrom(t1));
   EXPECT_LT(free_log.MaxErrorFrom(o2.t), 0.5 * rs.base.clock.nominal_period);
+}
+
+// The clock parameters the firmware has first (set from the first tracker
+// packet: nominal T_m, the offset for an assumed 64 ms delay).
+class FirstClockParameters : public RunObserver {
+ public:
+  void OnTick(int64_t, double, const Twin&, const firmware::Firmware& fw) override {
+    if (!have && fw.clock().valid) {
+      params = fw.clock();
+      have = true;
+    }
+  }
+  estimator::rt::ClockParams params;
+  bool have = false;
+};
+
+// Thesis 7.6.1/7.6.2 in closed loop: scenarios/clock_761.json (T_m = 20.006
+// ms, T_o = 1000, the reference trajectory repeated, the full link, 1 ms
+// physics), the noisy run of `twip clock` (docs/estimator.md). Its first
+// 3100 s: the largest time conversion error after the first optimization
+// of the 4700 s run is at 3019 s (13.9 ms; the run is causal, so the first
+// 3100 s give the same figure). Not met yet (docs/thesis_comparison.md): the
+// thesis's "below 10 ms" after the first optimization (met on the data sets
+// of 7.6.1, ClockData.ThesisSetting761OverTheFullRun), so held at its
+// measured value. 7.6.2's "less than 3.9 %" of the error with the parameters
+// fixed from the first packet is met: that error grows with the 300 ppm of
+// T_m to 1408.6 ms at 4700 s, computed from the fixed parameters (those of a
+// run with "clock": "first_packet", which are the noisy run's before its first
+// optimization).
+TEST(FirmwareClosedLoop, ClockEstimationOf761InClosedLoop) {
+  RunScenario rs = LoadRunScenario(std::string(TWIP_SOURCE_DIR) + "/scenarios/clock_761.json", kScene,
+                                   TWIP_MJCF_DIR);
+  rs.base.duration = 3100.0;
+  ClockLog log;
+  FirstClockParameters first;
+  const RunSummary r = RunClosedLoop(ClockVariantScenario(rs, ClockVariant::kNoisy), "", {&log, &first});
+  ASSERT_FALSE(r.fell);
+  ASSERT_GE(log.optimizations().size(), 2u);
+  const double t1 = log.optimizations().front().t;
+  const double max_after = log.MaxErrorFrom(t1);
+  constexpr double kFirstOptimization = 266.51;  // [s] measured
+  constexpr double kMaxAfterFirst = 13.887e-3;   // [s] measured; the thesis: below 10 ms
+  std::printf("7.6.1 in closed loop: first optimization at %.2f s, %zu optimizations by %.0f s, "
+              "largest error after it %.3f ms\n",
+              t1, log.optimizations().size(), rs.base.duration, max_after * 1e3);
+  EXPECT_NEAR(t1, kFirstOptimization, 0.01 * kFirstOptimization);
+  EXPECT_NEAR(max_after, kMaxAfterFirst, 0.02 * kMaxAfterFirst);
+
+  RunScenario fixed_rs = ClockVariantScenario(rs, ClockVariant::kFirstPacket);
+  fixed_rs.base.duration = 2.0;
+  FirstClockParameters fixed;
+  RunClosedLoop(fixed_rs, "", {&fixed});
+  ASSERT_TRUE(first.have && fixed.have);
+  EXPECT_EQ(fixed.params.dT_m, first.params.dT_m);
+  EXPECT_EQ(fixed.params.T_o_int, first.params.T_o_int);
+  EXPECT_EQ(fixed.params.T_o_frac, first.params.T_o_frac);
+  const TrueClockParameters& truth = log.truth();
+  const auto T_k_4700 = static_cast<uint32_t>(std::lround(truth.T_o + 4700.0 / truth.T_m));
+  const double fixed_error = std::abs(TimeConversionError(fixed.params, T_k_4700, truth));
+  constexpr double kFixedError = 1.4086;  // [s] at 4700 s (docs/estimator.md)
+  constexpr double kThesisRatio = 0.039;  // 7.6.2
+  std::printf("7.6.2: fixed first-packet parameters %.1f ms off at 4700 s; ratio %.2f %%\n",
+              fixed_error * 1e3, 100 * max_after / fixed_error);
+  EXPECT_NEAR(fixed_error, kFixedError, 1e-3 * kFixedError);
+  EXPECT_LT(max_after, kThesisRatio * fixed_error);
 }
 
 // The true clock parameters in the firmware's frame (sim/clock_log.h) against
@@ -447,33 +685,150 @@ TEST(FirmwareClosedLoop, ExactClockParametersGiveTheTrueRobotStep) {
   EXPECT_EQ(r.cqlkf.no_clock, 0u);
 }
 
+// Estimate - truth of every state of Tables 6.1/6.2 over the armed ticks
+// from settle_time on, maximum and RMS: the run's own metric
+// (RunSummary::est_rms_settled, sim/run.cc) by a second route, with the
+// maxima the summary does not keep. The currents add back the friction
+// compensation's share u_F / R_M at the previous tick's estimate, as the
+// run's metric does (CurrentErrorPairsTheCurrentWithTheVoltageThatDroveIt).
+class EstimationErrors : public RunObserver {
+ public:
+  enum Column { kX, kY, kTheta, kAlpha, kVAlpha, kVD, kVTheta, kIR, kIL, kColumns };
+  void OnStart(const RunScenario& rs, const Twin&, const PcLink&) override {
+    settle_ = rs.settle_time;
+    kp_ = rs.params.cqlkf ? rs.params.cqlkf : &estimator::gen::kCqlkf;
+  }
+  void OnTick(int64_t, double t_tick, const Twin& twin, const firmware::Firmware& fw) override {
+    const firmware::StateEstimate& e = fw.estimate();
+    const firmware::Mode mode = fw.mode();
+    const bool armed = mode == firmware::Mode::kBalancing || mode == firmware::Mode::kSetpoint ||
+                       mode == firmware::Mode::kTrajectory;
+    if (armed && t_tick >= settle_) {
+      const TrueState s = ReadTrueState(twin, 0.0);
+      const double R_M = model::Params{}.R_M;
+      const double iR = e.i_R + kp_->u_coulomb * std::tanh(kp_->d_0 * prev_R_) / R_M;
+      const double iL = e.i_L + kp_->u_coulomb * std::tanh(kp_->d_0 * prev_L_) / R_M;
+      const std::array<double, kColumns> err = {
+          e.x - s.x,         e.y - s.y,     WrapAngle(e.theta - s.theta), e.alpha - s.alpha,
+          e.v_alpha - s.v_alpha, e.v_d - s.v_d, e.v_theta - s.v_theta,    iR - s.i_R,
+          iL - s.i_L};
+      for (int c = 0; c < kColumns; ++c) {
+        max[c] = std::max(max[c], std::abs(err[c]));
+        sq[c] += err[c] * err[c];
+      }
+      ++ticks;
+    }
+    prev_R_ = e.omega_delta_R;
+    prev_L_ = e.omega_delta_L;
+  }
+  double Rms(int c) const { return std::sqrt(sq[c] / static_cast<double>(ticks)); }
+  // Both wheels' currents together, as RunSummary::est_rms_settled.i.
+  double CurrentRms() const { return std::sqrt(0.5 * (sq[kIR] + sq[kIL]) / static_cast<double>(ticks)); }
+  std::array<double, kColumns> max{}, sq{};
+  size_t ticks = 0;
+
+ private:
+  double settle_ = 0;
+  const estimator::rt::CqlkfParams* kp_ = nullptr;
+  double prev_R_ = 0, prev_L_ = 0;
+};
+
 // Issue 6's Tables 6.1/6.2 in the thesis's setting (scenarios/
 // reference_exact_clock.json: the reference trajectory, the nominal robot,
 // the drawn sensor errors of 3.2, exact clock parameters, and the thesis's
 // own weights, Table C.2, with the DARE solved in quad precision): the
-// estimation errors (RMS over the armed ticks after 3 s) within the tables'.
-// v_alpha is printed, not asserted: its error is the drawn gyro
-// misalignment times the heading rate (seed 7: 0.0150 rad/s per rad/s,
-// near the bound; 8 of seeds 1-10 within 0.58 deg/s, docs/estimator.md).
+// estimation errors (RMS and max over the armed ticks after 3 s) against the
+// tables', for the scenario's seed 7 and over kDraws draws of the sensor
+// errors, link and tracker (seeds 7, 1, 2, 3, 4). Every RMS and maximum is
+// within the tables for seed 7, and the median of every one over the draws;
+// the v_alpha RMS is not for seed 7 (0.70 against 0.58 deg/s) nor for the
+// worst draw: its error is the drawn gyro misalignment times the heading
+// rate (seed 7: 0.0150 rad/s per rad/s, near the bound; 8 of seeds 1-10
+// within 0.58 deg/s, docs/estimator.md), held at its measured value
+// (docs/thesis_comparison.md), as is the worst draw's alpha maximum.
 TEST(FirmwareClosedLoop, TableC2InTheThesisSettingWithinTables61And62) {
-  const RunScenario rs = LoadRunScenario(
-      std::string(TWIP_SOURCE_DIR) + "/scenarios/reference_exact_clock.json", kScene, TWIP_MJCF_DIR);
-  ASSERT_TRUE(rs.clock_exact);
-  const RunSummary r = RunClosedLoop(rs, "");
-  ASSERT_FALSE(r.fell);
-  const auto& e = r.est_rms_settled;
+  using E = EstimationErrors;
   constexpr double deg = M_PI / 180;
-  std::printf("Table C.2, thesis setting: x_B %.2f y_B %.2f mm, theta %.2f alpha %.3f deg, v_alpha "
-              "%.2f deg/s, v_d %.2f mm/s, v_theta %.2f deg/s, currents %.1f mA\n",
-              e.x * 1e3, e.y * 1e3, e.theta / deg, e.alpha / deg, e.v_alpha / deg, e.v_d * 1e3,
-              e.v_theta / deg, e.i * 1e3);
-  EXPECT_LT(e.x, 0.8e-3);
-  EXPECT_LT(e.y, 1.0e-3);
-  EXPECT_LT(e.theta, 0.44 * deg);
-  EXPECT_LT(e.alpha, 0.095 * deg);
-  EXPECT_LT(e.v_d, 1.9e-3);
-  EXPECT_LT(e.v_theta, 1.1 * deg);
-  EXPECT_LT(e.i, 14e-3);
+  // Tables 6.1/6.2 [m, m, rad, rad, rad/s, m/s, rad/s, A, A].
+  const std::array<double, E::kColumns> kTableRms = {0.8e-3, 1.0e-3, 0.44 * deg, 0.095 * deg,
+                                                     0.58 * deg, 1.9e-3, 1.1 * deg, 14e-3, 14e-3};
+  const std::array<double, E::kColumns> kTableMax = {3.0e-3, 4.0e-3, 1.4 * deg, 0.37 * deg,
+                                                     2.5 * deg, 6.9e-3, 3.9 * deg, 57e-3, 55e-3};
+  const char* names[E::kColumns] = {"x_B", "y_B", "theta", "alpha", "v_alpha", "v_d", "v_theta", "i_R", "i_L"};
+  const std::string path = std::string(TWIP_SOURCE_DIR) + "/scenarios/reference_exact_clock.json";
+  const std::vector<uint64_t> seeds = {7, 1, 2, 3, 4};  // 7: the scenario's
+  std::vector<std::array<double, E::kColumns>> rms, max;
+  for (const uint64_t seed : seeds) {
+    SCOPED_TRACE("seed " + std::to_string(seed));
+    const RunScenario rs = WithSeed(path, seed);
+    ASSERT_TRUE(rs.clock_exact);
+    E errors;
+    const RunSummary r = RunClosedLoop(rs, "", {&errors});
+    ASSERT_FALSE(r.fell);
+    // The observer's route gives the run's own RMS figures.
+    const auto& e = r.est_rms_settled;
+    ASSERT_GT(errors.ticks, 17000u);
+    EXPECT_NEAR(errors.Rms(E::kX), e.x, 1e-12 * e.x);
+    EXPECT_NEAR(errors.Rms(E::kY), e.y, 1e-12 * e.y);
+    EXPECT_NEAR(errors.Rms(E::kTheta), e.theta, 1e-12 * e.theta);
+    EXPECT_NEAR(errors.Rms(E::kAlpha), e.alpha, 1e-12 * e.alpha);
+    EXPECT_NEAR(errors.Rms(E::kVAlpha), e.v_alpha, 1e-12 * e.v_alpha);
+    EXPECT_NEAR(errors.Rms(E::kVD), e.v_d, 1e-12 * e.v_d);
+    EXPECT_NEAR(errors.Rms(E::kVTheta), e.v_theta, 1e-12 * e.v_theta);
+    EXPECT_NEAR(errors.CurrentRms(), e.i, 1e-12 * e.i);
+    std::array<double, E::kColumns> r_rms{};
+    for (int c = 0; c < E::kColumns; ++c) r_rms[c] = errors.Rms(c);
+    rms.push_back(r_rms);
+    max.push_back(errors.max);
+    std::printf("Table C.2, thesis setting, seed %llu: rms x_B %.3f y_B %.3f mm, theta %.3f alpha "
+                "%.4f deg, v_alpha %.3f deg/s, v_d %.3f mm/s, v_theta %.3f deg/s, i %.2f %.2f mA; "
+                "max %.3f %.3f mm, %.3f %.4f deg, %.3f deg/s, %.3f mm/s, %.3f deg/s, %.2f %.2f mA\n",
+                static_cast<unsigned long long>(seed), r_rms[0] * 1e3, r_rms[1] * 1e3, r_rms[2] / deg,
+                r_rms[3] / deg, r_rms[4] / deg, r_rms[5] * 1e3, r_rms[6] / deg, r_rms[7] * 1e3,
+                r_rms[8] * 1e3, errors.max[0] * 1e3, errors.max[1] * 1e3, errors.max[2] / deg,
+                errors.max[3] / deg, errors.max[4] / deg, errors.max[5] * 1e3, errors.max[6] / deg,
+                errors.max[7] * 1e3, errors.max[8] * 1e3);
+  }
+  // Seed 7: every figure within the tables but the v_alpha RMS, which is held
+  // at its measured 0.70 deg/s (2 % for a regression).
+  constexpr double kVAlphaRmsSeed7 = 0.70 * deg;  // [rad/s] docs/thesis_comparison.md
+  for (int c = 0; c < E::kColumns; ++c) {
+    EXPECT_LT(max[0][c], kTableMax[c]) << "seed 7, max " << names[c];
+    if (c != E::kVAlpha) {
+      EXPECT_LT(rms[0][c], kTableRms[c]) << "seed 7, rms " << names[c];
+    }
+  }
+  EXPECT_NEAR(rms[0][E::kVAlpha], kVAlphaRmsSeed7, 0.02 * kVAlphaRmsSeed7);
+  // The median of the draws: every figure within the tables. The worst draw
+  // (seed 4 for both): every figure within them but the v_alpha RMS (0.704
+  // deg/s, the same coupling as seed 7's) and the alpha maximum (0.421 against
+  // 0.37 deg), held at their measured values (docs/thesis_comparison.md).
+  constexpr double kVAlphaRmsWorst = 0.704 * deg, kAlphaMaxWorst = 0.4207 * deg;  // [rad/s, rad]
+  for (int c = 0; c < E::kColumns; ++c) {
+    std::vector<double> r, m;
+    for (size_t i = 0; i < seeds.size(); ++i) {
+      r.push_back(rms[i][c]);
+      m.push_back(max[i][c]);
+    }
+    EXPECT_LT(Median(r), kTableRms[c]) << "median rms " << names[c];
+    EXPECT_LT(Median(m), kTableMax[c]) << "median max " << names[c];
+    const double worst_rms = *std::max_element(r.begin(), r.end());
+    const double worst_max = *std::max_element(m.begin(), m.end());
+    if (c == E::kVAlpha) {
+      EXPECT_NEAR(worst_rms, kVAlphaRmsWorst, 0.02 * kVAlphaRmsWorst);
+    } else {
+      EXPECT_LT(worst_rms, kTableRms[c]) << "worst rms " << names[c];
+    }
+    if (c == E::kAlpha) {
+      EXPECT_NEAR(worst_max, kAlphaMaxWorst, 0.02 * kAlphaMaxWorst);
+    } else {
+      EXPECT_LT(worst_max, kTableMax[c]) << "worst max " << names[c];
+    }
+    std::printf("%s over %zu draws: rms median %.4g worst %.4g (table %.4g); max median %.4g worst "
+                "%.4g (table %.4g)\n",
+                names[c], seeds.size(), Median(r), *std::max_element(r.begin(), r.end()),
+                kTableRms[c], Median(m), *std::max_element(m.begin(), m.end()), kTableMax[c]);
+  }
 }
 
 // Each tick reads its registers at its own instant: with the physics step
