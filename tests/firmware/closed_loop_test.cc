@@ -35,11 +35,13 @@ constexpr double kRefSeconds = 15.0;  // [s] of the reference trajectory in the 
 constexpr double kHoldLimit = 0.01;  // [m]
 
 // A run scenario file with its master seed (and the seeds derived from it)
-// replaced, as `twip run --seed N` does.
-RunScenario WithSeed(const std::string& path, uint64_t seed) {
+// replaced, as `twip run --seed N` does, and the top-level fields named in
+// `drop` removed (their defaults apply).
+RunScenario WithSeed(const std::string& path, uint64_t seed, const std::vector<std::string>& drop = {}) {
   std::ifstream in(path);
   nlohmann::json j = nlohmann::json::parse(in);
   j["seed"] = seed;
+  for (const std::string& field : drop) j.erase(field);
   return ParseRunScenario(j.dump(), path, kScene, TWIP_MJCF_DIR);
 }
 
@@ -828,6 +830,46 @@ TEST(FirmwareClosedLoop, TableC2InTheThesisSettingWithinTables61And62) {
                 "%.4g (table %.4g)\n",
                 names[c], seeds.size(), Median(r), *std::max_element(r.begin(), r.end()),
                 kTableRms[c], Median(m), *std::max_element(m.begin(), m.end()), kTableMax[c]);
+  }
+}
+
+// The same setting with the firmware's default weights, the twin set
+// (no `"estimator_weights"`, or "twin"; docs/estimator.md): seed 7 within the
+// tables but the tilt (RMS 0.58 deg, max 1.65 deg against 0.095 and 0.37:
+// the encoders' wheel-radius error, which the CQLKF does not know, read as a
+// tilt proportional to the speed; Table C.2's tilt follows the model) and the
+// v_alpha RMS (the gyro misalignment, as with Table C.2), held at their
+// measured values (docs/thesis_comparison.md).
+TEST(FirmwareClosedLoop, TwinWeightsInTheThesisSettingAgainstTables61And62) {
+  using E = EstimationErrors;
+  constexpr double deg = M_PI / 180;
+  const std::array<double, E::kColumns> kTableRms = {0.8e-3, 1.0e-3, 0.44 * deg, 0.095 * deg,
+                                                     0.58 * deg, 1.9e-3, 1.1 * deg, 14e-3, 14e-3};
+  const std::array<double, E::kColumns> kTableMax = {3.0e-3, 4.0e-3, 1.4 * deg, 0.37 * deg,
+                                                     2.5 * deg, 6.9e-3, 3.9 * deg, 57e-3, 55e-3};
+  const RunScenario rs = WithSeed(std::string(TWIP_SOURCE_DIR) + "/scenarios/reference_exact_clock.json",
+                                  7, {"estimator_weights"});
+  ASSERT_EQ(rs.params.cqlkf, nullptr);  // the default: the generated header's, the twin set
+  E errors;
+  const RunSummary r = RunClosedLoop(rs, "", {&errors});
+  ASSERT_FALSE(r.fell);
+  std::printf("twin weights, thesis setting: rms alpha %.4f deg, v_alpha %.3f deg/s; max alpha %.4f "
+              "deg, v_alpha %.3f deg/s\n",
+              errors.Rms(E::kAlpha) / deg, errors.Rms(E::kVAlpha) / deg, errors.max[E::kAlpha] / deg,
+              errors.max[E::kVAlpha] / deg);
+  constexpr double kAlphaRms = 0.58 * deg, kAlphaMax = 1.65 * deg, kVAlphaRms = 0.70 * deg;  // measured
+  for (int c = 0; c < E::kColumns; ++c) {
+    if (c == E::kAlpha) {
+      EXPECT_NEAR(errors.Rms(c), kAlphaRms, 0.02 * kAlphaRms);
+      EXPECT_NEAR(errors.max[c], kAlphaMax, 0.02 * kAlphaMax);
+      continue;
+    }
+    EXPECT_LT(errors.max[c], kTableMax[c]) << "max, column " << c;
+    if (c == E::kVAlpha) {
+      EXPECT_NEAR(errors.Rms(c), kVAlphaRms, 0.02 * kVAlphaRms);
+    } else {
+      EXPECT_LT(errors.Rms(c), kTableRms[c]) << "rms, column " << c;
+    }
   }
 }
 
