@@ -735,6 +735,14 @@ class EstimationErrors : public RunObserver {
   double prev_R_ = 0, prev_L_ = 0;
 };
 
+// Tables 6.1/6.2, RMS and max of the estimation errors, in EstimationErrors'
+// columns [m, m, rad, rad, rad/s, m/s, rad/s, A, A].
+constexpr double kDeg = M_PI / 180;
+constexpr std::array<double, EstimationErrors::kColumns> kTable6Rms = {
+    0.8e-3, 1.0e-3, 0.44 * kDeg, 0.095 * kDeg, 0.58 * kDeg, 1.9e-3, 1.1 * kDeg, 14e-3, 14e-3};
+constexpr std::array<double, EstimationErrors::kColumns> kTable6Max = {
+    3.0e-3, 4.0e-3, 1.4 * kDeg, 0.37 * kDeg, 2.5 * kDeg, 6.9e-3, 3.9 * kDeg, 57e-3, 55e-3};
+
 // Issue 6's Tables 6.1/6.2 in the thesis's setting (scenarios/
 // reference_exact_clock.json: the reference trajectory, the nominal robot,
 // the drawn sensor errors of 3.2, exact clock parameters, and the thesis's
@@ -751,11 +759,6 @@ class EstimationErrors : public RunObserver {
 TEST(FirmwareClosedLoop, TableC2InTheThesisSettingWithinTables61And62) {
   using E = EstimationErrors;
   constexpr double deg = M_PI / 180;
-  // Tables 6.1/6.2 [m, m, rad, rad, rad/s, m/s, rad/s, A, A].
-  const std::array<double, E::kColumns> kTableRms = {0.8e-3, 1.0e-3, 0.44 * deg, 0.095 * deg,
-                                                     0.58 * deg, 1.9e-3, 1.1 * deg, 14e-3, 14e-3};
-  const std::array<double, E::kColumns> kTableMax = {3.0e-3, 4.0e-3, 1.4 * deg, 0.37 * deg,
-                                                     2.5 * deg, 6.9e-3, 3.9 * deg, 57e-3, 55e-3};
   const char* names[E::kColumns] = {"x_B", "y_B", "theta", "alpha", "v_alpha", "v_d", "v_theta", "i_R", "i_L"};
   const std::string path = std::string(TWIP_SOURCE_DIR) + "/scenarios/reference_exact_clock.json";
   const std::vector<uint64_t> seeds = {7, 1, 2, 3, 4};  // 7: the scenario's
@@ -795,9 +798,9 @@ TEST(FirmwareClosedLoop, TableC2InTheThesisSettingWithinTables61And62) {
   // at its measured 0.70 deg/s (2 % for a regression).
   constexpr double kVAlphaRmsSeed7 = 0.70 * deg;  // [rad/s] docs/thesis_comparison.md
   for (int c = 0; c < E::kColumns; ++c) {
-    EXPECT_LT(max[0][c], kTableMax[c]) << "seed 7, max " << names[c];
+    EXPECT_LT(max[0][c], kTable6Max[c]) << "seed 7, max " << names[c];
     if (c != E::kVAlpha) {
-      EXPECT_LT(rms[0][c], kTableRms[c]) << "seed 7, rms " << names[c];
+      EXPECT_LT(rms[0][c], kTable6Rms[c]) << "seed 7, rms " << names[c];
     }
   }
   EXPECT_NEAR(rms[0][E::kVAlpha], kVAlphaRmsSeed7, 0.02 * kVAlphaRmsSeed7);
@@ -812,24 +815,24 @@ TEST(FirmwareClosedLoop, TableC2InTheThesisSettingWithinTables61And62) {
       r.push_back(rms[i][c]);
       m.push_back(max[i][c]);
     }
-    EXPECT_LT(Median(r), kTableRms[c]) << "median rms " << names[c];
-    EXPECT_LT(Median(m), kTableMax[c]) << "median max " << names[c];
+    EXPECT_LT(Median(r), kTable6Rms[c]) << "median rms " << names[c];
+    EXPECT_LT(Median(m), kTable6Max[c]) << "median max " << names[c];
     const double worst_rms = *std::max_element(r.begin(), r.end());
     const double worst_max = *std::max_element(m.begin(), m.end());
     if (c == E::kVAlpha) {
       EXPECT_NEAR(worst_rms, kVAlphaRmsWorst, 0.02 * kVAlphaRmsWorst);
     } else {
-      EXPECT_LT(worst_rms, kTableRms[c]) << "worst rms " << names[c];
+      EXPECT_LT(worst_rms, kTable6Rms[c]) << "worst rms " << names[c];
     }
     if (c == E::kAlpha) {
       EXPECT_NEAR(worst_max, kAlphaMaxWorst, 0.02 * kAlphaMaxWorst);
     } else {
-      EXPECT_LT(worst_max, kTableMax[c]) << "worst max " << names[c];
+      EXPECT_LT(worst_max, kTable6Max[c]) << "worst max " << names[c];
     }
     std::printf("%s over %zu draws: rms median %.4g worst %.4g (table %.4g); max median %.4g worst "
                 "%.4g (table %.4g)\n",
                 names[c], seeds.size(), Median(r), *std::max_element(r.begin(), r.end()),
-                kTableRms[c], Median(m), *std::max_element(m.begin(), m.end()), kTableMax[c]);
+                kTable6Rms[c], Median(m), *std::max_element(m.begin(), m.end()), kTable6Max[c]);
   }
 }
 
@@ -843,10 +846,6 @@ TEST(FirmwareClosedLoop, TableC2InTheThesisSettingWithinTables61And62) {
 TEST(FirmwareClosedLoop, TwinWeightsInTheThesisSettingAgainstTables61And62) {
   using E = EstimationErrors;
   constexpr double deg = M_PI / 180;
-  const std::array<double, E::kColumns> kTableRms = {0.8e-3, 1.0e-3, 0.44 * deg, 0.095 * deg,
-                                                     0.58 * deg, 1.9e-3, 1.1 * deg, 14e-3, 14e-3};
-  const std::array<double, E::kColumns> kTableMax = {3.0e-3, 4.0e-3, 1.4 * deg, 0.37 * deg,
-                                                     2.5 * deg, 6.9e-3, 3.9 * deg, 57e-3, 55e-3};
   const RunScenario rs = WithSeed(std::string(TWIP_SOURCE_DIR) + "/scenarios/reference_exact_clock.json",
                                   7, {"estimator_weights"});
   ASSERT_EQ(rs.params.cqlkf, nullptr);  // the default: the generated header's, the twin set
@@ -864,11 +863,11 @@ TEST(FirmwareClosedLoop, TwinWeightsInTheThesisSettingAgainstTables61And62) {
       EXPECT_NEAR(errors.max[c], kAlphaMax, 0.02 * kAlphaMax);
       continue;
     }
-    EXPECT_LT(errors.max[c], kTableMax[c]) << "max, column " << c;
+    EXPECT_LT(errors.max[c], kTable6Max[c]) << "max, column " << c;
     if (c == E::kVAlpha) {
       EXPECT_NEAR(errors.Rms(c), kVAlphaRms, 0.02 * kVAlphaRms);
     } else {
-      EXPECT_LT(errors.Rms(c), kTableRms[c]) << "rms, column " << c;
+      EXPECT_LT(errors.Rms(c), kTable6Rms[c]) << "rms, column " << c;
     }
   }
 }
