@@ -8,6 +8,8 @@ tree has are allowed (new outputs); wall-clock fields are skipped; the two
 source trees' paths are read as one. Exit 1 with the differences listed.
 """
 import argparse
+import csv
+import io
 import json
 import pathlib
 import sys
@@ -27,6 +29,13 @@ def normalize(v, roots):
     if isinstance(v, dict):
         return {k: normalize(x, roots) for k, x in v.items()}
     return v
+
+
+def without(path, columns):
+    """The CSV's rows without the named columns (their header must have them)."""
+    rows = list(csv.reader(io.StringIO(path.read_text())))
+    keep = [i for i, h in enumerate(rows[0]) if h not in columns]
+    return [[r[i] for i in keep] for r in rows]
 
 
 def compare_json(base, after, where, out):
@@ -62,6 +71,8 @@ def main():
     ap.add_argument("--changed", action="append", default=[],
                     help="a summary.json field (top level, e.g. hold) a change meant to move: "
                          "not compared, and named in the result")
+    ap.add_argument("--changed-column", action="append", default=[],
+                    help="a column of the rollout's summary.csv a change meant to move")
     a = ap.parse_args()
     WALL_CLOCK.update(a.changed)
     diffs, compared = [], 0
@@ -74,6 +85,9 @@ def main():
             compared += 1
             if not af.exists():
                 diffs.append(f"{rel}: missing after")
+            elif b.name == "summary.csv" and a.changed_column:
+                if without(b, a.changed_column) != without(af, a.changed_column):
+                    diffs.append(f"{rel}: differs outside the columns {', '.join(a.changed_column)}")
             elif b.read_bytes() != af.read_bytes():
                 bl, al = b.read_bytes().splitlines(), af.read_bytes().splitlines()
                 first = next((i for i, (x, y) in enumerate(zip(bl, al)) if x != y), min(len(bl), len(al)))
@@ -96,7 +110,8 @@ def main():
         for d in diffs:
             print("  " + d)
         return 1
-    skipped = f" (summary.json fields not compared: {', '.join(a.changed)})" if a.changed else ""
+    left_out = a.changed + a.changed_column
+    skipped = f" (not compared, as meant to change: {', '.join(left_out)})" if left_out else ""
     print(f"compare_outputs: {compared} files identical{skipped}")
     return 0
 

@@ -2,7 +2,7 @@
 # Regression check for refactors: runs the same scenarios with the `twip` of a
 # base revision and with the working tree's build, and compares every output.
 #
-#   scripts/compare_outputs.sh [--base REV] [--out DIR] [--changed FIELD ...]
+#   scripts/compare_outputs.sh [--base REV] [--out DIR] [--changed FIELD ...] [--changed-column C ...]
 #
 # REV (default: origin/main if it exists, else main) is checked out as a
 # detached worktree under DIR/base-tree and built there (ccache makes that
@@ -15,7 +15,8 @@
 # the two trees' paths read as one); a 20-run rollout's summary.csv byte for
 # byte. Exit 0 when everything matches, 1 with the differences listed.
 # --changed FIELD: a top-level summary.json field that the change under test
-# is meant to move (e.g. hold); it is left out of the comparison and named.
+# is meant to move (e.g. hold); --changed-column C: a column of the rollout's
+# summary.csv likewise. They are left out of the comparison and named.
 set -euo pipefail
 here=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 base_rev=
@@ -26,8 +27,9 @@ while [ $# -gt 0 ]; do
     --base) base_rev=$2; shift 2 ;;
     --out) out=$2; shift 2 ;;
     --changed) changed+=(--changed "$2"); shift 2 ;;
-    -h|--help) sed -n 2,18p "${BASH_SOURCE[0]}"; exit 0 ;;
-    *) echo "compare_outputs: unknown argument '$1' (known: --base REV, --out DIR, --changed FIELD)" >&2; exit 1 ;;
+    --changed-column) changed+=(--changed-column "$2"); shift 2 ;;
+    -h|--help) sed -n 2,20p "${BASH_SOURCE[0]}"; exit 0 ;;
+    *) echo "compare_outputs: unknown argument '$1' (known: --base REV, --out DIR, --changed FIELD, --changed-column C)" >&2; exit 1 ;;
   esac
 done
 if [ -z "$base_rev" ]; then

@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <fstream>
 #include <regex>
+#include <set>
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -169,6 +170,27 @@ TEST_F(RobotTest, CommandLineShowsAndChecksTheTable) {
   EXPECT_TRUE(std::regex_search(r.output, std::regex("robot_heavy.json.*'robot.body.mass'.*\\(0, 100\\] kg")))
       << r.output;
   std::filesystem::remove(file);
+}
+
+// docs/robot.md's table names every parameter of the table, with its unit
+// and the nominal value of mjcf/scene.xml (9 digits), and nothing else.
+TEST_F(RobotTest, DocsTableIsTheTable) {
+  std::ifstream f(std::string(TWIP_MJCF_DIR) + "/../docs/robot.md");
+  ASSERT_TRUE(f) << "docs/robot.md";
+  const sim::RobotValues nominal = sim::RobotValuesOf(sim::FileMjcfTargets(Scene()));
+  const std::regex row("^\\| `([a-z_RL.]+)` \\| ([^|]+) \\| ([^|]+) \\|");
+  std::set<std::string> seen;
+  std::string line;
+  while (std::getline(f, line)) {
+    std::smatch m;
+    if (!std::regex_search(line, m, row) || !sim::FindRobotParameter(m[1])) continue;
+    const sim::RobotParameter& p = *sim::FindRobotParameter(m[1]);
+    if (!seen.insert(p.name).second) continue;  // the second table names groups, not values
+    EXPECT_EQ(std::string(m[2]), p.unit) << p.name;
+    const double v = std::stod(m[3]);
+    EXPECT_NEAR(v, nominal.at(p.name), 1e-8 * std::abs(nominal.at(p.name))) << p.name;
+  }
+  EXPECT_EQ(seen.size(), sim::RobotParameters().size());
 }
 
 }  // namespace
