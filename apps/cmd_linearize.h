@@ -1,4 +1,4 @@
-// twip linearize: the linearized TWIP models as JSON (DESIGN.md contract).
+// twip linearize: the linearized TWIP models as JSON (the contract of docs/model.md).
 //
 //   twip linearize --model c|n|g [--decoupled] [--discrete SECONDS] --json
 //

@@ -37,7 +37,7 @@ struct LinearSystem {
 // speed (the "too high damping" linearization Section 3.3.1 warns about).
 ModelOptions LinearizationDefaults();
 
-// d-form A, B at the equilibrium, state orders of DESIGN.md (CdModel,
+// d-form A, B at the equilibrium, state orders of docs/model.md (CdModel,
 // NdModel, GdModel::StateNames()), inputs (u_R, u_L). Exact (closed form):
 // at the equilibrium the velocity-quadratic terms (M Sdot nu, K) and the
 // derivative of (S^T M S)^-1 multiply zero, so A = M_nu^-1 S^T dQ/dx with Q

@@ -4,7 +4,7 @@
 //   NModel  (3.78)  x_n = (x_B, y_B, theta, alpha, v_alpha, v_d, v_theta)
 //   GModel  (3.91)  x_g = (x_B, y_B, theta, v_d, v_theta)        (lying on the ground)
 //   CdModel, NdModel, GdModel (3.98): x_B, y_B replaced by the distance d driven
-//     along A_x (d_dot = v_d), the order of the linearize contract (DESIGN.md):
+//     along A_x (d_dot = v_d), the order of the linearize contract (docs/model.md):
 //     c: (d, theta, alpha, v_alpha, v_d, v_theta, i_R, i_L)
 //     n: (d, theta, alpha, v_alpha, v_d, v_theta)
 //     g: (d, theta, v_d, v_theta)

@@ -1,4 +1,4 @@
-// The `twip linearize` contract of DESIGN.md, run through the real binary.
+// The `twip linearize` contract (docs/model.md), run through the real binary.
 #include <gtest/gtest.h>
 
 #include "../support/shell.h"

@@ -116,7 +116,7 @@ TEST(TwipCli, BenchReportsARealTimeFactor) {
 
 namespace {
 
-// `twip linearize --source mujoco --json` (DESIGN.md contract): the twin's
+// `twip linearize --source mujoco --json` (docs/model.md contract): the twin's
 // full state, its discrete A and B, and its continuous eigenvalues matched to
 // the analytic model's: the numbers of sim::LinearizeTwin on the same model
 // (the scene with linear friction, Section 3.3.1), the analytic ones of
