@@ -621,6 +621,41 @@ TEST(FirmwareClosedLoop, ClockEstimationOf761InClosedLoop) {
   EXPECT_LT(max_after, kThesisRatio * fixed_error);
 }
 
+// Thesis 7.6.1 without noise, in closed loop: the clock_761 setting with the
+// tracker's noise and the gyro's white noise off (ClockVariant::kNoiseFree,
+// `twip clock --variants noise_free`), its first 1200 s.
+// The thesis: exact after the second optimization. Not met yet
+// (docs/thesis_comparison.md): the time conversion keeps a constant offset
+// of about 1 ms, the gyro chip's filter delay read as a clock offset (the
+// data's cost minimum is not at the true parameters); held at its measured
+// value. Met on the data sets of 7.6.1 (ClockData.ThesisSetting761OverTheFullRun).
+TEST(FirmwareClosedLoop, ClockEstimationOf761WithoutNoiseInClosedLoop) {
+  RunScenario rs = LoadRunScenario(std::string(TWIP_SOURCE_DIR) + "/scenarios/clock_761.json", kScene,
+                                   TWIP_MJCF_DIR);
+  rs.base.duration = 1200.0;
+  ClockLog log;
+  const RunSummary r = RunClosedLoop(ClockVariantScenario(rs, ClockVariant::kNoiseFree), "", {&log});
+  ASSERT_FALSE(r.fell);
+  ASSERT_GE(log.optimizations().size(), 2u);
+  const double t2 = log.optimizations()[1].t;
+  std::vector<double> after;  // |error| of each second's last image after the 2nd optimization
+  for (const ClockLog::Second& s : log.seconds()) {
+    if (s.t > t2 && s.images > 0) after.push_back(std::abs(s.error_last));
+  }
+  ASSERT_FALSE(after.empty());
+  std::sort(after.begin(), after.end());
+  const double median = after[after.size() / 2], max_after = log.MaxErrorFrom(t2);
+  std::printf("7.6.1 without noise in closed loop: 2nd optimization at %.2f s, after it the "
+              "median error %.4f ms, the largest %.4f ms\n",
+              t2, median * 1e3, max_after * 1e3);
+  constexpr double kSecondOptimization = 323.61;  // [s] measured
+  constexpr double kMedianAfter = 0.3935e-3;      // [s] measured; the thesis: exact
+  constexpr double kMaxAfter = 2.5592e-3;         // [s] measured
+  EXPECT_NEAR(t2, kSecondOptimization, 0.01 * kSecondOptimization);
+  EXPECT_NEAR(median, kMedianAfter, 0.02 * kMedianAfter);
+  EXPECT_NEAR(max_after, kMaxAfter, 0.02 * kMaxAfter);
+}
+
 // The true clock parameters in the firmware's frame (sim/clock_log.h) against
 // the image-by-image error of the run's check: two routes to one number.
 TEST(ClockLog, TrueParametersGiveNoTimeErrorAndBothRoutesAgree) {
