@@ -28,7 +28,7 @@
 #include <vector>
 
 #include "firmware/firmware.h"
-#include "sim/serial_frame.h"
+#include "sim/pc_link.h"
 
 namespace {
 
@@ -79,14 +79,12 @@ class SyntheticHal : public twip::firmware::Hal {
       // A serial link keeps the order: 40-100 ms, never before the one before.
       const double arrive = std::max(last_arrival_, next_image_ * T_m + 0.040 + 0.060 * uni_(rng_));
       last_arrival_ = arrive;
-      twip::sim::TrackerPayload p;
+      twip::firmware::TrackerSample p;
       p.index = static_cast<uint32_t>(1000 + next_image_);
       p.x = static_cast<float>(x_);
       p.y = static_cast<float>(y_);
       p.theta = static_cast<float>(std::remainder(theta_, 2 * kPi));
-      in_flight_.push_back({arrive,
-                            twip::sim::EncodeFrame(0x01, static_cast<uint8_t>(next_image_),
-                                                   p.Encode())});
+      in_flight_.push_back({arrive, twip::sim::FrameOf(p, static_cast<uint8_t>(next_image_))});
       ++next_image_;
     }
     const bool held = t >= t_outage && t < t_outage + 0.3;

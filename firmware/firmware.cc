@@ -229,7 +229,7 @@ void Firmware::HandlePacket(const Packet& pkt) {
   switch (pkt.type) {
     case kPacketTracker: {
       TrackerSample m;
-      if (!DecodeTracker(pkt, &m) || !isfinite(m.x) || !isfinite(m.y) || !isfinite(m.theta)) {
+      if (!m.Decode(pkt) || !isfinite(m.x) || !isfinite(m.y) || !isfinite(m.theta)) {
         ++counters_.malformed;
         return;
       }
@@ -246,7 +246,7 @@ void Firmware::HandlePacket(const Packet& pkt) {
     }
     case kPacketSetpoint: {
       Setpoint sp;
-      if (!DecodeSetpoint(pkt, &sp) || !isfinite(sp.x) || !isfinite(sp.y) ||
+      if (!sp.Decode(pkt) || !isfinite(sp.x) || !isfinite(sp.y) ||
           !isfinite(sp.theta)) {
         ++counters_.malformed;
         return;
@@ -260,7 +260,7 @@ void Firmware::HandlePacket(const Packet& pkt) {
     }
     case kPacketTrajectory: {
       TrajectoryPoint t;
-      bool ok = DecodeTrajectory(pkt, &t);
+      bool ok = t.Decode(pkt);
       const float f[] = {t.x, t.y, t.theta, t.alpha, t.v_alpha, t.v_d, t.v_theta, t.i_R, t.i_L,
                          t.u_R, t.u_L};
       for (float v : f) ok = ok && isfinite(v);
@@ -290,18 +290,15 @@ void Firmware::HandlePacket(const Packet& pkt) {
       return;
     }
     case kPacketCommand: {
-      if (pkt.len != kCommandPayload) {
-        ++counters_.malformed;
-        return;
-      }
-      if (pkt.payload[0] != kCommandDisarm && pkt.payload[0] != kCommandBalance) {
+      ModeCommand c;
+      if (!c.Decode(pkt) || (c.command != kCommandDisarm && c.command != kCommandBalance)) {
         ++counters_.malformed;
         return;
       }
       if (!NewControl(pkt)) return;  // a re-sent copy: already applied
-      if (pkt.payload[0] == kCommandDisarm) {
+      if (c.command == kCommandDisarm) {
         mode_ = Mode::kIdle;
-      } else if (pkt.payload[0] == kCommandBalance) {
+      } else if (c.command == kCommandBalance) {
         if (mode_ == Mode::kIdle && valid_ && fabsf(s_.alpha) < p_.arm_tilt_limit) {
           Arm();
         } else if (mode_ == Mode::kSetpoint || mode_ == Mode::kTrajectory) {
@@ -499,6 +496,10 @@ void Firmware::Outputs() {
   out_.u = {static_cast<float>(out_.duty_R) * p_.u_battery / kPwmFull,
             static_cast<float>(out_.duty_L) * p_.u_battery / kPwmFull};
   hal_->WritePwm(out_.duty_R, out_.duty_L);
+  hal_->WriteStatus(StatusBits());
+}
+
+uint8_t Firmware::StatusBits() const {
   uint8_t status = 0;
   if (mode_ == Mode::kBalancing || mode_ == Mode::kSetpoint || mode_ == Mode::kTrajectory) {
     status |= kStatusArmed;
@@ -506,49 +507,44 @@ void Firmware::Outputs() {
   if (mode_ == Mode::kFallen) status |= kStatusFallen;
   if (!out_.dead_reckoning) status |= kStatusTrackerOk;
   if (out_.saturated) status |= kStatusSaturated;
-  hal_->WriteStatus(status);
+  return status;
 }
 
-uint8_t Firmware::Telemetry(uint8_t* b) const {
-  const StateEstimate& s = s_;
-  uint8_t flags = 0;
-  if (mode_ == Mode::kBalancing || mode_ == Mode::kSetpoint || mode_ == Mode::kTrajectory) {
-    flags |= kStatusArmed;
-  }
-  if (mode_ == Mode::kFallen) flags |= kStatusFallen;
-  if (!out_.dead_reckoning) flags |= kStatusTrackerOk;
-  if (out_.saturated) flags |= kStatusSaturated;
-  if (have_control_) flags |= kTelemetryControlSeen;
+// The telemetry's flags are the status outputs and one bit more.
+static_assert(kTelemetryArmed == kStatusArmed && kTelemetryFallen == kStatusFallen &&
+              kTelemetryTrackerFresh == kStatusTrackerOk && kTelemetrySaturated == kStatusSaturated);
+
+Telemetry Firmware::CurrentTelemetry() const {
+  auto sat8 = [](uint32_t v) { return static_cast<uint8_t>(v > 0xFFu ? 0xFFu : v); };
   auto sat16 = [](uint32_t v) { return static_cast<uint16_t>(v > 0xFFFFu ? 0xFFFFu : v); };
-  PutU32(b + 0, tick_);
-  b[4] = static_cast<uint8_t>(mode_);
-  b[5] = flags;
-  PutU16(b + 6, static_cast<uint16_t>(out_.duty_R));
-  PutU16(b + 8, static_cast<uint16_t>(out_.duty_L));
-  PutF32(b + 10, s.alpha);
-  PutF32(b + 14, s.v_alpha);
-  PutF32(b + 18, s.d);
-  PutF32(b + 22, s.v_d);
-  PutF32(b + 26, s.x);
-  PutF32(b + 30, s.y);
-  PutF32(b + 34, s.theta);
-  PutF32(b + 38, s.v_theta);
-  b[42] = static_cast<uint8_t>(out_.governor);
-  b[43] = static_cast<uint8_t>(counters_.falls > 255 ? 255 : counters_.falls);
-  PutU16(b + 44, sat16(counters_.packets));
-  PutU16(b + 46, sat16(counters_.crc_errors));
-  PutU16(b + 48, sat16(counters_.malformed + counters_.unknown));
-  PutU16(b + 50, sat16(counters_.tracker_seq_gaps));
-  PutU32(b + 52, last_tracker_index_);
-  b[56] = control_seq_;
-  b[57] = static_cast<uint8_t>(counters_.control_duplicates > 255 ? 255 : counters_.control_duplicates);
-  return kTelemetryPayload;
+  Telemetry t;
+  t.tick = tick_;
+  t.mode = static_cast<uint8_t>(mode_);
+  t.flags = static_cast<uint8_t>(StatusBits() | (have_control_ ? kTelemetryControlSeen : 0));
+  t.duty_R = out_.duty_R;
+  t.duty_L = out_.duty_L;
+  t.alpha = s_.alpha;
+  t.v_alpha = s_.v_alpha;
+  t.d = s_.d;
+  t.v_d = s_.v_d;
+  t.x = s_.x;
+  t.y = s_.y;
+  t.theta = s_.theta;
+  t.v_theta = s_.v_theta;
+  t.governor = static_cast<uint8_t>(out_.governor);
+  t.falls = sat8(counters_.falls);
+  t.packets = sat16(counters_.packets);
+  t.crc_errors = sat16(counters_.crc_errors);
+  t.rejected = sat16(counters_.malformed + counters_.unknown);
+  t.seq_gaps = sat16(counters_.tracker_seq_gaps);
+  t.tracker_index = last_tracker_index_;
+  t.control_seq = control_seq_;
+  t.control_duplicates = sat8(counters_.control_duplicates);
+  return t;
 }
 
 void Firmware::SendTelemetry() {
-  uint8_t payload[kTelemetryPayload];
-  const uint8_t len = Telemetry(payload);
-  const size_t n = EncodeFrame(kPacketTelemetry, tx_seq_++, payload, len, tx_buf_, sizeof(tx_buf_));
+  const size_t n = EncodePacket(CurrentTelemetry(), tx_seq_++, tx_buf_, sizeof(tx_buf_));
   const size_t sent = hal_->WriteUart(tx_buf_, n);
   counters_.tx_dropped += static_cast<uint32_t>(n - sent);
 }

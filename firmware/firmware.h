@@ -90,12 +90,6 @@ struct StepOutput {
   bool dead_reckoning = false;  // tracker data older than tracker_timeout
 };
 
-// Telemetry payload (0x81), docs/protocol.md.
-inline constexpr uint8_t kTelemetryPayload = 58;
-// Telemetry flag bit 4: byte 56 holds the seq of a control packet applied
-// since boot (the PC's acknowledgement, docs/protocol.md "Reliability").
-inline constexpr uint8_t kTelemetryControlSeen = 0x10;
-
 class Firmware {
  public:
   Firmware();
@@ -114,8 +108,8 @@ class Firmware {
   const Setpoint& setpoint() const { return setpoint_; }
   // The desired point of this tick (interpolated) in trajectory mode.
   const TrajectoryPoint& desired() const { return desired_; }
-  // Fills the 0x81 payload of the current state; returns its length.
-  uint8_t Telemetry(uint8_t* payload) const;
+  // The 0x81 telemetry of the current state.
+  Telemetry CurrentTelemetry() const;
 
  private:
   void HandlePacket(const Packet& p);
@@ -127,6 +121,7 @@ class Firmware {
   bool DesiredPoint();
   void Control();
   void Outputs();
+  uint8_t StatusBits() const;  // the status outputs (StatusBits of hal.h)
   void SendTelemetry();
 
   Hal* hal_ = nullptr;
@@ -166,7 +161,7 @@ class Firmware {
   uint32_t traj_last_n_ = 0;  // the highest point index received of the trajectory
   uint8_t tx_seq_ = 0;
   uint8_t rx_buf_[64] = {};
-  uint8_t tx_buf_[kTelemetryPayload + kFrameOverhead] = {};
+  uint8_t tx_buf_[Telemetry::kSize + kFrameOverhead] = {};
 };
 
 }  // namespace twip::firmware

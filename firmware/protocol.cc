@@ -25,7 +25,8 @@ size_t EncodeFrame(uint8_t type, uint8_t seq, const uint8_t* payload, size_t len
   out[4] = static_cast<uint8_t>(len);
   if (len > 0) memcpy(out + 5, payload, len);
   const uint16_t crc = Crc16Ccitt(out + 2, len + 3);
-  PutU16(out + 5 + len, crc);
+  out[5 + len] = static_cast<uint8_t>(crc);
+  out[6 + len] = static_cast<uint8_t>(crc >> 8);
   return len + kFrameOverhead;
 }
 
@@ -87,58 +88,89 @@ bool FrameParser::Next(Packet* out) {
 
 bool FrameParser::Pop(Packet* out) { return Next(out); }
 
-float GetF32(const uint8_t* p) {
-  const uint32_t u = GetU32(p);
-  float f;
-  memcpy(&f, &u, 4);
-  return f;
+namespace {
+
+// The visitors of the payloads' Fields(): bytes out, bytes in, and their count.
+struct Writer {
+  uint8_t* p;
+  void Bytes(uint32_t x, int n) {
+    for (int i = 0; i < n; ++i) *p++ = static_cast<uint8_t>(x >> (8 * i));
+  }
+  void operator()(uint8_t x) { Bytes(x, 1); }
+  void operator()(uint16_t x) { Bytes(x, 2); }
+  void operator()(int16_t x) { Bytes(static_cast<uint16_t>(x), 2); }
+  void operator()(uint32_t x) { Bytes(x, 4); }
+  void operator()(float x) {
+    uint32_t u;
+    memcpy(&u, &x, 4);
+    Bytes(u, 4);
+  }
+};
+
+struct Reader {
+  const uint8_t* p;
+  uint32_t Bytes(int n) {
+    uint32_t x = 0;
+    for (int i = 0; i < n; ++i) x |= static_cast<uint32_t>(*p++) << (8 * i);
+    return x;
+  }
+  void operator()(uint8_t& x) { x = static_cast<uint8_t>(Bytes(1)); }
+  void operator()(uint16_t& x) { x = static_cast<uint16_t>(Bytes(2)); }
+  void operator()(int16_t& x) { x = static_cast<int16_t>(static_cast<uint16_t>(Bytes(2))); }
+  void operator()(uint32_t& x) { x = Bytes(4); }
+  void operator()(float& x) {
+    const uint32_t u = Bytes(4);
+    memcpy(&x, &u, 4);
+  }
+};
+
+struct Sizer {
+  size_t n = 0;
+  template <class T>
+  constexpr void operator()(const T&) {
+    n += sizeof(T);
+  }
+};
+
+template <class P>
+constexpr size_t WireSize() {
+  const P p{};
+  Sizer s;
+  P::Fields(p, s);
+  return s.n;
+}
+static_assert(WireSize<TrackerSample>() == TrackerSample::kSize);
+static_assert(WireSize<TrajectoryPoint>() == TrajectoryPoint::kSize);
+static_assert(WireSize<Setpoint>() == Setpoint::kSize);
+static_assert(WireSize<ModeCommand>() == ModeCommand::kSize);
+static_assert(WireSize<Telemetry>() == Telemetry::kSize);
+static_assert(sizeof(float) == 4, "float32 on the wire");
+
+template <class P>
+void EncodeFields(const P& p, uint8_t* out) {
+  Writer w{out};
+  P::Fields(p, w);
 }
 
-void PutF32(uint8_t* p, float f) {
-  uint32_t u;
-  memcpy(&u, &f, 4);
-  PutU32(p, u);
-}
-
-bool DecodeTracker(const Packet& p, TrackerSample* out) {
-  if (p.type != kPacketTracker || p.len != kTrackerPayload) return false;
-  out->index = GetU32(p.payload);
-  out->x = GetF32(p.payload + 4);
-  out->y = GetF32(p.payload + 8);
-  out->theta = GetF32(p.payload + 12);
+template <class P>
+bool DecodeFields(const Packet& pkt, P* p) {
+  if (pkt.type != P::kType || pkt.len != P::kSize) return false;
+  Reader r{pkt.payload};
+  P::Fields(*p, r);
   return true;
 }
 
-bool DecodeSetpoint(const Packet& p, Setpoint* out) {
-  if (p.type != kPacketSetpoint || p.len != kSetpointPayload) return false;
-  out->x = GetF32(p.payload);
-  out->y = GetF32(p.payload + 4);
-  out->theta = GetF32(p.payload + 8);
-  return true;
-}
+}  // namespace
 
-size_t EncodeSetpoint(const Setpoint& s, uint8_t* out) {
-  PutF32(out, s.x);
-  PutF32(out + 4, s.y);
-  PutF32(out + 8, s.theta);
-  return kSetpointPayload;
-}
-
-bool DecodeTrajectory(const Packet& p, TrajectoryPoint* out) {
-  if (p.type != kPacketTrajectory || p.len != kTrajectoryPayload) return false;
-  out->n = GetU32(p.payload);
-  float* f[] = {&out->x,   &out->y,   &out->theta, &out->alpha, &out->v_alpha, &out->v_d,
-                &out->v_theta, &out->i_R, &out->i_L,   &out->u_R,     &out->u_L};
-  for (int i = 0; i < 11; ++i) *f[i] = GetF32(p.payload + 4 + 4 * i);
-  return true;
-}
-
-size_t EncodeTrajectory(const TrajectoryPoint& t, uint8_t* out) {
-  PutU32(out, t.n);
-  const float f[] = {t.x, t.y, t.theta, t.alpha, t.v_alpha, t.v_d, t.v_theta, t.i_R, t.i_L,
-                     t.u_R, t.u_L};
-  for (int i = 0; i < 11; ++i) PutF32(out + 4 + 4 * i, f[i]);
-  return kTrajectoryPayload;
-}
+void TrackerSample::Encode(uint8_t* out) const { EncodeFields(*this, out); }
+bool TrackerSample::Decode(const Packet& p) { return DecodeFields(p, this); }
+void TrajectoryPoint::Encode(uint8_t* out) const { EncodeFields(*this, out); }
+bool TrajectoryPoint::Decode(const Packet& p) { return DecodeFields(p, this); }
+void Setpoint::Encode(uint8_t* out) const { EncodeFields(*this, out); }
+bool Setpoint::Decode(const Packet& p) { return DecodeFields(p, this); }
+void ModeCommand::Encode(uint8_t* out) const { EncodeFields(*this, out); }
+bool ModeCommand::Decode(const Packet& p) { return DecodeFields(p, this); }
+void Telemetry::Encode(uint8_t* out) const { EncodeFields(*this, out); }
+bool Telemetry::Decode(const Packet& p) { return DecodeFields(p, this); }
 
 }  // namespace twip::firmware

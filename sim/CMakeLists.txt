@@ -1,11 +1,12 @@
 add_library(twip_sim STATIC load.cc twin.cc open_loop.cc bench.cc mujoco_linearize.cc validate.cc)
 target_include_directories(twip_sim PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(twip_sim PUBLIC twip_plugins twip_model mujoco::mujoco PRIVATE twip_warnings)
-# Issue 4: tracker, PC link, robot clock, serial framing, delay statistics (pure C++),
-# and the sensor runs of `twip sensors` (scenario files).
-add_library(twip_link STATIC tracker.cc pc_link.cc serial_frame.cc control_sender.cc delay_stats.cc link_study.cc)
+# Issue 4: tracker, PC link, robot clock, the PC's side of the serial protocol
+# (firmware/protocol.h), delay statistics (pure C++), and the sensor runs of
+# `twip sensors` (scenario files).
+add_library(twip_link STATIC tracker.cc pc_link.cc control_sender.cc delay_stats.cc link_study.cc)
 target_include_directories(twip_link PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(twip_link PRIVATE twip_warnings)
+target_link_libraries(twip_link PUBLIC twip_firmware_protocol PRIVATE twip_warnings)
 target_sources(twip_sim PRIVATE scenario.cc sensor_run.cc)
 target_link_libraries(twip_sim PUBLIC twip_link nlohmann_json::nlohmann_json)
 # Closed loop with ideal state feedback (controller tests before the firmware exists).

@@ -5,7 +5,7 @@
 #include <stdexcept>
 
 #include "estimator/generated/runtime_params.h"
-#include "sim/serial_frame.h"
+#include "firmware/protocol.h"
 
 namespace twip::sim {
 
@@ -55,7 +55,7 @@ ClockDataSummary RunClockData(const RunScenario& base, ClockVariant variant, Clo
                           estimator::gen::kSgDerivative);
   ert::ClockParams used;  // what the robot converts with (estimated, or from the first packet)
   PcLink link(sc.link);
-  FrameParser parser;
+  firmware::FrameParser parser;
   Tracker tracker(sc.tracker);  // images: times, indices, noise
   log->Start(rs);
 
@@ -72,31 +72,26 @@ ClockDataSummary RunClockData(const RunScenario& base, ClockVariant variant, Clo
       p.theta = motion.Heading(p.t);
       const TrackerSample im = tracker.Sample(p, n_next);  // the same noise as in the closed loop
       log->OnTrackerImage(im);
-      TrackerPayload tp;
+      firmware::TrackerSample tp;
       tp.index = im.index;
       tp.theta = static_cast<float>(im.theta);
-      link.Send(im.t + sc.tracker.latency,
-                EncodeFrame(static_cast<uint8_t>(PacketType::kTrackerSample),
-                            static_cast<uint8_t>(n_next & 0xff), tp.Encode()));
+      link.Send(im.t + sc.tracker.latency, FrameOf(tp, static_cast<uint8_t>(n_next & 0xff)));
       ++s.packets_sent;
       ++n_next;
     }
     bytes.clear();
     link.Receive(t, &bytes);
-    for (const ByteArrival& b : bytes) parser.Push(b.byte);
-    Frame f;
-    TrackerPayload tp;
     const int32_t k32 = static_cast<int32_t>(k);
-    while (parser.Pop(&f)) {
-      if (f.type != static_cast<uint8_t>(PacketType::kTrackerSample) ||
-          !TrackerPayload::Decode(f.payload.data(), f.payload.size(), &tp)) {
-        continue;
-      }
-      est.AddTrackerSample(k32, tp.index, tp.theta);
-      if (!estimate && !used.valid) {
-        used = ert::ClockFromFirstPacket(ert::ClockModel{}, tp.index, k32, est.config().first_packet_delay);
-      }
-      ++s.packets_received;
+    for (const ByteArrival& b : bytes) {
+      parser.Feed(&b.byte, 1, [&](const firmware::Packet& f) {
+        firmware::TrackerSample tp;
+        if (!tp.Decode(f)) return;
+        est.AddTrackerSample(k32, tp.index, tp.theta);
+        if (!estimate && !used.valid) {
+          used = ert::ClockFromFirstPacket(ert::ClockModel{}, tp.index, k32, est.config().first_packet_delay);
+        }
+        ++s.packets_received;
+      });
     }
     if (estimate) used = est.Step(k32, static_cast<float>(motion.Rate(t)));
     log->Record(k, used, est);

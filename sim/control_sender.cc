@@ -2,22 +2,25 @@
 
 #include <algorithm>
 
-#include "firmware/firmware.h"
-#include "sim/serial_frame.h"
+#include "sim/pc_link.h"
 
 namespace twip::sim {
 
 ControlSender::ControlSender(ControlConfig config) : config_(config) {}
 
-uint8_t ControlSender::Add(double t, uint8_t type, const std::vector<uint8_t>& payload) {
+template <class P>
+uint8_t ControlSender::AddPacket(double t, const P& packet) {
   ControlRecord r;
   r.t_due = t;
-  r.type = type;
+  r.type = P::kType;
   r.seq = seq_++;
   records_.push_back(r);
-  frames_.push_back(EncodeFrame(type, r.seq, payload));
+  frames_.push_back(FrameOf(packet, r.seq));
   return r.seq;
 }
+
+uint8_t ControlSender::Add(double t, const firmware::Setpoint& setpoint) { return AddPacket(t, setpoint); }
+uint8_t ControlSender::Add(double t, const firmware::ModeCommand& command) { return AddPacket(t, command); }
 
 void ControlSender::Poll(double t_min, double t,
                          std::vector<std::pair<double, std::vector<uint8_t>>>* out) {
@@ -40,10 +43,13 @@ void ControlSender::Poll(double t_min, double t,
   }
 }
 
-void ControlSender::OnTelemetry(double t, const uint8_t* p, size_t len) {
-  if (head_ >= records_.size() || len < firmware::kTelemetryPayload) return;
+void ControlSender::OnTelemetry(double t, const firmware::Telemetry& telemetry) {
+  if (head_ >= records_.size()) return;
   ControlRecord& r = records_[head_];
-  if (r.sends == 0 || !(p[5] & firmware::kTelemetryControlSeen) || p[56] != r.seq) return;
+  if (r.sends == 0 || !(telemetry.flags & firmware::kTelemetryControlSeen) ||
+      telemetry.control_seq != r.seq) {
+    return;
+  }
   r.t_ack = t;
   head_since_ = t;
   ++head_;

@@ -12,6 +12,8 @@
 #include <utility>
 #include <vector>
 
+#include "firmware/protocol.h"
+
 namespace twip::sim {
 
 struct ControlConfig {
@@ -34,15 +36,17 @@ struct ControlRecord {
 class ControlSender {
  public:
   explicit ControlSender(ControlConfig config = {});
-  // A packet due at t (non-decreasing over the calls); returns its seq.
-  uint8_t Add(double t, uint8_t type, const std::vector<uint8_t>& payload);
+  // A set point or command due at t (non-decreasing over the calls);
+  // returns its seq.
+  uint8_t Add(double t, const firmware::Setpoint& setpoint);
+  uint8_t Add(double t, const firmware::ModeCommand& command);
   // Appends the frames to hand to the link now, t_min < ready <= t: first
   // copies and re-sends that are due, each with its ready time >= t_min (the
   // time the link has been fed up to).
   void Poll(double t_min, double t,
             std::vector<std::pair<double, std::vector<uint8_t>>>* out);
-  // A telemetry payload the PC decoded at time t.
-  void OnTelemetry(double t, const uint8_t* payload, size_t len);
+  // A telemetry frame the PC decoded at time t.
+  void OnTelemetry(double t, const firmware::Telemetry& telemetry);
 
   const ControlConfig& config() const { return config_; }
   const std::vector<ControlRecord>& records() const { return records_; }
@@ -53,6 +57,9 @@ class ControlSender {
   double max_ack_delay() const;   // [s] first copy -> acknowledgement
 
  private:
+  template <class P>
+  uint8_t AddPacket(double t, const P& packet);
+
   ControlConfig config_;
   std::vector<ControlRecord> records_;
   std::vector<std::vector<uint8_t>> frames_;

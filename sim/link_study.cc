@@ -4,7 +4,7 @@
 #include <limits>
 
 #include "plugins/seeded_random.h"
-#include "sim/serial_frame.h"
+#include "firmware/protocol.h"
 
 namespace twip::sim {
 
@@ -16,20 +16,16 @@ LinkStudy RunLinkStudy(const LinkStudySpec& spec) {
   for (int64_t n = 0;; ++n) {
     const double t = tracker.ImageTime(n);
     if (t > spec.duration) break;
-    TrackerPayload p;
+    firmware::TrackerSample p;
     p.index = static_cast<uint32_t>(n + spec.tracker.offset);
-    link.Send(t + spec.tracker.latency,
-              EncodeFrame(static_cast<uint8_t>(PacketType::kTrackerSample),
-                          static_cast<uint8_t>(n & 0xff), p.Encode()));
+    link.Send(t + spec.tracker.latency, FrameOf(p, static_cast<uint8_t>(n & 0xff)));
     image_time.push_back(t);
   }
   link.Flush();
   std::vector<ByteArrival> bytes;
   link.Receive(std::numeric_limits<double>::infinity(), &bytes);
-  FrameParser parser;
-  for (const ByteArrival& b : bytes) parser.Push(b.byte);
-  Frame f;
-  while (parser.Pop(&f)) ++r.parsed;
+  firmware::FrameParser parser;
+  for (const ByteArrival& b : bytes) parser.Feed(&b.byte, 1, [&](const firmware::Packet&) { ++r.parsed; });
   r.crc_errors = parser.crc_errors();
   r.sent = link.fates().size();
   r.outages = link.outages();

@@ -20,9 +20,20 @@
 #include <deque>
 #include <vector>
 
+#include "firmware/protocol.h"
 #include "plugins/seeded_random.h"
 
 namespace twip::sim {
+
+// The frame of a payload of firmware/protocol.h (TrackerSample, Setpoint,
+// ...) with sequence number seq, as PcLink::Send takes it: the PC side
+// frames its packets with the firmware's own encoder.
+template <class P>
+std::vector<uint8_t> FrameOf(const P& payload, uint8_t seq) {
+  std::vector<uint8_t> f(P::kSize + firmware::kFrameOverhead);
+  firmware::EncodePacket(payload, seq, f.data(), f.size());
+  return f;
+}
 
 struct LinkConfig {
   double poll_period = 0.015625;   // [s] the PC software writes at its timer ticks (Windows default 15.625 ms)

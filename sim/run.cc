@@ -24,7 +24,6 @@
 #include "sim/ideal_loop.h"
 #include "sim/pc_link.h"
 #include "sim/run_trace.h"
-#include "sim/serial_frame.h"
 #include "sim/tracker.h"
 #include "sim/scenario_json.h"
 #include "sim/twin.h"
@@ -427,7 +426,7 @@ RunSummary RunClosedLoop(const RunScenario& rs, const std::string& dir,
   fw.Init(&hal, params, rs.boot);
   Tracker tracker(sc.tracker);
   PcLink link(sc.link);
-  FrameParser pc_rx;  // the PC's decoder of the telemetry (robot -> PC is not delayed here)
+  firmware::FrameParser pc_rx;  // the PC's decoder of the telemetry (robot -> PC is not delayed here)
   // Observers: the trace (with an output folder), then the caller's.
   std::unique_ptr<TraceWriter> trace;
   std::vector<RunObserver*> obs;
@@ -450,13 +449,11 @@ RunSummary RunClosedLoop(const RunScenario& rs, const std::string& dir,
       if (ic == rs.commands.size() ||
           (is < rs.setpoints.size() && rs.setpoints[is].t <= rs.commands[ic].t)) {
         const TimedSetpoint& s = rs.setpoints[is++];
-        uint8_t b[firmware::kSetpointPayload];
-        firmware::EncodeSetpoint({static_cast<float>(s.x), static_cast<float>(s.y),
-                                  static_cast<float>(s.theta)}, b);
-        control.Add(s.t, firmware::kPacketSetpoint, std::vector<uint8_t>(b, b + sizeof(b)));
+        control.Add(s.t, firmware::Setpoint{static_cast<float>(s.x), static_cast<float>(s.y),
+                                            static_cast<float>(s.theta)});
       } else {
         const TimedCommand& c = rs.commands[ic++];
-        control.Add(c.t, firmware::kPacketCommand, {c.command});
+        control.Add(c.t, firmware::ModeCommand{c.command});
       }
     }
   }
@@ -483,11 +480,7 @@ RunSummary RunClosedLoop(const RunScenario& rs, const std::string& dir,
         p.x += static_cast<float>(src.shift_x);
         p.y += static_cast<float>(src.shift_y);
       }
-      uint8_t b[firmware::kTrajectoryPayload];
-      firmware::EncodeTrajectory(p, b);
-      pending.emplace(rs.trajectory_source.t + period * p.n,
-                      EncodeFrame(firmware::kPacketTrajectory, traj_seq++,
-                                  std::vector<uint8_t>(b, b + sizeof(b))));
+      pending.emplace(rs.trajectory_source.t + period * p.n, FrameOf(p, traj_seq++));
     }
   }
 
@@ -532,24 +525,23 @@ RunSummary RunClosedLoop(const RunScenario& rs, const std::string& dir,
 
   double t_decode = 0;  // [s] the tick whose telemetry is decoded
   auto decode_telemetry = [&]() {
-    for (uint8_t b : hal.TakeTx()) pc_rx.Push(b);
-    Frame f;
-    while (pc_rx.Pop(&f)) {
-      if (f.type != firmware::kPacketTelemetry || f.payload.size() != firmware::kTelemetryPayload) continue;
+    const std::vector<uint8_t> tx = hal.TakeTx();
+    pc_rx.Feed(tx.data(), tx.size(), [&](const firmware::Packet& f) {
+      firmware::Telemetry rx;
+      if (!rx.Decode(f)) return;
       ++sum.telemetry_frames;
-      control.OnTelemetry(t_decode, f.payload.data(), f.payload.size());
-      if (!tel.is_open()) continue;
-      const uint8_t* p = f.payload.data();
-      tel << firmware::GetU32(p) << ',' << int(p[4]) << ',' << int(p[5]) << ','
-          << static_cast<int16_t>(firmware::GetU16(p + 6)) << ','
-          << static_cast<int16_t>(firmware::GetU16(p + 8));
-      for (int o = 10; o <= 38; o += 4) tel << ',' << firmware::GetF32(p + o);
-      tel << ',' << int(p[42]) << ',' << int(p[43]) << ',' << firmware::GetU16(p + 44) << ','
-          << firmware::GetU16(p + 46) << ',' << firmware::GetU16(p + 48) << ','
-          << firmware::GetU16(p + 50) << ',' << firmware::GetU32(p + 52) << ','
-          << ((p[5] & firmware::kTelemetryControlSeen) ? int(p[56]) : -1) << ',' << int(p[57])
-          << '\n';
-    }
+      control.OnTelemetry(t_decode, rx);
+      if (!tel.is_open()) return;
+      tel << rx.tick << ',' << int(rx.mode) << ',' << int(rx.flags) << ',' << rx.duty_R << ','
+          << rx.duty_L;
+      for (float v : {rx.alpha, rx.v_alpha, rx.d, rx.v_d, rx.x, rx.y, rx.theta, rx.v_theta}) {
+        tel << ',' << v;
+      }
+      tel << ',' << int(rx.governor) << ',' << int(rx.falls) << ',' << rx.packets << ','
+          << rx.crc_errors << ',' << rx.rejected << ',' << rx.seq_gaps << ',' << rx.tracker_index
+          << ',' << ((rx.flags & firmware::kTelemetryControlSeen) ? int(rx.control_seq) : -1) << ','
+          << int(rx.control_duplicates) << '\n';
+    });
   };
 
   while (d->time < sc.duration - 0.5 * h) {
@@ -721,14 +713,9 @@ RunSummary RunClosedLoop(const RunScenario& rs, const std::string& dir,
     for (; sent_images < images.size(); ++sent_images) {
       const TrackerSample& im = images[sent_images];
       for (RunObserver* ob : obs) ob->OnTrackerImage(im);
-      TrackerPayload tp;
-      tp.index = im.index;
-      tp.x = static_cast<float>(im.x);
-      tp.y = static_cast<float>(im.y);
-      tp.theta = static_cast<float>(im.theta);
-      pending.emplace(im.t + sc.tracker.latency,
-                      EncodeFrame(static_cast<uint8_t>(PacketType::kTrackerSample),
-                                  static_cast<uint8_t>(sent_images & 0xff), tp.Encode()));
+      const firmware::TrackerSample tp{im.index, static_cast<float>(im.x), static_cast<float>(im.y),
+                                       static_cast<float>(im.theta)};
+      pending.emplace(im.t + sc.tracker.latency, FrameOf(tp, static_cast<uint8_t>(sent_images & 0xff)));
     }
     // Set points and commands due (first copies and re-sends), then
     // everything ready by now goes into the link, in time order.

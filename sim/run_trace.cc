@@ -10,7 +10,6 @@
 
 #include "model/params.h"
 #include "sim/run.h"
-#include "sim/serial_frame.h"
 
 namespace twip::sim {
 namespace {
@@ -173,12 +172,12 @@ void TrackerBook::OnImage(const TrackerSample& s) {
 }
 
 void TrackerBook::OnSend(uint64_t id, double t_ready, const std::vector<uint8_t>& frame) {
-  FrameParser parser;
-  for (uint8_t b : frame) parser.Push(b);
-  Frame f;
-  if (!parser.Pop(&f) || f.type != static_cast<uint8_t>(PacketType::kTrackerSample)) return;
-  TrackerPayload tp;
-  if (!TrackerPayload::Decode(f.payload.data(), f.payload.size(), &tp)) return;
+  firmware::FrameParser parser;
+  firmware::TrackerSample tp;
+  bool found = false;
+  parser.Feed(frame.data(), frame.size(),
+              [&](const firmware::Packet& f) { found = found || tp.Decode(f); });
+  if (!found) return;
   const auto it = by_index_.find(tp.index);
   if (it == by_index_.end()) return;
   images_[it->second].t_ready = t_ready;

@@ -11,7 +11,7 @@
 #include "plugins/encoder_sensor.h"
 #include "plugins/imu_sensor.h"
 #include "sim/pc_link.h"
-#include "sim/serial_frame.h"
+#include "firmware/protocol.h"
 #include "sim/tracker.h"
 #include "sim/twin.h"
 
@@ -80,7 +80,7 @@ SensorRunSummary RunSensorScenario(const Scenario& sc, const std::string& dir) {
 
   Tracker tracker(sc.tracker);
   PcLink link(sc.link);
-  FrameParser parser;
+  firmware::FrameParser parser;
   std::vector<TrackerSample> images;
   std::vector<ByteArrival> bytes;
   SensorRunSummary sum;
@@ -107,24 +107,21 @@ SensorRunSummary RunSensorScenario(const Scenario& sc, const std::string& dir) {
     for (const ByteArrival& b : bytes) {
       serial_csv << b.t << ',' << static_cast<int>(b.byte) << '\n';
       serial_bin.put(static_cast<char>(b.byte));
-      parser.Push(b.byte);
       ++sum.bytes;
-    }
-    Frame f;
-    while (parser.Pop(&f)) {
-      ++sum.packets_received;
-      packets << tick << ',' << t_tick << ',' << static_cast<int>(f.type) << ','
-              << static_cast<int>(f.seq);
-      TrackerPayload tp;
-      if (f.type == static_cast<uint8_t>(PacketType::kTrackerSample) &&
-          TrackerPayload::Decode(f.payload.data(), f.payload.size(), &tp)) {
-        const double t_image = sc.tracker.sample_time * (static_cast<double>(tp.index) - sc.tracker.offset);
-        packets << ',' << tp.index << ',' << tp.x << ',' << tp.y << ',' << tp.theta << ','
-                << t_image << ',' << t_tick - t_image << '\n';
-        delays.push_back(t_tick - t_image);
-      } else {
-        packets << ",,,,,,\n";
-      }
+      parser.Feed(&b.byte, 1, [&](const firmware::Packet& f) {
+        ++sum.packets_received;
+        packets << tick << ',' << t_tick << ',' << static_cast<int>(f.type) << ','
+                << static_cast<int>(f.seq);
+        firmware::TrackerSample tp;
+        if (tp.Decode(f)) {
+          const double t_image = sc.tracker.sample_time * (static_cast<double>(tp.index) - sc.tracker.offset);
+          packets << ',' << tp.index << ',' << tp.x << ',' << tp.y << ',' << tp.theta << ','
+                  << t_image << ',' << t_tick - t_image << '\n';
+          delays.push_back(t_tick - t_image);
+        } else {
+          packets << ",,,,,,\n";
+        }
+      });
     }
     ++sum.ticks;
     ++tick;
@@ -139,14 +136,9 @@ SensorRunSummary RunSensorScenario(const Scenario& sc, const std::string& dir) {
     const Pose p1 = PoseOf(d, L);
     tracker.Collect(p0, p1, &images);
     for (size_t i = sum.images; i < images.size(); ++i) {
-      TrackerPayload tp;
-      tp.index = images[i].index;
-      tp.x = static_cast<float>(images[i].x);
-      tp.y = static_cast<float>(images[i].y);
-      tp.theta = static_cast<float>(images[i].theta);
-      link.Send(images[i].t + sc.tracker.latency,
-                EncodeFrame(static_cast<uint8_t>(PacketType::kTrackerSample),
-                            static_cast<uint8_t>(i & 0xff), tp.Encode()));
+      const firmware::TrackerSample tp{images[i].index, static_cast<float>(images[i].x),
+                                       static_cast<float>(images[i].y), static_cast<float>(images[i].theta)};
+      link.Send(images[i].t + sc.tracker.latency, FrameOf(tp, static_cast<uint8_t>(i & 0xff)));
     }
     sum.images = images.size();
     // Ticks whose first physics instant at or after them is p0.t.

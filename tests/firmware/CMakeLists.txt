@@ -1,6 +1,5 @@
 # Firmware tests (issue 7).
-twip_add_gtest(firmware_protocol_test SOURCES protocol_test.cc
-               LIBS twip_firmware_protocol twip_link TIMEOUT 60)
+twip_add_gtest(firmware_protocol_test SOURCES protocol_test.cc LIBS twip_firmware_protocol TIMEOUT 60)
 twip_add_gtest(firmware_test SOURCES firmware_test.cc LIBS twip_firmware twip_link twip_estimator_design TIMEOUT 60)
 target_include_directories(firmware_test PRIVATE ${PROJECT_SOURCE_DIR})
 

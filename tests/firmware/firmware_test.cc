@@ -11,7 +11,7 @@
 #include "estimator/design.h"
 #include "estimator/generated/runtime_params.h"
 #include "sim/control_sender.h"
-#include "sim/serial_frame.h"
+#include "sim/pc_link.h"
 #include "tests/firmware/fake_hal.h"
 
 namespace twip::firmware {
@@ -28,21 +28,39 @@ uint8_t NextControlSeq() {
   return seq++;
 }
 std::vector<uint8_t> CommandFrame(uint8_t cmd, int seq = -1) {
-  return sim::EncodeFrame(kPacketCommand, static_cast<uint8_t>(seq < 0 ? NextControlSeq() : seq), {cmd});
+  return sim::FrameOf(ModeCommand{cmd}, static_cast<uint8_t>(seq < 0 ? NextControlSeq() : seq));
 }
 std::vector<uint8_t> SetpointFrame(float x, float y, float th, int seq = -1) {
-  uint8_t b[kSetpointPayload];
-  EncodeSetpoint({x, y, th}, b);
-  return sim::EncodeFrame(kPacketSetpoint, static_cast<uint8_t>(seq < 0 ? NextControlSeq() : seq),
-                          std::vector<uint8_t>(b, b + sizeof(b)));
+  return sim::FrameOf(Setpoint{x, y, th}, static_cast<uint8_t>(seq < 0 ? NextControlSeq() : seq));
 }
 std::vector<uint8_t> TrackerFrame(uint32_t index, float x, float y, float th, uint8_t seq) {
-  sim::TrackerPayload tp;
-  tp.index = index;
-  tp.x = x;
-  tp.y = y;
-  tp.theta = th;
-  return sim::EncodeFrame(kPacketTracker, seq, tp.Encode());
+  return sim::FrameOf(TrackerSample{index, x, y, th}, seq);
+}
+// A frame of any type and payload (for packets the firmware must reject).
+std::vector<uint8_t> RawFrame(uint8_t type, const std::vector<uint8_t>& payload) {
+  uint8_t b[kMaxFrame];
+  const size_t n = EncodeFrame(type, 0, payload.data(), payload.size(), b, sizeof(b));
+  return {b, b + n};
+}
+// The telemetry frames in the bytes the firmware sent, with their seqs.
+struct Sent {
+  std::vector<Telemetry> telemetry;
+  std::vector<uint8_t> seq;
+  size_t other = 0;  // frames of other types or sizes
+};
+Sent ParseTelemetry(const std::vector<uint8_t>& tx) {
+  Sent out;
+  FrameParser pc;
+  pc.Feed(tx.data(), tx.size(), [&](const Packet& f) {
+    Telemetry m;
+    if (m.Decode(f)) {
+      out.telemetry.push_back(m);
+      out.seq.push_back(f.seq);
+    } else {
+      ++out.other;
+    }
+  });
+  return out;
 }
 
 // A 16-bit counter driven at a constant speed across many wraps, forwards
@@ -208,23 +226,14 @@ TEST_F(FirmwareModes, FallDetectorCutsTheMotorsAndReportsIt) {
   EXPECT_EQ(hal.status & kStatusArmed, 0);
   EXPECT_EQ(fw.counters().falls, 1u);
   // The telemetry says so.
-  sim::FrameParser pc;
-  for (uint8_t b : hal.tx) pc.Push(b);
-  sim::Frame f, last;
-  int n = 0;
-  while (pc.Pop(&f)) {
-    last = f;
-    ++n;
-  }
-  ASSERT_GT(n, 0);
+  ASSERT_FALSE(ParseTelemetry(hal.tx).telemetry.empty());
   Run(2);  // the next telemetry tick
-  for (uint8_t b : hal.tx) pc.Push(b);
-  while (pc.Pop(&f)) last = f;
-  ASSERT_EQ(last.type, kPacketTelemetry);
-  ASSERT_EQ(last.payload.size(), kTelemetryPayload);
-  EXPECT_EQ(last.payload[4], static_cast<uint8_t>(Mode::kFallen));
-  EXPECT_NE(last.payload[5] & kStatusFallen, 0);
-  EXPECT_EQ(last.payload[43], 1);  // falls
+  const Sent sent = ParseTelemetry(hal.tx);
+  ASSERT_EQ(sent.other, 0u);
+  const Telemetry& last = sent.telemetry.back();
+  EXPECT_EQ(last.mode, static_cast<uint8_t>(Mode::kFallen));
+  EXPECT_NE(last.flags & kTelemetryFallen, 0);
+  EXPECT_EQ(last.falls, 1);
   // Stays down even upright again, until disarmed and re-armed.
   hal.SetTilt(0.0);
   hal.Send(CommandFrame(kCommandBalance));
@@ -280,9 +289,7 @@ TEST_F(FirmwareModes, SetpointModeAndTheDeadReckoningBound) {
 }
 
 std::vector<uint8_t> TrajectoryFrame(const TrajectoryPoint& t) {
-  uint8_t b[kTrajectoryPayload];
-  EncodeTrajectory(t, b);
-  return sim::EncodeFrame(kPacketTrajectory, 0, std::vector<uint8_t>(b, b + sizeof(b)));
+  return sim::FrameOf(t, 0);
 }
 
 // Trajectory points: point 0 arms the mode and fixes the timeline (its tick
@@ -367,24 +374,22 @@ TEST_F(FirmwareModes, ReSentSetpointsAndCommandsAreAppliedOnce) {
   Boot(Boot::kBalance);
   Run(2);
   auto last_telemetry = [this]() {
-    sim::FrameParser pc;
-    for (uint8_t b : hal.tx) pc.Push(b);
-    sim::Frame f, last;
-    while (pc.Pop(&f)) last = f;
-    EXPECT_EQ(last.payload.size(), kTelemetryPayload);
-    return last.payload;
+    const Sent sent = ParseTelemetry(hal.tx);
+    EXPECT_EQ(sent.other, 0u);
+    EXPECT_FALSE(sent.telemetry.empty());
+    return sent.telemetry.empty() ? Telemetry{} : sent.telemetry.back();
   };
-  EXPECT_EQ(last_telemetry()[5] & kTelemetryControlSeen, 0);  // nothing applied yet
+  EXPECT_EQ(last_telemetry().flags & kTelemetryControlSeen, 0);  // nothing applied yet
   hal.Send(SetpointFrame(0.5f, 0.0f, 0.0f, 200));
   hal.Send(SetpointFrame(0.5f, 0.0f, 0.0f, 200));  // re-sent copy in the same tick
   Run(2);
   EXPECT_EQ(fw.mode(), Mode::kSetpoint);
   EXPECT_EQ(fw.counters().setpoints, 1u);
   EXPECT_EQ(fw.counters().control_duplicates, 1u);
-  std::vector<uint8_t> t = last_telemetry();
-  EXPECT_NE(t[5] & kTelemetryControlSeen, 0);
-  EXPECT_EQ(t[56], 200);
-  EXPECT_EQ(t[57], 1);
+  const Telemetry t = last_telemetry();
+  EXPECT_NE(t.flags & kTelemetryControlSeen, 0);
+  EXPECT_EQ(t.control_seq, 200);
+  EXPECT_EQ(t.control_duplicates, 1);
   // "Balance" in set-point mode stops there; a late copy of it, and one of a
   // different set point with the same seq, change nothing.
   hal.Send(CommandFrame(kCommandBalance, 201));
@@ -396,7 +401,7 @@ TEST_F(FirmwareModes, ReSentSetpointsAndCommandsAreAppliedOnce) {
   EXPECT_EQ(fw.mode(), Mode::kBalancing);
   EXPECT_EQ(fw.setpoint().x, 0.5f);
   EXPECT_EQ(fw.counters().control_duplicates, 3u);
-  EXPECT_EQ(last_telemetry()[56], 201);
+  EXPECT_EQ(last_telemetry().control_seq, 201);
   // A trajectory starts (its points do not wait for acknowledgements); a late
   // copy of "balance" must not stop it.
   TrajectoryPoint p0;
@@ -415,12 +420,12 @@ TEST_F(FirmwareModes, ReSentSetpointsAndCommandsAreAppliedOnce) {
   EXPECT_EQ(fw.mode(), Mode::kSetpoint);
   EXPECT_EQ(fw.counters().setpoints, 2u);
   EXPECT_EQ(fw.counters().control_duplicates, 4u);
-  EXPECT_EQ(last_telemetry()[56], 202);
+  EXPECT_EQ(last_telemetry().control_seq, 202);
   // Rejected packets are not acknowledged.
   hal.Send(SetpointFrame(NAN, 0.0f, 0.0f, 203));
   hal.Send(CommandFrame(9, 204));
   Run(2);
-  EXPECT_EQ(last_telemetry()[56], 202);
+  EXPECT_EQ(last_telemetry().control_seq, 202);
 }
 
 // The PC's sender against the firmware over a FIFO channel with a fixed
@@ -439,7 +444,7 @@ struct LossyChannel {
 void RunWithSender(Firmware* fw, FakeHal* hal, sim::ControlSender* tx, LossyChannel* ch,
                    int ticks) {
   const double dt = 0.005;
-  sim::FrameParser pc;
+  FrameParser pc;
   std::vector<std::pair<double, std::vector<uint8_t>>> out;
   for (int k = 0; k < ticks; ++k) {
     const double t = k * dt;
@@ -453,24 +458,23 @@ void RunWithSender(Firmware* fw, FakeHal* hal, sim::ControlSender* tx, LossyChan
       ch->in_flight.erase(ch->in_flight.begin());
     }
     fw->Step();
-    for (uint8_t b : hal->tx) pc.Push(b);
+    pc.Feed(hal->tx.data(), hal->tx.size(), [&](const Packet& f) {
+      Telemetry m;
+      if (m.Decode(f)) tx->OnTelemetry(t, m);
+    });
     hal->tx.clear();
-    sim::Frame f;
-    while (pc.Pop(&f)) tx->OnTelemetry(t, f.payload.data(), f.payload.size());
   }
 }
 
 TEST_F(FirmwareModes, ControlSenderDeliversThroughLostAndDuplicatedCopies) {
   params.fall_tilt_limit = 1e30f;
-  uint8_t b[kSetpointPayload];
-  EncodeSetpoint({0.3f, 0.0f, 0.0f}, b);
-  const std::vector<uint8_t> sp(b, b + sizeof(b));
+  const Setpoint sp{0.3f, 0.0f, 0.0f};
   for (int k : {0, 1, 3}) {  // the first k copies lost
     Boot(Boot::kBalance);
     sim::ControlSender tx;
     LossyChannel ch;
     ch.drop_first = k;
-    tx.Add(0.1, kPacketSetpoint, sp);
+    tx.Add(0.1, sp);
     RunWithSender(&fw, &hal, &tx, &ch, 400);  // 2 s
     EXPECT_EQ(fw.mode(), Mode::kSetpoint) << k;
     EXPECT_EQ(fw.counters().setpoints, 1u) << k;
@@ -488,8 +492,8 @@ TEST_F(FirmwareModes, ControlSenderDeliversThroughLostAndDuplicatedCopies) {
     sim::ControlSender tx;
     LossyChannel ch;
     ch.delay = 0.45;
-    tx.Add(0.1, kPacketSetpoint, sp);
-    tx.Add(0.1, kPacketCommand, {kCommandBalance});  // then stop: must stay stopped
+    tx.Add(0.1, sp);
+    tx.Add(0.1, ModeCommand{kCommandBalance});  // then stop: must stay stopped
     RunWithSender(&fw, &hal, &tx, &ch, 600);
     EXPECT_EQ(tx.records()[0].sends, 3);  // at 0.1, 0.3, 0.5 s; acknowledged at 0.55 s
     EXPECT_EQ(fw.counters().setpoints, 1u);
@@ -502,8 +506,8 @@ TEST_F(FirmwareModes, ControlSenderDeliversThroughLostAndDuplicatedCopies) {
     sim::ControlSender tx(sim::ControlConfig{0.2, 4});
     LossyChannel ch;
     ch.drop_first = 4;
-    tx.Add(0.1, kPacketSetpoint, sp);
-    tx.Add(0.2, kPacketCommand, {kCommandDisarm});
+    tx.Add(0.1, sp);
+    tx.Add(0.2, ModeCommand{kCommandDisarm});
     RunWithSender(&fw, &hal, &tx, &ch, 400);
     EXPECT_TRUE(tx.records()[0].given_up);
     EXPECT_EQ(tx.records()[0].sends, 4);
@@ -518,10 +522,10 @@ TEST_F(FirmwareModes, ControlSenderDeliversThroughLostAndDuplicatedCopies) {
 TEST_F(FirmwareModes, BadPacketsAreRejectedAndCounted) {
   Boot(Boot::kBalance);
   Run(2);
-  std::vector<uint8_t> short_tracker = sim::EncodeFrame(kPacketTracker, 0, std::vector<uint8_t>(15));
+  std::vector<uint8_t> short_tracker = RawFrame(kPacketTracker, std::vector<uint8_t>(15));
   std::vector<uint8_t> nan_setpoint = SetpointFrame(NAN, 0.0f, 0.0f);
   std::vector<uint8_t> bad_command = CommandFrame(7);
-  std::vector<uint8_t> unknown = sim::EncodeFrame(0x05, 0, {1, 2, 3});
+  std::vector<uint8_t> unknown = RawFrame(0x05, {1, 2, 3});
   std::vector<uint8_t> corrupt = CommandFrame(kCommandDisarm);
   corrupt[5] ^= 0x01;  // now it would read "balance" but the CRC fails
   for (const auto* f : {&short_tracker, &nan_setpoint, &bad_command, &unknown, &corrupt})
@@ -539,22 +543,27 @@ TEST_F(FirmwareModes, BadPacketsAreRejectedAndCounted) {
 TEST_F(FirmwareModes, TelemetryCarriesTheTickModeAndEstimate) {
   Boot(Boot::kBalance, 2 * kDeg);
   Run(params.telemetry_every * 4 + 1);  // the last frame is of the last tick
-  sim::FrameParser pc;
-  for (uint8_t b : hal.tx) pc.Push(b);
-  sim::Frame f;
-  std::vector<uint32_t> ticks;
-  while (pc.Pop(&f)) {
-    ASSERT_EQ(f.type, kPacketTelemetry);
-    ASSERT_EQ(f.payload.size(), kTelemetryPayload);
-    ticks.push_back(GetU32(f.payload.data()));
-    EXPECT_EQ(f.seq, static_cast<uint8_t>(ticks.size() - 1));
+  const Sent sent = ParseTelemetry(hal.tx);
+  EXPECT_EQ(sent.other, 0u);
+  ASSERT_EQ(sent.telemetry.size(), 5u);
+  for (size_t i = 0; i < sent.telemetry.size(); ++i) {
+    EXPECT_EQ(sent.telemetry[i].tick, i * params.telemetry_every);
+    EXPECT_EQ(sent.seq[i], static_cast<uint8_t>(i));
   }
-  ASSERT_EQ(ticks.size(), 5u);
-  for (size_t i = 0; i < ticks.size(); ++i) EXPECT_EQ(ticks[i], i * params.telemetry_every);
-  EXPECT_EQ(f.payload[4], static_cast<uint8_t>(Mode::kBalancing));
-  EXPECT_EQ(GetF32(f.payload.data() + 10), fw.estimate().alpha);
-  EXPECT_EQ(GetF32(f.payload.data() + 22), fw.estimate().v_d);
-  EXPECT_EQ(GetF32(f.payload.data() + 34), fw.estimate().theta);
+  const Telemetry& last = sent.telemetry.back();
+  EXPECT_EQ(last.mode, static_cast<uint8_t>(Mode::kBalancing));
+  EXPECT_NE(last.flags & kTelemetryArmed, 0);
+  EXPECT_EQ(last.duty_R, fw.output().duty_R);
+  EXPECT_EQ(last.duty_L, fw.output().duty_L);
+  EXPECT_EQ(last.alpha, fw.estimate().alpha);
+  EXPECT_EQ(last.v_alpha, fw.estimate().v_alpha);
+  EXPECT_EQ(last.d, fw.estimate().d);
+  EXPECT_EQ(last.v_d, fw.estimate().v_d);
+  EXPECT_EQ(last.x, fw.estimate().x);
+  EXPECT_EQ(last.y, fw.estimate().y);
+  EXPECT_EQ(last.theta, fw.estimate().theta);
+  EXPECT_EQ(last.v_theta, fw.estimate().v_theta);
+  EXPECT_EQ(last.governor, static_cast<uint8_t>(fw.output().governor));
 }
 
 }  // namespace

@@ -49,8 +49,14 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
       if (pkt.len > kMaxPayload) __builtin_trap();
       TrackerSample t;
       Setpoint s;
-      (void)DecodeTracker(pkt, &t);
-      (void)DecodeSetpoint(pkt, &s);
+      TrajectoryPoint p;
+      ModeCommand c;
+      Telemetry m;
+      (void)t.Decode(pkt);
+      (void)s.Decode(pkt);
+      (void)p.Decode(pkt);
+      (void)c.Decode(pkt);
+      (void)m.Decode(pkt);
     }
   }
   static FuzzHal hal;

@@ -1,4 +1,4 @@
-// Tracker, PC link, robot clock, serial framing and the delay statistics
+// Tracker, PC link, robot clock and the delay statistics
 // (thesis 2.4, 2.5, 6.1.3, 6.2.1, 7.6).
 #include <cmath>
 #include <cstring>
@@ -12,7 +12,6 @@
 #include "sim/link_study.h"
 #include "sim/pc_link.h"
 #include "sim/robot_clock.h"
-#include "sim/serial_frame.h"
 #include "sim/tracker.h"
 
 namespace twip::sim {
@@ -91,61 +90,10 @@ TEST(DelayStats, IncompleteGammaFitsAndChiSquare) {
   EXPECT_NEAR(l.Cdf(std::exp(-2.7)), 0.5, 0.02);
 }
 
-TEST(SerialFrame, RoundTripAndKnownChecksum) {
-  const char* check = "123456789";
-  EXPECT_EQ(Crc16Ccitt(reinterpret_cast<const uint8_t*>(check), 9), 0x29B1);  // CRC-16/CCITT-FALSE
-  TrackerPayload p;
-  p.index = 123456;
-  p.x = 1.25f;
-  p.y = -0.5f;
-  p.theta = 3.0f;
-  const auto bytes = EncodeFrame(0x01, 7, p.Encode());
-  ASSERT_EQ(bytes.size(), 16 + kFrameOverhead);
-  EXPECT_EQ(bytes[0], 0xA5);
-  EXPECT_EQ(bytes[1], 0x5A);
-  EXPECT_EQ(bytes[4], 16);
-  FrameParser parser;
-  for (uint8_t b : bytes) parser.Push(b);
-  Frame f;
-  ASSERT_TRUE(parser.Pop(&f));
-  EXPECT_EQ(f.type, 0x01);
-  EXPECT_EQ(f.seq, 7);
-  TrackerPayload q;
-  ASSERT_TRUE(TrackerPayload::Decode(f.payload.data(), f.payload.size(), &q));
-  EXPECT_EQ(q.index, p.index);
-  EXPECT_EQ(q.x, p.x);
-  EXPECT_EQ(q.y, p.y);
-  EXPECT_EQ(q.theta, p.theta);
-  EXPECT_FALSE(parser.Pop(&f));
-}
-
-TEST(SerialFrame, CorruptionIsRejectedAndTheParserResynchronizes) {
-  const auto a = EncodeFrame(0x01, 1, TrackerPayload{1, 1, 2, 3}.Encode());
-  const auto b = EncodeFrame(0x01, 2, TrackerPayload{2, 4, 5, 6}.Encode());
-  const auto c = EncodeFrame(0x02, 3, {9, 8, 7});
-  std::vector<uint8_t> line = {0x00, 0xA5, 0x13};  // noise, a false start
-  auto bad = a;
-  bad[10] ^= 0x04;  // one bit of the payload
-  line.insert(line.end(), bad.begin(), bad.end());
-  // A frame cut short (the PC restarted) followed directly by a good one: the
-  // parser takes the good frame's bytes as payload, fails the checksum, and
-  // finds the good frame when it rescans.
-  line.insert(line.end(), a.begin(), a.begin() + 8);
-  line.insert(line.end(), b.begin(), b.end());
-  line.insert(line.end(), c.begin(), c.end());
-  FrameParser parser;
-  for (uint8_t byte : line) parser.Push(byte);
-  std::vector<int> seqs;
-  Frame f;
-  while (parser.Pop(&f)) seqs.push_back(f.seq);
-  EXPECT_EQ(seqs, (std::vector<int>{2, 3}));
-  EXPECT_GE(parser.crc_errors(), 2u);
-}
-
 std::vector<ByteArrival> RunLink(const LinkConfig& cfg, int packets) {
   PcLink link(cfg);
   for (int n = 0; n < packets; ++n) {
-    link.Send(0.02 * n, EncodeFrame(0x01, static_cast<uint8_t>(n), TrackerPayload{static_cast<uint32_t>(n), 0, 0, 0}.Encode()));
+    link.Send(0.02 * n, FrameOf(firmware::TrackerSample{static_cast<uint32_t>(n), 0, 0, 0}, static_cast<uint8_t>(n)));
   }
   link.Flush();
   std::vector<ByteArrival> out;
