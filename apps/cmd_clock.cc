@@ -11,7 +11,6 @@
 #include <memory>
 #include <mutex>
 #include <sstream>
-#include <thread>
 
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
@@ -19,6 +18,7 @@
 #include "apps/commands.h"
 #include "sim/clock_data.h"
 #include "sim/clock_log.h"
+#include "sim/parallel.h"
 #include "sim/run.h"
 
 namespace twip::apps {
@@ -139,37 +139,19 @@ void AddClockCommand(CLI::App& app) {
     std::cerr << "twip clock: " << runs.size() << " runs of " << rs.base.duration << " s ("
               << (*source == "data" ? "data sets from the trajectory" : rs.base.model) << ") on "
               << *threads << " thread(s)\n";
-    std::mutex mu;
-    size_t next = 0;
-    std::exception_ptr failure;
-    auto worker = [&] {
-      for (;;) {
-        VariantRun* r = nullptr;
-        {
-          std::lock_guard<std::mutex> l(mu);
-          if (next >= runs.size() || failure) return;
-          r = runs[next++].get();
-        }
-        try {
-          if (r->data) {
-            r->data_summary = sim::RunClockData(rs, r->variant, &r->log);
-          } else {
-            r->summary = sim::RunClosedLoop(sim::ClockVariantScenario(rs, r->variant), "", {&r->log});
-          }
-          std::lock_guard<std::mutex> l(mu);
-          std::cerr << "twip clock: " << sim::ClockVariantName(r->variant) << " done, "
-                    << r->log.status().optimizations << " optimizations, final time error "
-                    << r->log.last_error() * 1e3 << " ms\n";
-        } catch (...) {
-          std::lock_guard<std::mutex> l(mu);
-          failure = std::current_exception();
-        }
+    std::mutex mu;  // std::cerr
+    sim::ParallelFor(runs.size(), *threads, [&](size_t i) {
+      VariantRun* r = runs[i].get();
+      if (r->data) {
+        r->data_summary = sim::RunClockData(rs, r->variant, &r->log);
+      } else {
+        r->summary = sim::RunClosedLoop(sim::ClockVariantScenario(rs, r->variant), "", {&r->log});
       }
-    };
-    std::vector<std::thread> pool;
-    for (int i = 0; i < std::min<int>(*threads, static_cast<int>(runs.size())); ++i) pool.emplace_back(worker);
-    for (std::thread& t : pool) t.join();
-    if (failure) std::rethrow_exception(failure);
+      std::lock_guard<std::mutex> l(mu);
+      std::cerr << "twip clock: " << sim::ClockVariantName(r->variant) << " done, "
+                << r->log.status().optimizations << " optimizations, final time error "
+                << r->log.last_error() * 1e3 << " ms\n";
+    });
 
     json out = {{"scenario", *scenario}, {"source", *source},
                 {"model", *source == "data" ? "" : rs.base.model}, {"duration_s", rs.base.duration},

@@ -6,7 +6,6 @@
 #include <unistd.h>
 
 #include <algorithm>
-#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -17,11 +16,11 @@
 #include <map>
 #include <mutex>
 #include <sstream>
-#include <thread>
 
 #include <nlohmann/json.hpp>
 
 #include "plugins/seeded_random.h"
+#include "sim/parallel.h"
 #include "sim/scenario_json.h"
 #include "sim/twin.h"
 
@@ -968,51 +967,30 @@ BatchResult RunBatch(const RolloutSpec& spec, const BatchOptions& o) {
   }
   if (!pending.empty()) CheckPerturbedModel(spec, PrepareRun(spec, pending.front()));
 
-  std::mutex mu;
-  std::atomic<size_t> next{0};
-  std::atomic<bool> stop{false};
-  std::exception_ptr error;
+  std::mutex mu;  // the log, the rows, the result and the progress
   BatchProgress progress;
   progress.total = total;
   progress.done = progress.resumed = rows.size();
-  auto worker = [&] {
-    for (;;) {
-      const size_t k = next.fetch_add(1);
-      if (k >= pending.size() || stop) return;
-      try {
-        const RolloutRun run = PrepareRun(spec, pending[k]);
-        std::string logs;
-        if (o.keep_logs.count(run.index)) {
-          char name[32];
-          std::snprintf(name, sizeof(name), "run_%06llu", static_cast<unsigned long long>(run.index));
-          logs = (fs::path(o.out_dir) / "logs" / name).string();
-        }
-        const RunSummary s = RunClosedLoop(run.scenario, logs);
-        ResultRow row = MakeRow(spec, run, s);
-        std::lock_guard<std::mutex> lock(mu);
-        if (log) log->Write(RecordLine(row));
-        rows.push_back(std::move(row));
-        ++result.ran;
-        result.sim_time += run.scenario.base.duration;
-        ++progress.done;
-        progress.sim_time = result.sim_time;
-        progress.elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
-        if (o.progress) o.progress(progress);
-      } catch (...) {
-        std::lock_guard<std::mutex> lock(mu);
-        if (!error) error = std::current_exception();
-        stop = true;
-        return;
-      }
+  ParallelFor(pending.size(), o.threads, [&](size_t k) {
+    const RolloutRun run = PrepareRun(spec, pending[k]);
+    std::string logs;
+    if (o.keep_logs.count(run.index)) {
+      char name[32];
+      std::snprintf(name, sizeof(name), "run_%06llu", static_cast<unsigned long long>(run.index));
+      logs = (fs::path(o.out_dir) / "logs" / name).string();
     }
-  };
-  int threads = o.threads > 0 ? o.threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-  threads = static_cast<int>(std::min<size_t>(threads, std::max<size_t>(pending.size(), 1)));
-  std::vector<std::thread> pool;
-  for (int t = 1; t < threads; ++t) pool.emplace_back(worker);
-  worker();
-  for (std::thread& t : pool) t.join();
-  if (error) std::rethrow_exception(error);
+    const RunSummary s = RunClosedLoop(run.scenario, logs);
+    ResultRow row = MakeRow(spec, run, s);
+    std::lock_guard<std::mutex> lock(mu);
+    if (log) log->Write(RecordLine(row));
+    rows.push_back(std::move(row));
+    ++result.ran;
+    result.sim_time += run.scenario.base.duration;
+    ++progress.done;
+    progress.sim_time = result.sim_time;
+    progress.elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+    if (o.progress) o.progress(progress);
+  });
 
   std::sort(rows.begin(), rows.end(), [](const ResultRow& a, const ResultRow& b) { return a.index < b.index; });
   result.wall_time = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();

@@ -1,7 +1,6 @@
 #include "sim/tune.h"
 
 #include <algorithm>
-#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <exception>
@@ -9,14 +8,13 @@
 #include <fstream>
 #include <limits>
 #include <memory>
-#include <mutex>
 #include <sstream>
 #include <stdexcept>
-#include <thread>
 
 #include <nlohmann/json.hpp>
 
 #include "estimator/codegen.h"
+#include "sim/parallel.h"
 
 namespace twip::sim {
 namespace {
@@ -138,35 +136,13 @@ std::vector<CandidateStats> TuneEvaluator::Evaluate(const std::vector<estimator:
     for (size_t r = 0; r < nr; ++r) jobs.emplace_back(c, r);
   }
   std::vector<RunSummary> sums(nc * nr);
-  std::atomic<size_t> next{0};
-  std::atomic<bool> stop{false};
-  std::mutex mu;
-  std::exception_ptr error;
-  auto worker = [&] {
-    for (;;) {
-      const size_t k = next.fetch_add(1);
-      if (k >= jobs.size() || stop) return;
-      try {
-        const auto [c, r] = jobs[k];
-        RolloutRun run = PrepareRun(spec_, r);
-        run.scenario.cqlkf = params[c];
-        run.scenario.params.cqlkf = params[c].get();
-        sums[c * nr + r] = RunClosedLoop(run.scenario, "");
-      } catch (...) {
-        std::lock_guard<std::mutex> lock(mu);
-        if (!error) error = std::current_exception();
-        stop = true;
-        return;
-      }
-    }
-  };
-  const int threads = static_cast<int>(
-      std::min<size_t>(static_cast<size_t>(std::max(options_.threads, 1)), std::max<size_t>(jobs.size(), 1)));
-  std::vector<std::thread> pool;
-  for (int t = 1; t < threads; ++t) pool.emplace_back(worker);
-  worker();
-  for (std::thread& t : pool) t.join();
-  if (error) std::rethrow_exception(error);
+  ParallelFor(jobs.size(), std::max(options_.threads, 1), [&](size_t k) {
+    const auto [c, r] = jobs[k];
+    RolloutRun run = PrepareRun(spec_, r);
+    run.scenario.cqlkf = params[c];
+    run.scenario.params.cqlkf = params[c].get();
+    sums[c * nr + r] = RunClosedLoop(run.scenario, "");
+  });
 
   for (size_t c = 0; c < nc; ++c) {
     CandidateStats& st = out[c];

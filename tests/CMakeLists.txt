@@ -40,6 +40,10 @@ add_dependencies(rollout_test twip)
 # Issue 6: the estimator tuning of thesis 6.3.6 on the rollouts (sim/tune.h).
 twip_add_gtest(tune_test SOURCES rollout/tune_test.cc LIBS twip_sim TIMEOUT 120)
 target_compile_definitions(tune_test PRIVATE TWIP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+# The one parallel-for of rollout, tune and clock (sim/parallel.h).
+find_package(Threads REQUIRED)
+twip_add_gtest(parallel_test SOURCES rollout/parallel_test.cc LIBS Threads::Threads TIMEOUT 60)
+target_include_directories(parallel_test PRIVATE ${PROJECT_SOURCE_DIR})
 if(TARGET twip_assets)
   twip_add_gtest(assets_mesh_test SOURCES assets/mesh_test.cc LIBS twip_assets TIMEOUT 60)
 endif()
