@@ -31,6 +31,9 @@ target_compile_definitions(twip_cli_test PRIVATE TWIP_EXE="$<TARGET_FILE:twip>")
 add_dependencies(twip_cli_test twip)
 add_subdirectory(sensors)
 twip_add_gtest(twin_validate_test SOURCES twin/validate_test.cc LIBS twip_test_fixture twip_controller_design)
+twip_add_gtest(twin_robot_test SOURCES twin/robot_test.cc LIBS twip_test_fixture)
+target_compile_definitions(twin_robot_test PRIVATE TWIP_EXE="$<TARGET_FILE:twip>")
+add_dependencies(twin_robot_test twip)
 add_subdirectory(estimator)
 add_subdirectory(render)
 # Issue 10: batch rollouts (library and `twip rollout` command line).
@@ -59,3 +62,7 @@ add_test(NAME InstallTest.ConfiguresWithoutGoogleTestAndBenchmark
                  ${PROJECT_SOURCE_DIR})
 set_tests_properties(InstallTest.ConsumerProjectAndInstalledTool
                      InstallTest.ConfiguresWithoutGoogleTestAndBenchmark PROPERTIES TIMEOUT 300)
+# The command line's exit statuses, option ranges, output folders and full disks (README "Exit status").
+twip_add_gtest(apps_cli_test SOURCES apps/cli_test.cc LIBS nlohmann_json::nlohmann_json TIMEOUT 120)
+target_compile_definitions(apps_cli_test PRIVATE TWIP_EXE="$<TARGET_FILE:twip>")
+add_dependencies(apps_cli_test twip)
