@@ -12,5 +12,6 @@ cmake -S "$src" -B "$tmp/build" -G Ninja -DBUILD_TESTING=OFF \
 if [ -d "$tmp/build/tests" ] || [ -d "$tmp/build/bench" ]; then
   echo "BUILD_TESTING=OFF still configured tests/ or bench/"; exit 1
 fi
-ninja -C "$tmp/build" -t targets all | grep -q '^twip:' || { echo "no twip target"; exit 1; }
+targets=$(ninja -C "$tmp/build" -t targets all)  # whole, not piped into grep -q (pipefail)
+grep -q '^twip:' <<<"$targets" || { echo "no twip target"; exit 1; }
 echo "configured without GoogleTest and Google Benchmark"
