@@ -9,6 +9,7 @@
 #include "apps/commands.h"
 #include "sim/output_file.h"
 #include "controller/design.h"
+#include "sim/run.h"
 #include "sim/validate.h"
 
 namespace twip::apps {
@@ -23,6 +24,10 @@ void AddValidateCommand(CLI::App& app) {
   cmd->add_option("--scene", o->scene, "Balancing scene")->capture_default_str();
   cmd->add_option("--ground-scene", o->ground_scene, "On-ground scene with keyframe 'lying'")
       ->capture_default_str();
+  auto robot_from = std::make_shared<std::string>();
+  cmd->add_option("--robot", *robot_from,
+                  "Scenario file whose \"robot\" section sets the robot of both scenes and of the "
+                  "analytic model (docs/robot.md)");
   cmd->add_option("--mujoco-dt", o->mujoco_dt, "MuJoCo step [s] (0: the scene's)")->capture_default_str()
       ->check(CLI::NonNegativeNumber);
   cmd->add_option("--model-dt", o->model_dt, "RK4 step of the analytic model [s]")->capture_default_str()
@@ -32,6 +37,7 @@ void AddValidateCommand(CLI::App& app) {
   cmd->callback([=] {
     // Check 4 uses the thesis's LQR (Section 5.4, controller/design.h).
     o->step_gain = controller::DesignController().K;
+    if (!robot_from->empty()) o->robot = sim::LoadRunScenario(*robot_from, DefaultScene(), MjcfDir()).robot;
     if (!out->empty()) PrepareOutputDir("--out", *out);
     const sim::ValidationReport rep = sim::RunValidation(*o);
     std::cout << std::left << std::setw(64) << "check" << std::right << std::setw(12) << "analytic"

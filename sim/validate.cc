@@ -9,6 +9,7 @@
 #include "model/linearize.h"
 #include "model/models.h"
 #include "sim/mujoco_linearize.h"
+#include "sim/robot.h"
 #include "sim/twin.h"
 
 namespace twip::sim {
@@ -20,11 +21,19 @@ constexpr double kZeroEigTol = 1e-3;    // [1/s] absolute, integrator modes
 constexpr double kTrajTol = 0.02;       // RMS error / RMS signal, checks 2 and 3
 constexpr double kSlipTol = 0.01;       // slip / distance, check 5
 
-const model::Params kP;
+// The scene with the options' robot (sim/robot.h); `extra` on top of it,
+// e.g. the Coulomb term switched off (linear friction, 3.3.1).
+Loaded LoadRobot(const ValidationOptions& o, const std::string& scene, RobotValues extra = {}) {
+  extra.insert(o.robot.begin(), o.robot.end());  // the options' values win over none: disjoint here
+  if (extra.empty()) return LoadMjcf(scene);
+  const MjcfTargets& file = FileMjcfTargets(scene);
+  return LoadMjcfVariant(scene, {}, MjcfAttributesFor(file, ApplyRobot(file, extra)));
+}
 
-// The MJCF edit that switches the Coulomb term off (linear friction, 3.3.1).
-const MjcfEdit kLinearFriction{"twip.xml", "key=\"coulomb\" value=\"32.6e-3\"",
-                               "key=\"coulomb\" value=\"0\""};
+// The analytic model of the same robot (Table A.1 for the scene's own).
+model::Params ParamsOf(const ValidationOptions& o) {
+  return AnalyticParams(RobotValuesOf(ApplyRobot(FileMjcfTargets(o.scene), o.robot)));
+}
 
 // MuJoCo state <-> c-model state (x_B, y_B, theta, alpha, v_alpha, v_d, v_theta, i_R, i_L).
 model::CModel::State ReadC(const Twin& t) {
@@ -36,7 +45,7 @@ model::CModel::State ReadC(const Twin& t) {
   return x;
 }
 
-void WriteC(Twin& t, const model::CModel::State& x, double z) {
+void WriteC(Twin& t, const model::CModel::State& x, double z, const model::Params& params) {
   mjData* d = t.data();
   const auto& l = t.layout();
   mj_resetData(t.model(), d);
@@ -49,8 +58,8 @@ void WriteC(Twin& t, const model::CModel::State& x, double z) {
   d->qvel[l.y] = std::sin(x(2)) * x(5);
   d->qvel[l.theta] = x(6);
   d->qvel[l.alpha] = x(4);
-  d->qvel[l.wheel_R] = model::OmegaDeltaR(kP, x(4), x(5), x(6));
-  d->qvel[l.wheel_L] = model::OmegaDeltaL(kP, x(4), x(5), x(6));
+  d->qvel[l.wheel_R] = model::OmegaDeltaR(params, x(4), x(5), x(6));
+  d->qvel[l.wheel_L] = model::OmegaDeltaL(params, x(4), x(5), x(6));
   d->act[l.i_R] = x(7);
   d->act[l.i_L] = x(8);
   mj_forward(t.model(), d);
@@ -85,7 +94,7 @@ ValidationRow Row(std::string check, double a, double m, double diff, double tol
 // motor plugin does, and the floor stops the body.
 model::CModel::State StepC(const model::CModel& cm, model::CModel::State x, const Eigen::Vector2d& u,
                            double T, int n) {
-  const model::Limits lim = model::Limits::FromParams(kP);
+  const model::Limits lim = model::Limits::FromParams(cm.params());
   const Eigen::Vector2d us = model::SaturateInput(u, lim);
   for (int k = 0; k < n; ++k) {
     x = model::RkStepModel(model::RkScheme::kRk4, cm, x, us, T / n, 1);
@@ -100,10 +109,11 @@ void SetStep(Twin& t, double dt) {
 
 // ---- Check 1: linearization ------------------------------------------------
 void CheckLinearization(const ValidationOptions& o, ValidationReport& rep) {
-  Twin twin(LoadMjcfVariant(o.scene, {kLinearFriction}), o.scene + " (linear friction)");
+  const model::Params params = ParamsOf(o);
+  Twin twin(LoadRobot(o, o.scene, {{"friction.coulomb", 0.0}}), o.scene + " (linear friction)");
   SetStep(twin, o.lin_dt);
   const TwinLinearization lin = LinearizeTwin(twin);
-  const model::LinearSystem c = model::LinearizeUpright(model::ModelKind::kC, kP);
+  const model::LinearSystem c = model::LinearizeUpright(model::ModelKind::kC, params);
   const model::DecoupledSystem dec = model::Decouple(model::ModelKind::kC, c);
   const Eigen::VectorXcd fw = model::Eigenvalues(dec.forward.A), he = model::Eigenvalues(dec.heading.A);
   // Labels after Table 3.2 (the sort is by real part: current, velocity, balancing-, 0, balancing+).
@@ -141,14 +151,15 @@ struct Run2 {
 };
 
 Run2 SwitchOff(const ValidationOptions& o, double mujoco_dt, double model_dt, TimeSeries* series) {
-  Twin twin(o.scene);
+  const model::Params params = ParamsOf(o);
+  Twin twin(LoadRobot(o, o.scene), o.scene);
   SetStep(twin, mujoco_dt);
   const double z = SettledZ(twin);
   model::CModel::State x0 = model::CModel::State::Zero();
   x0(3) = 2.0 * M_PI / 180;  // near upright, as the robot is when it is switched off
-  WriteC(twin, x0, z);
+  WriteC(twin, x0, z, params);
   twin.SetVoltages(0, 0);
-  const model::CModel cm(kP);
+  const model::CModel cm(params);
   model::CModel::State x = x0;
   const double h = twin.timestep();
   const int sub = std::max(1, static_cast<int>(std::lround(h / model_dt)));
@@ -185,7 +196,8 @@ struct Run3 {
 
 // Ground mode against the g-model: voltage pulses, straight and turning.
 Run3 GroundPulses(const ValidationOptions& o, double mujoco_dt, double model_dt, TimeSeries* series) {
-  Twin twin(o.ground_scene);
+  const model::Params params = ParamsOf(o);
+  Twin twin(LoadRobot(o, o.ground_scene), o.ground_scene);
   SetStep(twin, mujoco_dt);
   mjModel* m = twin.model();
   mjData* d = twin.data();
@@ -196,7 +208,7 @@ Run3 GroundPulses(const ValidationOptions& o, double mujoco_dt, double model_dt,
   mju_zero(d->act, m->na);
   d->qpos[l.x] = d->qpos[l.y] = d->qpos[l.theta] = 0;
   mj_forward(m, d);
-  const model::GModel gm(kP);
+  const model::GModel gm(params);
   model::GModel::State x = model::GModel::State::Zero();
   const double h = twin.timestep();
   const int sub = std::max(1, static_cast<int>(std::lround(h / model_dt)));
@@ -224,8 +236,8 @@ Run3 GroundPulses(const ValidationOptions& o, double mujoco_dt, double model_dt,
     const double dth = d->qpos[l.theta] - th;
     const double ds = std::cos(th) * (d->qpos[l.x] - x0) + std::sin(th) * (d->qpos[l.y] - y0);
     const double phi[2] = {d->qpos[l.wheel_R] + d->qpos[l.alpha], d->qpos[l.wheel_L] + d->qpos[l.alpha]};
-    slip += std::abs(ds + kP.d_W * dth - kP.r_W * (phi[0] - phi_prev[0])) +
-            std::abs(ds - kP.d_W * dth - kP.r_W * (phi[1] - phi_prev[1]));
+    slip += std::abs(ds + params.d_W * dth - params.r_W * (phi[0] - phi_prev[0])) +
+            std::abs(ds - params.d_W * dth - params.r_W * (phi[1] - phi_prev[1]));
     phi_prev[0] = phi[0];
     phi_prev[1] = phi[1];
     path += std::abs(ds);
@@ -251,12 +263,13 @@ Run3 GroundPulses(const ValidationOptions& o, double mujoco_dt, double model_dt,
 
 // Short pulses while balancing against the c-model, before the robot falls.
 Run3 BalancingPulses(const ValidationOptions& o, double mujoco_dt, double model_dt, TimeSeries* series) {
-  Twin twin(o.scene);
+  const model::Params params = ParamsOf(o);
+  Twin twin(LoadRobot(o, o.scene), o.scene);
   SetStep(twin, mujoco_dt);
   const double z = SettledZ(twin);
   model::CModel::State x = model::CModel::State::Zero();
-  WriteC(twin, x, z);
-  const model::CModel cm(kP);
+  WriteC(twin, x, z, params);
+  const model::CModel cm(params);
   const double h = twin.timestep();
   const int sub = std::max(1, static_cast<int>(std::lround(h / model_dt)));
   Rms rp, rv, rc;
@@ -287,7 +300,7 @@ Run3 BalancingPulses(const ValidationOptions& o, double mujoco_dt, double model_
   }
   const double phi = 0.5 * (d->qpos[l.wheel_R] + d->qpos[l.wheel_L]) + d->qpos[l.alpha];
   const double dist = d->qpos[l.x];
-  const double slip = std::abs(dist - kP.r_W * (phi - phi0)) / std::max(std::abs(dist), 1e-9);
+  const double slip = std::abs(dist - params.r_W * (phi - phi0)) / std::max(std::abs(dist), 1e-9);
   return {rp.Relative(), rv.Relative(), rc.Relative(), slip};
 }
 
@@ -300,12 +313,13 @@ struct Run4 {
 };
 
 Run4 ClosedLoopStep(const ValidationOptions& o, double mujoco_dt, double model_dt, TimeSeries* series) {
-  Twin twin(o.scene);
+  const model::Params params = ParamsOf(o);
+  Twin twin(LoadRobot(o, o.scene), o.scene);
   SetStep(twin, mujoco_dt);
   const double z = SettledZ(twin);
   model::CModel::State x = model::CModel::State::Zero();
-  WriteC(twin, x, z);
-  const model::CModel cm(kP);
+  WriteC(twin, x, z, params);
+  const model::CModel cm(params);
   const double h = twin.timestep();
   constexpr double kTick = 5e-3;  // [s] controller sample time
   const long steps_per_tick = std::lround(kTick / h);
@@ -323,7 +337,7 @@ Run4 ClosedLoopStep(const ValidationOptions& o, double mujoco_dt, double model_d
   desired(0) = o.step_distance;
   auto law = [&](const Eigen::VectorXd& e) {
     Eigen::Vector2d u = o.step_gain * e;
-    return u.cwiseMax(-kP.u_battery).cwiseMin(kP.u_battery);
+    return u.cwiseMax(-params.u_battery).cwiseMin(params.u_battery);
   };
   Rms rd, ra, rv;
   Run4 r;
@@ -353,7 +367,7 @@ Run4 ClosedLoopStep(const ValidationOptions& o, double mujoco_dt, double model_d
   r.rms_alpha = ra.Relative();
   r.rms_vd = rv.Relative();
   const double phi = 0.5 * (d->qpos[l.wheel_R] + d->qpos[l.wheel_L]) + d->qpos[l.alpha];
-  r.slip = std::abs(d->qpos[l.x] - kP.r_W * (phi - phi0)) / std::max(std::abs(d->qpos[l.x]), 1e-9);
+  r.slip = std::abs(d->qpos[l.x] - params.r_W * (phi - phi0)) / std::max(std::abs(d->qpos[l.x]), 1e-9);
   return r;
 }
 
@@ -412,7 +426,7 @@ ValidationReport RunValidation(const ValidationOptions& o) {
 
   if (o.convergence) {
     // Check 6: halving both steps changes each result by less than a tenth of its tolerance.
-    Twin probe(o.scene);
+    Twin probe(LoadRobot(o, o.scene), o.scene);
     const double dt = o.mujoco_dt > 0 ? o.mujoco_dt : probe.timestep();
     const Run2 r2h = SwitchOff(o, dt / 2, o.model_dt / 2, nullptr);
     const Run3 gh = GroundPulses(o, dt / 2, o.model_dt / 2, nullptr);

@@ -3,6 +3,8 @@
 // holds the table it prints.
 #pragma once
 
+#include "sim/robot.h"
+
 #include <string>
 #include <vector>
 
@@ -36,6 +38,9 @@ struct ValidationReport {
 struct ValidationOptions {
   std::string scene;          // balancing scene (mjcf/scene.xml)
   std::string ground_scene;   // on-ground scene with keyframe "lying"
+  // The robot of both scenes and of the analytic model: these parameters
+  // over the scenes' (sim/robot.h, a scenario's "robot" section).
+  RobotValues robot;
   // MuJoCo step of checks 2-5 [s]; 0: the scene's own step. The default
   // resolves the 0.27 ms electrical time constant, so the checks measure the
   // physics, not the twin's step error (that is docs/validation.md's

@@ -34,26 +34,26 @@ TEST_F(RobotTest, NominalRobotIsTheAnalyticModelsTableA1) {
   const sim::RobotValues v = sim::RobotValuesOf(sim::FileMjcfTargets(Scene()));
   EXPECT_EQ(v.size(), sim::RobotParameters().size());  // the twin's MJCF has every one
   const model::Params got = sim::AnalyticParams(v), want;
-  auto near = [](double a, double b) { return std::abs(a - b) <= 1e-12 * std::abs(b); };
-  EXPECT_PRED2(near, got.m_B, want.m_B);
-  EXPECT_PRED2(near, got.l_B, want.l_B);
-  EXPECT_PRED2(near, got.I_Bxx, want.I_Bxx);
-  EXPECT_PRED2(near, got.I_Byy, want.I_Byy);
-  EXPECT_PRED2(near, got.I_Bzz, want.I_Bzz);
-  EXPECT_PRED2(near, got.m_W, want.m_W);
-  EXPECT_PRED2(near, got.I_Wxx, want.I_Wxx);
-  EXPECT_PRED2(near, got.I_Wyy, want.I_Wyy);
-  EXPECT_PRED2(near, got.I_Wzz, want.I_Wzz);
-  EXPECT_PRED2(near, got.r_W, want.r_W);
-  EXPECT_PRED2(near, got.d_V, want.d_V);
-  EXPECT_PRED2(near, got.d_C, want.d_C);
-  EXPECT_PRED2(near, got.d_0, want.d_0);
-  EXPECT_PRED2(near, got.R_M, want.R_M);
-  EXPECT_PRED2(near, got.k_M, want.k_M);
-  EXPECT_PRED2(near, got.k_E, want.k_E);
-  EXPECT_PRED2(near, got.L_M, want.L_M);
-  EXPECT_PRED2(near, got.u_battery, want.u_battery);
-  EXPECT_PRED2(near, got.i_max, want.i_max);
+  auto same = [](double a, double b) { return a == b; };  // to the bit: the nominal is Table A.1
+  EXPECT_PRED2(same, got.m_B, want.m_B);
+  EXPECT_PRED2(same, got.l_B, want.l_B);
+  EXPECT_PRED2(same, got.I_Bxx, want.I_Bxx);
+  EXPECT_PRED2(same, got.I_Byy, want.I_Byy);
+  EXPECT_PRED2(same, got.I_Bzz, want.I_Bzz);
+  EXPECT_PRED2(same, got.m_W, want.m_W);
+  EXPECT_PRED2(same, got.I_Wxx, want.I_Wxx);
+  EXPECT_PRED2(same, got.I_Wyy, want.I_Wyy);
+  EXPECT_PRED2(same, got.I_Wzz, want.I_Wzz);
+  EXPECT_PRED2(same, got.r_W, want.r_W);
+  EXPECT_PRED2(same, got.d_V, want.d_V);
+  EXPECT_PRED2(same, got.d_C, want.d_C);
+  EXPECT_PRED2(same, got.d_0, want.d_0);
+  EXPECT_PRED2(same, got.R_M, want.R_M);
+  EXPECT_PRED2(same, got.k_M, want.k_M);
+  EXPECT_PRED2(same, got.k_E, want.k_E);
+  EXPECT_PRED2(same, got.L_M, want.L_M);
+  EXPECT_PRED2(same, got.u_battery, want.u_battery);
+  EXPECT_PRED2(same, got.i_max, want.i_max);
 }
 
 // Each parameter set 10 % off nominal on its own: the variant compiles (the

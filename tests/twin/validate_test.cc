@@ -2,6 +2,7 @@
 // the analytic c- and g-models. Every check of the suite must pass; the suite
 // is short (under 2 s), so it runs in full.
 #include <algorithm>
+#include <cmath>
 
 #include "controller/design.h"
 #include "sim/mujoco_linearize.h"
@@ -34,6 +35,35 @@ TEST_F(ValidateTest, AllChecksPass) {
     return n.find("contact normal compliance") != std::string::npos;
   }));
   for (const auto& s : rep.series) EXPECT_FALSE(s.rows.empty()) << s.name;
+}
+
+// Another robot (a scenario's "robot" section): the twin and the analytic
+// model are both that robot, so every check passes again, and the analytic
+// side did move (the balancing eigenvalue of check 1 is not the nominal's).
+TEST_F(ValidateTest, AllChecksPassForAnotherRobot) {
+  sim::ValidationOptions o;
+  o.scene = Mjcf("scene.xml");
+  o.ground_scene = Mjcf("scene_ground.xml");
+  o.step_gain = controller::DesignController().K;
+  o.horizon_scale = 0.5;
+  o.convergence = false;
+  const sim::ValidationReport nominal = sim::RunValidation(o);
+  o.robot = {{"body.mass", 0.336}, {"body.com_z", 0.055}, {"friction.viscous", 2e-3},
+             {"motor_R.resistance", 1.8}, {"motor_L.resistance", 1.8}};
+  const sim::ValidationReport other = sim::RunValidation(o);
+  ASSERT_EQ(other.rows.size(), nominal.rows.size());
+  for (const auto& r : other.rows) {
+    EXPECT_TRUE(r.pass) << r.check << ": difference " << r.difference << " > tolerance " << r.tolerance;
+  }
+  bool moved = false;
+  for (size_t i = 0; i < other.rows.size(); ++i) {
+    if (other.rows[i].check.find("balancing") != std::string::npos &&
+        other.rows[i].check.rfind("1 ", 0) == 0) {
+      moved = moved || std::abs(other.rows[i].analytic - nominal.rows[i].analytic) >
+                           1e-3 * std::abs(nominal.rows[i].analytic);
+    }
+  }
+  EXPECT_TRUE(moved);
 }
 
 // The forward/heading classification of MuJoCo's modes: each analytic
