@@ -24,7 +24,7 @@ double DissipativeTorque(const Params& p, double omega_delta, bool coulomb) {
 
 // (3.5) for the c-model: nu_dot for nu_c = (v_alpha, v_d, v_theta, i_R, i_L).
 Vector5d CNuDot(const Params& p, const ModelOptions& o, double theta, double alpha,
-                const Vector5d& nu, const Input& u) {
+                const Vector5d& nu, const Input& u, const Vector8d& F_push) {
   Vector8d q = Vector8d::Zero();
   q(gq::kTheta) = theta;
   q(gq::kAlpha) = alpha;
@@ -34,7 +34,7 @@ Vector5d CNuDot(const Params& p, const ModelOptions& o, double theta, double alp
   const Matrix8d M = MassMatrix(p, theta, alpha);
   const Vector8d K = KineticTerm(p, q, dq);
   const Vector8d P = PotentialTerm(p, q, dq);
-  const Vector8d F = DissipativeForceC(p, dq, o.coulomb_friction) + ExternalForcingC() * u;
+  const Vector8d F = DissipativeForceC(p, dq, o.coulomb_friction) + ExternalForcingC() * u + F_push;
   return ProjectedAcceleration<8, 5>(M, S, S_dot, nu, K, P, F);
 }
 
@@ -127,14 +127,26 @@ CModel::CModel(const Params& p, const ModelOptions& o) : p_(p), o_(o) {
   ValidateParams(p_, /*require_equal_motor_constants=*/true);
 }
 
-CModel::State CModel::Derivative(const State& x, const Input& u) const {
+CModel::State CModel::Derivative(const State& x, const Input& u, const Eigen::Vector2d& f_body) const {
   State dx;
   const double theta = x(kTheta), v_d = x(kVD);
+  // A horizontal force on the body's centre of gravity, at l_B up the body
+  // from the axle midpoint: (x_B + l_B sin(alpha) cos(theta), y_B + l_B
+  // sin(alpha) sin(theta)); its generalized force along q is J^T f.
+  Vector8d F_push = Vector8d::Zero();
+  if (f_body(0) != 0 || f_body(1) != 0) {
+    const double sa = std::sin(x(kAlpha)), ca = std::cos(x(kAlpha));
+    const double st = std::sin(theta), ct = std::cos(theta);
+    F_push(gq::kXB) = f_body(0);
+    F_push(gq::kYB) = f_body(1);
+    F_push(gq::kTheta) = p_.l_B * sa * (-st * f_body(0) + ct * f_body(1));
+    F_push(gq::kAlpha) = p_.l_B * ca * (ct * f_body(0) + st * f_body(1));
+  }
   dx(kXB) = v_d * std::cos(theta);  // (3.96)
   dx(kYB) = v_d * std::sin(theta);  // (3.97)
   dx(kTheta) = x(kVTheta);
   dx(kAlpha) = x(kVAlpha);
-  dx.segment<5>(kVAlpha) = CNuDot(p_, o_, theta, x(kAlpha), x.segment<5>(kVAlpha), u);
+  dx.segment<5>(kVAlpha) = CNuDot(p_, o_, theta, x(kAlpha), x.segment<5>(kVAlpha), u, F_push);
   return dx;
 }
 

@@ -48,8 +48,11 @@ class CModel {
 
   explicit CModel(const Params& p = Params{}, const ModelOptions& o = ModelOptions{});
 
-  // (3.60): x_dot = f_c(x) + G_c u.
-  State Derivative(const State& x, const Input& u) const;
+  // (3.60): x_dot = f_c(x) + G_c u; f_body: a horizontal force [N] (world x,
+  // y) on the body's centre of gravity, e.g. a push, through its generalized
+  // force in (3.5).
+  State Derivative(const State& x, const Input& u,
+                   const Eigen::Vector2d& f_body = Eigen::Vector2d::Zero()) const;
   State Drift(const State& x) const;                      // f_c(x)
   Eigen::Matrix<double, kStates, 2> InputMatrix() const;  // G_c, constant (3.59)
   // (3.92) T_omega,c.

@@ -38,15 +38,21 @@ void CModelGhost::Step(const Eigen::Vector2d& u, double dt) {
   const model::Limits lim = model::Limits::FromParams(model_.params());
   const Eigen::Vector2d us = model::SaturateInput(u, lim);
   const int n = std::max(1, static_cast<int>(std::ceil(dt / kGhostMaxSubstep - 1e-9)));
-  const auto f = [this](const Aug& xa, const Eigen::Vector2d& uu) {
+  Eigen::Vector2d push = Eigen::Vector2d::Zero();
+  const auto f = [this, &push](const Aug& xa, const Eigen::Vector2d& uu) {
     Aug dx;
-    dx.head<C::kStates>() = model_.Derivative(xa.head<C::kStates>(), uu);
+    dx.head<C::kStates>() = model_.Derivative(xa.head<C::kStates>(), uu, push);
     dx(C::kStates) = xa(C::kVD);  // d_dot = v_d
     return dx;
   };
   Aug xa;
   xa << x_, d_;
   for (int k = 0; k < n; ++k) {
+    const double t = t_ + dt * k / n;
+    push.setZero();
+    for (const sim::Push& p : pushes_) {
+      if (t >= p.t && t < p.t + p.duration) push += Eigen::Vector2d(p.f_x, p.f_y);
+    }
     xa = model::RkStep(model::RkScheme::kRk4, f, xa, us, dt / n, 1);
     xa.head<C::kStates>() = model::ApplyStateLimits<C>(xa.head<C::kStates>(), lim);
   }

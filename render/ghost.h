@@ -19,6 +19,7 @@
 
 #include "model/models.h"
 #include "model/params.h"
+#include "sim/run.h"
 #include "sim/twin.h"
 
 namespace twip::render {
@@ -36,6 +37,11 @@ class CModelGhost {
   // wheel angles) and its layout (e.g. read back from a run's trace).
   CModelGhost(const sim::TwipLayout& layout, const model::CModel::State& x, const std::vector<mjtNum>& qpos,
               double t, const model::Params& p = model::Params{});
+
+  // The pushes of the run (a horizontal force on the body's centre of
+  // gravity over [t, t + duration)), which the ghost receives as the twin
+  // does: each substep with the force of its start time.
+  void SetPushes(std::vector<sim::Push> pushes) { pushes_ = std::move(pushes); }
 
   // Advances the c-model by dt [s] with terminal voltages u = (u_R, u_L) [V]
   // held (saturated to the battery), RK4 with substeps <= kGhostMaxSubstep,
@@ -57,6 +63,7 @@ class CModelGhost {
   double wheel_R0_ = 0, wheel_L0_ = 0;  // [rad] wheel angles at the start
   double theta0_ = 0, alpha0_ = 0;      // [rad] heading and tilt at the start
   std::vector<mjtNum> qpos_;
+  std::vector<sim::Push> pushes_;
 };
 
 // The c-state of the twin's current state (x_B, y_B, theta, alpha, v_alpha,

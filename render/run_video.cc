@@ -97,6 +97,7 @@ void RunFrames::StartGhost(const sim::TraceRow& row) {
   x << row.qpos[layout_.x], row.qpos[layout_.y], row.qpos[layout_.theta], row.qpos[layout_.alpha],
       row.qvel[layout_.alpha], row.v_d, row.qvel[layout_.theta], row.i_R, row.i_L;
   ghost_ = std::make_unique<CModelGhost>(layout_, x, row.qpos, row.t, params_);
+  ghost_->SetPushes(h_.pushes);
   ghost_start_ = row.t;
 }
 

@@ -147,6 +147,7 @@ TraceHeader MakeTraceHeader(const RunScenario& rs, const Twin& twin) {
   h.model = rs.base.model;
   h.scenario = rs.base.file;
   h.path = DesiredPath(rs, twin);
+  h.pushes = rs.pushes;
   h.x = L.x;
   h.y = L.y;
   h.z = L.z;
@@ -212,6 +213,8 @@ void TraceWriter::OnStart(const RunScenario& rs, const Twin& twin, const PcLink&
   fs::create_directories(dir_);
   json path = json::array();
   for (const TracePathPoint& p : h.path) path.push_back({p.t, p.x, p.y});
+  json pushes = json::array();
+  for (const Push& p : h.pushes) pushes.push_back({p.t, p.duration, p.f_x, p.f_y});
   const model::Params p;
   json j = {{"nq", h.nq},
             {"nv", h.nv},
@@ -221,6 +224,7 @@ void TraceWriter::OnStart(const RunScenario& rs, const Twin& twin, const PcLink&
             {"model", h.model},
             {"scenario", h.scenario},
             {"path", path},
+            {"pushes", pushes},
             {"layout", {{"x", h.x}, {"y", h.y}, {"z", h.z}, {"theta", h.theta}, {"alpha", h.alpha},
                         {"wheel_R", h.wheel_R}, {"wheel_L", h.wheel_L}}},
             // Table A.1 (model/params.h), for the power flows of Fig. 3.4 in the report.
@@ -290,6 +294,12 @@ TraceHeader ReadTraceHeader(const std::string& dir) {
     h.scenario = j.at("scenario").get<std::string>();
     for (const json& p : j.at("path")) h.path.push_back({p.at(0).get<double>(), p.at(1).get<double>(),
                                                          p.at(2).get<double>()});
+    if (j.contains("pushes")) {  // [t, duration, f_x, f_y]
+      for (const json& p : j.at("pushes")) {
+        h.pushes.push_back({p.at(0).get<double>(), p.at(1).get<double>(), p.at(2).get<double>(),
+                            p.at(3).get<double>()});
+      }
+    }
     const json& l = j.at("layout");
     h.x = l.at("x");
     h.y = l.at("y");

@@ -19,6 +19,7 @@
 #include <string>
 #include <vector>
 
+#include "sim/run.h"
 #include "sim/run_observer.h"
 
 namespace twip::sim {
@@ -49,6 +50,7 @@ struct TraceHeader {
   double duration = 0;     // [s] of the run
   std::string model, scenario;
   std::vector<TracePathPoint> path;  // start position, then the set points
+  std::vector<Push> pushes;          // the scenario's (the ghost receives them too)
   // Layout addresses (sim::TwipLayout) for readers without the model.
   int x = -1, y = -1, z = -1, theta = -1, alpha = -1, wheel_R = -1, wheel_L = -1;
 };

@@ -7,6 +7,7 @@
 #include "model/models.h"
 #include "render/ghost.h"
 #include "render/renderer.h"
+#include "sim/run.h"
 #include "tests/render/render_test_util.h"
 #include "tests/twin/mujoco_fixture.h"
 
@@ -45,6 +46,39 @@ TEST_F(RenderOverlayTest, GhostStartsAtTheTwinsStateAndFallsAsTheTwinDoes) {
   EXPECT_GT(twin.alpha(), 30 * M_PI / 180) << "the robot should have fallen";
   EXPECT_NEAR(ghost.time(), twin.time(), 1e-9);
   EXPECT_LT(std::sqrt(err2 / sig2), kTrajTol);
+}
+
+// A push (a horizontal force on the body's centre of gravity, as `twip run`
+// applies it through xfrc_applied): the ghost that receives it tilts as the
+// twin does; the ghost that does not stays upright. Upright at rest, motors
+// shorted, 0.5 N forward and 0.3 N to the left for 0.1 s, 0.35 s in all.
+TEST_F(RenderOverlayTest, GhostReceivesThePushesAsTheTwinDoes) {
+  sim::Twin twin(Mjcf("scene.xml"));
+  twin.ResetUpright(0.0);
+  const sim::Push push{0.05, 0.1, 0.5, 0.3};
+  render::CModelGhost pushed(twin), unpushed(twin);
+  pushed.SetPushes({push});
+  twin.SetVoltages(0, 0);
+  mjData* d = twin.data();
+  const int body = twin.layout().body;
+  double err2 = 0, sig2 = 0, err2_unpushed = 0;
+  while (twin.time() < 0.35) {
+    const double t = twin.time();
+    const bool on = t >= push.t && t < push.t + push.duration;
+    d->xfrc_applied[6 * body + 0] = on ? push.f_x : 0;
+    d->xfrc_applied[6 * body + 1] = on ? push.f_y : 0;
+    twin.Step();
+    pushed.Step(Eigen::Vector2d::Zero(), twin.timestep());
+    unpushed.Step(Eigen::Vector2d::Zero(), twin.timestep());
+    const double a = pushed.state()(C::kAlpha);
+    err2 += (twin.alpha() - a) * (twin.alpha() - a);
+    err2_unpushed += (twin.alpha() - unpushed.state()(C::kAlpha)) *
+                     (twin.alpha() - unpushed.state()(C::kAlpha));
+    sig2 += twin.alpha() * twin.alpha();
+  }
+  EXPECT_GT(twin.alpha(), 2 * M_PI / 180) << "the push should tip the robot forward";
+  EXPECT_LT(std::sqrt(err2 / sig2), kTrajTol);
+  EXPECT_GT(std::sqrt(err2_unpushed / sig2), 0.9);  // the ghost without the push stays upright
 }
 
 // Rolling without slip (3.116) ties the wheel angles the ghost is drawn with
