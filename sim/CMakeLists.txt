@@ -1,7 +1,7 @@
 add_library(twip_sim STATIC load.cc twin.cc open_loop.cc bench.cc mujoco_linearize.cc validate.cc)
 target_include_directories(twip_sim PUBLIC ${TWIP_INCLUDES})
 target_link_libraries(twip_sim PUBLIC twip_plugins twip_model mujoco::mujoco PRIVATE twip_warnings)
-# Issue 4: tracker, PC link, robot clock, the PC's side of the serial protocol
+# Tracker, PC link, robot clock, the PC's side of the serial protocol
 # (firmware/protocol.h), delay statistics (pure C++), and the sensor runs of
 # `twip sensors` (scenario files).
 add_library(twip_link STATIC tracker.cc pc_link.cc control_sender.cc delay_stats.cc link_study.cc)

@@ -139,7 +139,7 @@ TEST(FirmwareClosedLoop, Setpoint572SettlesWithinOneCentimetreAndOneDegree) {
     EXPECT_LT(std::abs(r.setpoint_heading_error), kArriveHeading);
     settled.push_back(r.setpoint_settled_after);
   }
-  // Issue 5: within 6 s of the command, for the median and the worst draw.
+  // The controller's acceptance: within 6 s of the command, for the median and the worst draw.
   EXPECT_LE(Median(settled), 6.0);
   EXPECT_LE(*std::max_element(settled.begin(), settled.end()), 6.0);
 
@@ -312,14 +312,14 @@ TEST(FirmwareClosedLoop, ReferenceTrajectorySliceWithinTables51And52) {
 // largest |e_C,d| (0.179 m in every draw against the thesis's "less than
 // 0.15 m": the safe level of our slower reference, docs/decisions.md "5.8.5:
 // e_C,d against the thesis's 0.15 m") and the release (the thesis: 4.4 s
-// after the shift, t = 5.4 s; here 5.83 s for seed 7); issue 5's "within
+// after the shift, t = 5.4 s; here 5.83 s for seed 7); the acceptance "within
 // 6 s" holds for seed 7 and the median (10 of 11 draws, docs/controller.md).
 TEST(FirmwareClosedLoop, TrajectoryShiftOf585IsCaughtUpInsideTheDoa) {
   const std::string path = std::string(TWIP_SOURCE_DIR) + "/scenarios/trajectory_shift_5_8_5.json";
   constexpr double kMaxECd = 0.179;          // [m] measured, every draw (docs/controller.md)
   constexpr double kReleasedSeed7 = 5.830;   // [s] measured
   constexpr double kReleasedWorst = 5.995;   // [s] measured, seed 4 of these five
-  constexpr double kReleaseWithin = 6.0;     // [s] issue 5
+  constexpr double kReleaseWithin = 6.0;     // [s] the controller's acceptance
   constexpr double kDoaTilt = M_PI / 8;      // [rad] Table 5.4, dynamic allocation
   std::vector<double> released;
   for (const uint64_t seed : {7, 1, 2, 3, 4}) {
