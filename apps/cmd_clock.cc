@@ -16,6 +16,7 @@
 #include <nlohmann/json.hpp>
 
 #include "apps/commands.h"
+#include "sim/output_file.h"
 #include "sim/clock_data.h"
 #include "sim/clock_log.h"
 #include "sim/parallel.h"
@@ -185,11 +186,7 @@ void AddClockCommand(CLI::App& app) {
                           {"final_error_ratio", f_fix > 0 ? f_est / f_fix : 0.0}};
     }
     std::filesystem::create_directories(*dir);
-    {
-      std::ofstream f(std::filesystem::path(*dir) / "clock.json");
-      if (!f) throw std::runtime_error(*dir + "/clock.json: cannot write");
-      f << out.dump(2) << "\n";
-    }
+    sim::WriteFileAtomically(std::filesystem::path(*dir) / "clock.json", out.dump(2) + "\n");
     std::cout << out.dump(2) << "\n";
     if (!*no_plots) RunPlotScript("twip clock", "plot_clock.py", {*dir});
   });

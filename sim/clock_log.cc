@@ -1,5 +1,7 @@
 #include "sim/clock_log.h"
 
+#include "sim/output_file.h"
+
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
@@ -117,8 +119,7 @@ void ClockLog::Write(const std::string& dir) const {
   namespace fs = std::filesystem;
   fs::create_directories(dir);
   auto open = [&](const char* name) {
-    std::ofstream f(fs::path(dir) / name);
-    if (!f) throw std::runtime_error((fs::path(dir) / name).string() + ": cannot write");
+    std::ofstream f = OpenOutput(fs::path(dir) / name);
     f.precision(12);
     return f;
   };
@@ -136,6 +137,8 @@ void ClockLog::Write(const std::string& dir) const {
       << ',' << r.iterations << ',' << r.evaluations << ',' << r.cost << ',' << r.cost_at_truth
       << '\n';
   }
+  CloseOutput(s, fs::path(dir) / "clock.csv");
+  CloseOutput(o, fs::path(dir) / "optimizations.csv");
 }
 
 }  // namespace twip::sim

@@ -1,5 +1,7 @@
 #include "sim/control_experiment.h"
 
+#include "sim/output_file.h"
+
 #include <algorithm>
 #include <cmath>
 #include <fstream>
@@ -240,8 +242,7 @@ ExperimentMetrics Summarize(const std::vector<ControlSample>& log, double event_
 }
 
 void WriteControlCsv(const std::vector<ControlSample>& log, const std::string& path) {
-  std::ofstream out(path);
-  if (!out) throw std::runtime_error(path + ": cannot write");
+  std::ofstream out = OpenOutput(path);
   out << "t,x,y,theta,d,alpha,v_alpha,v_d,v_theta,i_R,i_L,u_R,u_L,saturated,"
          "x_des,y_des,theta_des,alpha_des,v_d_des,e_d,e_theta,regime,e_C_d,e_C_theta,d_T,theta_T,"
          "governed,status,active,two_dof,V_D,V_T,eta_L,eta_S,"
@@ -270,7 +271,7 @@ void WriteControlCsv(const std::vector<ControlSample>& log, const std::string& p
     }
     out << "\n";
   }
-  if (!out) throw std::runtime_error(path + ": write failed");
+  CloseOutput(out, path);
 }
 
 }  // namespace twip::sim

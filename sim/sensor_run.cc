@@ -10,6 +10,7 @@
 
 #include "plugins/encoder_sensor.h"
 #include "plugins/imu_sensor.h"
+#include "sim/output_file.h"
 #include "sim/pc_link.h"
 #include "firmware/protocol.h"
 #include "sim/tracker.h"
@@ -28,8 +29,8 @@ int RequireSensor(const mjModel* m, const char* name, const std::string& label) 
 }
 
 std::ofstream Open(const std::filesystem::path& p, bool binary = false) {
-  std::ofstream out(p, binary ? std::ios::binary : std::ios::out);
-  if (!out) throw std::runtime_error("cannot write " + p.string());
+  std::ofstream out = binary ? std::ofstream(p, std::ios::binary) : OpenOutput(p);
+  if (!out) throw OutputError("cannot write " + p.string());
   out << std::setprecision(10);
   return out;
 }
@@ -158,6 +159,11 @@ SensorRunSummary RunSensorScenario(const Scenario& sc, const std::string& dir) {
     trk << '\n';
     if (f.dropped) ++sum.packets_lost;
   }
+  CloseOutput(trk, fs::path(dir) / "tracker.csv");
+  CloseOutput(sensors, fs::path(dir) / "sensors.csv");
+  CloseOutput(packets, fs::path(dir) / "packets.csv");
+  CloseOutput(serial_csv, fs::path(dir) / "serial.csv");
+  CloseOutput(serial_bin, fs::path(dir) / "serial.bin");
   sum.delay = Summarize(delays);
 
   nlohmann::json j = {
@@ -185,7 +191,7 @@ SensorRunSummary RunSensorScenario(const Scenario& sc, const std::string& dir) {
     j["sensors"][name] = {{"seed", static_cast<uint64_t>(st[0])}, {"radius_error", st[1]},
                           {"counts_per_rad", e->CountsPerRad(st)}, {"bits", e->config().bits}};
   }
-  Open(fs::path(dir) / "summary.json") << j.dump(2) << "\n";
+  WriteFileAtomically(fs::path(dir) / "summary.json", j.dump(2) + "\n");
   return sum;
 }
 

@@ -14,6 +14,7 @@
 #include <nlohmann/json.hpp>
 
 #include "estimator/codegen.h"
+#include "sim/output_file.h"
 #include "sim/parallel.h"
 
 namespace twip::sim {
@@ -295,12 +296,8 @@ void WriteTuneOutputs(const TuneResult& r, const RolloutSpec& spec, const TuneOp
       {"runs", r.runs},
       {"sim_time_s", r.sim_time},
       {"wall_time_s", r.wall_time}};
-  {
-    std::ofstream f(fs::path(dir) / "tune.json");
-    f << j.dump(2) << "\n";
-    if (!f) throw std::runtime_error("cannot write " + (fs::path(dir) / "tune.json").string());
-  }
-  std::ofstream f(fs::path(dir) / "report.md");
+  WriteFileAtomically(fs::path(dir) / "tune.json", j.dump(2) + "\n");
+  std::ofstream f = OpenOutput(fs::path(dir) / "report.md");
   f << "# twip tune: " << spec.file << "\n\n"
     << o.robots << " robots x " << (o.duration > 0 ? o.duration : spec.nominal.base.duration) << " s, "
     << r.search.history.size() - 1 << " iterations, " << r.search.evaluations << " candidates, " << r.runs
@@ -321,6 +318,7 @@ void WriteTuneOutputs(const TuneResult& r, const RolloutSpec& spec, const TuneOp
   }
   f << "\n(mean over the robots of each run's RMS error from its first armed tick)\n\nBest weights (`estimator_weights`):\n\n```json\n"
     << WeightsJson(r.best).dump(2) << "\n```\n";
+  CloseOutput(f, fs::path(dir) / "report.md");
 }
 
 }  // namespace twip::sim

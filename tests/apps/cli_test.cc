@@ -105,6 +105,14 @@ TEST(AppsCli, AFullDiskIsAnErrorNamingTheOutput) {
   EXPECT_TRUE(Has(r, "writing " + dir + "/")) << r.output;
   EXPECT_TRUE(Has(r, ".csv failed")) << r.output;
   EXPECT_FALSE(fs::exists(dir + "/summary.json"));
+  // `twip sensors` likewise: its register and packet logs are checked when closed.
+  const std::string sensors = Temp("full_sensors");
+  fs::remove_all(sensors);
+  r = Shell("trap '' XFSZ; ulimit -f 16; " + std::string(TWIP_EXE) + " sensors --scenario " +
+            std::string(TWIP_MJCF_DIR) + "/../tests/sensors/scenarios/ground_drive.json --csv " + sensors);
+  EXPECT_EQ(r.status, kBadInput) << r.output;
+  EXPECT_TRUE(Has(r, "writing " + sensors + "/")) << r.output;
+  EXPECT_FALSE(fs::exists(sensors + "/summary.json"));
 }
 
 TEST(AppsCli, CountsSeedsAndDurationsOutOfRangeAreRefusedBeforeAnyWork) {
