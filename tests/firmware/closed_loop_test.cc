@@ -201,25 +201,90 @@ TEST(FirmwareClosedLoop, PushesAreRejectedOrDetectedAsFalls) {
   EXPECT_EQ(o.final_mode, firmware::Mode::kIdle);
 }
 
+// One row of docs/estimator.md's table of the settled estimation errors
+// through the firmware (estimate - truth, RMS over the armed ticks after
+// settle_time, RunSummary::est_rms_settled) in the table's units: x_B, y_B
+// [mm], theta, alpha [deg], v_d [mm/s], v_alpha [deg/s], both wheels'
+// currents [mA]. Measured values (seed 7), each held to 2 % for a
+// regression; docs/thesis_comparison.md sets them against Tables 6.1/6.2.
+struct EstimationRow {
+  const char* run;
+  double x_mm, y_mm, theta_deg, alpha_deg, v_d_mmps, v_alpha_dps, i_mA;
+};
+
+void ExpectEstimationRow(const RunSummary& r, const EstimationRow& row) {
+  SCOPED_TRACE(row.run);
+  constexpr double deg = 180 / M_PI;
+  const auto& e = r.est_rms_settled;
+  const std::array<double, 7> got = {e.x * 1e3,       e.y * 1e3,   e.theta * deg, e.alpha * deg,
+                                     e.v_d * 1e3,     e.v_alpha * deg, e.i * 1e3};
+  const std::array<double, 7> want = {row.x_mm,     row.y_mm,        row.theta_deg, row.alpha_deg,
+                                      row.v_d_mmps, row.v_alpha_dps, row.i_mA};
+  const char* names[7] = {"x_B mm", "y_B mm", "theta deg", "alpha deg", "v_d mm/s", "v_alpha deg/s",
+                          "currents mA"};
+  std::printf("%s: x_B %.4g y_B %.4g mm, theta %.4g alpha %.4g deg, v_d %.4g mm/s, v_alpha %.4g "
+              "deg/s, currents %.4g mA\n",
+              row.run, got[0], got[1], got[2], got[3], got[4], got[5], got[6]);
+  for (size_t c = 0; c < got.size(); ++c) {
+    EXPECT_NEAR(got[c], want[c], 0.02 * want[c]) << names[c];
+  }
+}
+
 // Issue 6's evidence: driving a 2 m square of set points (up to 0.6 m/s)
 // through the firmware, the CQLKF's position error (estimate - truth, RMS)
 // is at least 3 times smaller than baseline (a)'s, which uses each tracker
-// packet at arrival (Fig. 6.1). The 40 s run of both: docs/estimator.md.
+// packet at arrival (Fig. 6.1). The whole 40 s of the CQLKF, baseline (a)
+// (scenarios/square_2m_at_arrival.json differs from square_2m.json only in
+// the estimator) and baseline (b) (a constant delay of 165 ms) hold their
+// rows of docs/estimator.md's table of the settled estimation errors.
 TEST(FirmwareClosedLoop, CqlkfBeatsBaselineAtArrivalWhileDriving) {
   const std::string square = std::string(TWIP_SOURCE_DIR) + "/scenarios/square_2m.json";
   RunScenario rs = LoadRunScenario(square, kScene, TWIP_MJCF_DIR);
-  rs.base.duration = 16.0;  // the first two legs and a turn
   ASSERT_EQ(rs.params.delay_mode, 0);
   const RunSummary c = RunClosedLoop(rs, "");
   rs.params.delay_mode = 1;  // baseline (a)
   const RunSummary a = RunClosedLoop(rs, "");
+  rs.params.delay_mode = 2;  // baseline (b), the default constant_delay_ms
+  const RunSummary b = RunClosedLoop(rs, "");
   ASSERT_FALSE(c.fell);
   ASSERT_FALSE(a.fell);
-  EXPECT_GT(c.counters.tracker_samples, 700u);
-  EXPECT_GT(c.cqlkf.applied, 700u);
+  ASSERT_FALSE(b.fell);
+  EXPECT_GT(c.counters.tracker_samples, 1800u);  // 2000 images in 40 s
+  EXPECT_GT(c.cqlkf.applied, 1800u);
   EXPECT_LT(3.0 * c.est_rms_settled.pos, a.est_rms_settled.pos)
       << "CQLKF " << c.est_rms_settled.pos << " m, at arrival " << a.est_rms_settled.pos << " m";
   EXPECT_LT(c.est_rms_settled.pos, 0.005);  // [m]
+  ExpectEstimationRow(c, {"square_2m.json", 1.97, 1.14, 0.322, 0.529, 2.28, 0.394, 9.07});
+  ExpectEstimationRow(a, {"square_2m_at_arrival.json", 21.0, 15.6, 3.81, 0.588, 2.33, 1.14, 10.2});
+  ExpectEstimationRow(b, {"square_2m.json, constant delay", 1.93, 1.07, 0.328, 0.520, 2.27, 0.386, 9.02});
+}
+
+// The rows of docs/estimator.md's table of the settled estimation errors
+// through the firmware that no other test's run gives, one run each of the
+// whole scenario (the square and its baselines: CqlkfBeatsBaselineAtArrival
+// WhileDriving; the figure eight: FigureEightTrajectoryThroughTheFirmware;
+// the thesis's setting: TableC2InTheThesisSettingWithinTables61And62).
+TEST(FirmwareClosedLoop, SettledEstimationErrorsOfTheDocsTable) {
+  struct Row {
+    const char* scenario;
+    int delay_mode;  // -1: the scenario's
+    EstimationRow want;
+  };
+  const Row rows[] = {
+      {"balance_5deg.json", -1, {"balance_5deg.json", 0.123, 0.0306, 0.291, 0.0903, 0.632, 0.199, 2.00}},
+      {"square_2m_thesis_guidance.json", -1,
+       {"square_2m_thesis_guidance.json", 1.70, 1.85, 0.694, 0.621, 2.46, 1.16, 11.4}},
+      {"reference.json", -1, {"reference.json", 2.77, 2.27, 0.746, 0.582, 1.58, 0.686, 5.50}},
+      {"reference.json", 1, {"reference.json, baseline (a)", 13.4, 10.4, 3.20, 0.586, 1.60, 0.769, 5.62}},
+  };
+  for (const Row& row : rows) {
+    RunScenario rs = LoadRunScenario(std::string(TWIP_SOURCE_DIR) + "/scenarios/" + row.scenario,
+                                     kScene, TWIP_MJCF_DIR);
+    if (row.delay_mode >= 0) rs.params.delay_mode = static_cast<uint8_t>(row.delay_mode);
+    const RunSummary r = RunClosedLoop(rs, "");
+    ASSERT_FALSE(r.fell) << row.want.run;
+    ExpectEstimationRow(r, row.want);
+  }
 }
 
 // Tracking (true - desired over the ticks counted in RunSummary::tracking)
@@ -280,6 +345,8 @@ TEST(FirmwareClosedLoop, FigureEightTrajectoryThroughTheFirmware) {
   EXPECT_LT(3.0 * c.est_rms_settled.pos, a.est_rms_settled.pos)
       << "CQLKF " << c.est_rms_settled.pos << " m, at arrival " << a.est_rms_settled.pos << " m";
   ExpectWithinTables51And52(c, /*table_52=*/true);
+  ExpectEstimationRow(c, {"figure_eight.json", 1.32, 0.954, 0.357, 0.685, 2.43, 0.674, 8.76});
+  ExpectEstimationRow(a, {"figure_eight.json, baseline (a)", 20.3, 18.4, 3.05, 0.690, 2.48, 0.762, 8.95});
 }
 
 // The optimizer's reference trajectory (trajectory/reference/reference.csv,
@@ -807,6 +874,9 @@ TEST(FirmwareClosedLoop, TableC2InTheThesisSettingWithinTables61And62) {
     ASSERT_FALSE(r.fell);
     // The observer's route gives the run's own RMS figures.
     const auto& e = r.est_rms_settled;
+    if (seed == 7) {  // docs/estimator.md's row of the thesis's setting
+      ExpectEstimationRow(r, {"reference_exact_clock.json", 0.443, 0.386, 0.301, 0.0764, 1.62, 0.696, 6.15});
+    }
     ASSERT_GT(errors.ticks, 17000u);
     EXPECT_NEAR(errors.Rms(E::kX), e.x, 1e-12 * e.x);
     EXPECT_NEAR(errors.Rms(E::kY), e.y, 1e-12 * e.y);
