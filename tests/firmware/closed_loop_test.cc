@@ -206,7 +206,8 @@ TEST(FirmwareClosedLoop, PushesAreRejectedOrDetectedAsFalls) {
 // settle_time, RunSummary::est_rms_settled) in the table's units: x_B, y_B
 // [mm], theta, alpha [deg], v_d [mm/s], v_alpha [deg/s], both wheels'
 // currents [mA]. Measured values (seed 7), each held to 2 % for a
-// regression; docs/thesis_comparison.md sets them against Tables 6.1/6.2.
+// regression (each figure within Tables 6.1/6.2 stays within them at +2 %);
+// docs/thesis_comparison.md sets them against the tables.
 struct EstimationRow {
   const char* run;
   double x_mm, y_mm, theta_deg, alpha_deg, v_d_mmps, v_alpha_dps, i_mA;
