@@ -1,4 +1,4 @@
-# Issue 4: emulated IMU and encoders, tracker, PC link, clock.
+# Emulated IMU and encoders, tracker, PC link, clock.
 find_package(Threads REQUIRED)
 twip_add_gtest(sensor_chain_test SOURCES chain_test.cc LIBS twip_plugins TIMEOUT 60)
 twip_add_gtest(sensor_plugin_test SOURCES plugin_test.cc LIBS twip_test_fixture Threads::Threads TIMEOUT 120)

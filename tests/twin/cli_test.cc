@@ -173,7 +173,7 @@ TEST(TwipCli, LinearizeMuJoCoSourceFollowsTheContract) {
     double nearest = 1e300;
     for (int i = 0; i < sub.size(); ++i) nearest = std::min(nearest, std::abs(sub[i] - a));
     EXPECT_LT(nearest, 1e-9 * (1 + std::abs(a))) << m.dump();
-    // Within 2 % (issue 3) at the 1 ms step, the current modes 1.4 % (docs/validation.md).
+    // Within the cross-validation's 2 % at the 1 ms step, the current modes 1.4 % (docs/validation.md).
     EXPECT_LT(m["error"].get<double>(), 0.02) << m.dump();
   }
   // Extra modes: the 16 states less the c-model's 8, each explained.
