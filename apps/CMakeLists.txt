@@ -11,7 +11,7 @@ if(TARGET twip_model)
   target_link_libraries(twip PRIVATE twip_model)
 endif()
 if(TARGET twip_controller_design)
-  target_link_libraries(twip PRIVATE twip_controller_design twip_control_experiment)
+  target_link_libraries(twip PRIVATE twip_controller_design)
 endif()
 # The contract is build/twip (ARCHITECTURE.md).
 set_target_properties(twip PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})

@@ -66,7 +66,7 @@ void PrepareOutputFile(const std::string& option, const std::string& path) {
 void PrepareRunDir(const std::string& dir) {
   namespace fs = std::filesystem;
   PrepareOutputDir("--out", dir);
-  // What `twip run` writes (sim/run.cc, sim/run_trace.cc, --video, and the
+  // What `twip run` writes (sim/run_files.cc, sim/run_trace.cc, --video, and the
   // report of scripts/run_report.py), so that no output of an earlier run
   // stays beside the new one. Other files in the folder are left alone.
   static const char* const kRunOutputs[] = {

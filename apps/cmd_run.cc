@@ -7,6 +7,7 @@
 #include <CLI/CLI.hpp>
 
 #include "apps/commands.h"
+#include "sim/controllers.h"
 #include "sim/run.h"
 #include "sim/scenario.h"
 
@@ -41,11 +42,17 @@ void AddRunCommand(CLI::App& app) {
       hold << "hold after " << sim::HoldFrom(rs) << " s: max " << r.hold_max * 1e3 << " mm, rms "
            << r.hold_rms * 1e3 << " mm" << (rs.setpoints.empty() ? "" : " from the last set point");
     }
+    std::ostringstream firmware;
+    if (rs.controller == sim::kThesisFirmware) {
+      firmware << "tilt estimate rms " << r.est_alpha_rms * 180 / M_PI << " deg; " << r.counters.tracker_samples
+               << " tracker samples, " << r.counters.crc_errors << " bad checksums";
+    } else {
+      firmware << "controller " << rs.controller;
+    }
     std::cerr << "twip run: " << rs.base.duration << " s, " << r.ticks << " ticks: "
-              << (r.fell ? "FELL" : "balanced") << ", max |alpha| "
-              << r.max_abs_alpha * 180 / M_PI << " deg, " << hold.str() << "; tilt estimate rms " << r.est_alpha_rms * 180 / M_PI << " deg; "
-              << r.counters.tracker_samples << " tracker samples, " << r.counters.crc_errors
-              << " bad checksums; " << r.real_time_factor << "x real time -> " << *dir << "\n";
+              << (r.fell ? "FELL" : "balanced") << ", max |alpha| " << r.max_abs_alpha * 180 / M_PI << " deg, "
+              << hold.str() << "; " << firmware.str() << "; " << r.real_time_factor << "x real time -> " << *dir
+              << "\n";
     video->Finish();
     if (!*no_report) WriteRunReport("twip run", *dir);
   });

@@ -14,7 +14,7 @@ include(CMakePackageConfigHelpers)
 set(_twip_exported
   twip_warnings twip_model twip_sdpa twip_controller_design twip_controller_runtime
   twip_estimator_design twip_estimator_runtime twip_firmware_protocol twip_firmware
-  twip_trajectory_file twip_plugins twip_link twip_sim)
+  twip_trajectory_file twip_plugins twip_link twip_twin twip_harness twip_studies twip_sim)
 add_library(twip_all INTERFACE)
 target_link_libraries(twip_all INTERFACE twip_sim twip_firmware twip_model twip_controller_design
                       twip_estimator_design twip_plugins)

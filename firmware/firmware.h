@@ -22,6 +22,7 @@
 #include "controller/runtime/guidance.h"
 #include "estimator/runtime/clock_estimator.h"
 #include "estimator/runtime/cqlkf.h"
+#include "firmware/controller.h"
 #include "firmware/hal.h"
 #include "firmware/params.h"
 #include "firmware/protocol.h"
@@ -90,11 +91,11 @@ struct StepOutput {
   bool dead_reckoning = false;  // tracker data older than tracker_timeout
 };
 
-class Firmware {
+class Firmware final : public Controller {
  public:
   Firmware();
   void Init(Hal* hal, const FirmwareParams& params, Boot boot);
-  void Step();
+  void Step() override;
 
   Mode mode() const { return mode_; }
   uint32_t tick() const { return tick_; }  // R_k of the next step

@@ -18,5 +18,5 @@ add_library(twip_render STATIC
 target_include_directories(twip_render PUBLIC ${TWIP_INCLUDES})
 # OSMesa must be linked into the process: MuJoCo's GL loader finds the GL
 # functions through OSMesaGetProcAddress.
-target_link_libraries(twip_render PUBLIC twip_sim twip_model mujoco::mujoco PkgConfig::OSMESA
+target_link_libraries(twip_render PUBLIC twip_harness twip_model mujoco::mujoco PkgConfig::OSMESA
                       PRIVATE PNG::PNG twip_warnings)

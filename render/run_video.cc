@@ -25,6 +25,8 @@ const char* ModeName(int mode) {
     case 1: return "balancing";
     case 2: return "set point";
     case 3: return "fallen";
+    case 4: return "trajectory";
+    case sim::kTraceNoFirmware: return "own controller";
     default: return "unknown";
   }
 }
@@ -113,7 +115,7 @@ void RunFrames::Overlay(const sim::TraceRow& row, const std::vector<sim::Tracker
            {"tilt", Format("%.1f deg (est. %.1f, model %.1f)", alpha * kDeg, row.est_alpha * kDeg, ghost_alpha * kDeg)}};
   o.ghost_qpos = options_.ghost ? ghost_->qpos() : nullptr;
   o.estimate.reset();
-  if (options_.estimate) {
+  if (options_.estimate && std::isfinite(row.est_x)) {
     // The estimate has no axle height: the twin's (the wheels are on the floor).
     o.estimate = Overlays::TiltedPose{row.est_x, row.est_y, row.qpos[layout_.z], row.est_theta, row.est_alpha};
   }
@@ -143,9 +145,9 @@ void LiveRunVideo::OnStart(const sim::RunScenario& rs, const sim::Twin& twin, co
   frames_ = std::make_unique<RunFrames>(twin.model(), sim::MakeTraceHeader(rs, twin), options_);
 }
 
-void LiveRunVideo::OnTick(int64_t tick, double t_tick, const sim::Twin& twin, const firmware::Firmware& fw) {
-  tracker_.Update(*link_, t_tick);
-  frames_->Add(sim::MakeTraceRow(tick, t_tick, twin, fw), tracker_.records());
+void LiveRunVideo::OnTick(const sim::TickView& v) {
+  tracker_.Update(*link_, v.t_tick);
+  frames_->Add(sim::MakeTraceRow(v.tick, v.t_tick, v.twin, v.firmware), tracker_.records());
 }
 
 void LiveRunVideo::OnEnd(const sim::Twin&, const sim::PcLink&) { summary_ = frames_->Finish(); }
@@ -159,7 +161,11 @@ RecordingSummary RenderRunLog(const std::string& dir, const RunVideoOptions& opt
     throw sim::RunLogError(dir + "/trace.json: field 'model' names " + path +
                            ", which does not exist (give the run's model with --model)");
   }
-  sim::Twin twin(path);
+  // The run's robot: the model file with the run's perturbation (not when
+  // another model is given).
+  sim::Twin twin = model.empty() && !h.perturbation.empty()
+                       ? sim::Twin(sim::LoadMjcfVariant(path, {}, h.perturbation), path + " (perturbed)")
+                       : sim::Twin(path);
   RunFrames frames(twin.model(), h, options);
   for (const sim::TraceRow& r : rows) frames.Add(r, tracker);
   return frames.Finish();

@@ -70,7 +70,7 @@ class LiveRunVideo : public sim::RunObserver {
  public:
   explicit LiveRunVideo(const RunVideoOptions& options) : options_(options) {}
   void OnStart(const sim::RunScenario& rs, const sim::Twin& twin, const sim::PcLink& link) override;
-  void OnTick(int64_t tick, double t_tick, const sim::Twin& twin, const firmware::Firmware& fw) override;
+  void OnTick(const sim::TickView& v) override;
   void OnTrackerImage(const sim::TrackerSample& s) override { tracker_.OnImage(s); }
   void OnSend(uint64_t id, double t_ready, const std::vector<uint8_t>& frame) override {
     tracker_.OnSend(id, t_ready, frame);

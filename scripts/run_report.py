@@ -58,7 +58,9 @@ def wrap(a):
 
 
 def shade_modes(ax, t, mode):
-    """Background bands per firmware mode."""
+    """Background bands per firmware mode (none with another controller: nan)."""
+    if np.all(np.isnan(mode)):
+        return
     colors = {0: "#dddddd", 1: None, 2: "#e6f0ff", 3: "#ffd9d9"}
     start = 0
     for k in range(1, len(t) + 1):
@@ -295,8 +297,11 @@ def main():
     plot_states(run, tr, plots / "states.png")
     plot_errors(run, tr, plots / "errors.png")
     plot_inputs(tr, motor, plots / "inputs.png")
-    plot_governor(tr, plots / "governor.png")
-    plot_estimation(run, plots / "estimation.png")
+    # The thesis firmware's mode, governor and estimate; another controller has none.
+    firmware = summary.get("controller", "firmware") == "firmware"
+    if firmware:
+        plot_governor(tr, plots / "governor.png")
+        plot_estimation(run, plots / "estimation.png")
     plot_delays(trk, plots / "delays.png")
     if "friction" not in header:
         fail(f"{folder / 'trace.json'}: no 'friction' (a trace of an older twip run: run it again)")
@@ -310,11 +315,15 @@ def main():
     scen = pathlib.Path(summary.get("scenario", ""))
     if scen.is_file():
         lines += ["## Scenario", "", "```json", scen.read_text().strip(), "```", ""]
-    changes = [(run["t"][0], int(run["mode"][0]))]
-    for k in range(1, len(run["t"])):
-        if run["mode"][k] != run["mode"][k - 1]:
-            changes.append((run["t"][k], int(run["mode"][k])))
-    lines += ["Modes: " + ", ".join(f"{MODES.get(m, m)} from {t:.3f} s" for t, m in changes), ""]
+    if firmware:
+        changes = [(run["t"][0], int(run["mode"][0]))]
+        for k in range(1, len(run["t"])):
+            if run["mode"][k] != run["mode"][k - 1]:
+                changes.append((run["t"][k], int(run["mode"][k])))
+        lines += ["Modes: " + ", ".join(f"{MODES.get(m, m)} from {t:.3f} s" for t, m in changes), ""]
+    else:
+        lines += [f"Controller `{summary.get('controller')}` (not the thesis firmware: no modes, "
+                  "governor or estimate).", ""]
     if (folder / "run.mp4").exists():
         lines += ["## Video", "", "[run.mp4](run.mp4) (`twip run --video` or `twip render --run DIR`)", ""]
     lines += ["## Metrics (summary.json)", "", "| metric | value |", "|---|---|"]
@@ -338,6 +347,8 @@ def main():
         "delays": "Tracker packet delays, image to the robot.",
         "power": "Power flows inside the TWIP (Fig. 3.4) and the electrical balance of the log.",
     }
+    if not firmware:
+        captions = {k: v for k, v in captions.items() if k not in ("governor", "estimation")}
     lines += ["## Plots", ""]
     for name, cap in captions.items():
         lines += [f"### {cap}", "", f"![{name}](plots/{name}.png)", ""]

@@ -64,7 +64,7 @@ void ClockLog::Start(const RunScenario& rs) {
 void ClockLog::Record(int64_t tick, const ert::ClockParams& p, const ert::ClockEstimator& est) {
   const double t = static_cast<double>(tick) * nominal_period_;  // robot time
   if (p.valid) {
-    for (const TrackerSample& im : pending_) {  // the images taken by now (as sim/run.cc checks)
+    for (const TrackerSample& im : pending_) {  // the images taken by now (as sim/run_metrics.cc checks)
       const double e = TimeConversionError(p, im, robot_);
       errors_.push_back({t, e});
       cur_.error_last = e;

@@ -78,8 +78,9 @@ class ClockLog : public RunObserver {
   };
 
   void OnStart(const RunScenario& rs, const Twin&, const PcLink&) override { Start(rs); }
-  void OnTick(int64_t tick, double, const Twin&, const firmware::Firmware& fw) override {
-    Record(tick, fw.clock(), fw.clock_estimator());
+  // Only with the thesis firmware as the controller.
+  void OnTick(const TickView& v) override {
+    if (v.firmware) Record(v.tick, v.firmware->clock(), v.firmware->clock_estimator());
   }
   void OnTrackerImage(const TrackerSample& im) override { pending_.push_back(im); }
   // The same without a closed loop (sim/clock_data.h): Start once, then per

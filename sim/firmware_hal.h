@@ -3,7 +3,7 @@
 // (sensordata, plugins/README.md), the PWM duty as the motor plugin's
 // terminal voltage (brake mode: u = duty / 1000 * u_battery, 2.1), the UART
 // bytes of the PC link, and the status LEDs. The firmware sees only what the
-// MCU would; ground truth stays with the harness (sim/run.h).
+// MCU would; ground truth stays with the harness (sim/closed_loop.h).
 #pragma once
 
 #include <cstdint>

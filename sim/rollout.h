@@ -77,6 +77,11 @@ struct RolloutRun {
 };
 RolloutRun PrepareRun(const RolloutSpec& spec, uint64_t index);
 
+// The summary.csv column of a randomized parameter ("p_body_mass" for body.mass).
+std::string ParameterColumn(const std::string& param);
+// A double as the batch files write it (%.17g: it reads back to the same bits).
+std::string CellText(double x);
+
 // Compiles the run's perturbed model and checks that it carries the drawn
 // values (masses, inertias, centre of gravity, tyre radius, plugin
 // configuration); throws LoadError otherwise (e.g. an MJCF laid out unlike

@@ -10,6 +10,7 @@
 
 #include "model/params.h"
 #include "sim/output_file.h"
+#include "sim/robot.h"
 #include "sim/run.h"
 
 namespace twip::sim {
@@ -94,31 +95,36 @@ CsvFile ReadCsv(const fs::path& p, const std::string& expected_start) {
 
 }  // namespace
 
-TraceRow MakeTraceRow(int64_t tick, double t_tick, const Twin& twin, const firmware::Firmware& fw) {
+TraceRow MakeTraceRow(int64_t tick, double t_tick, const Twin& twin, const firmware::Firmware* fw) {
   const mjModel* m = twin.model();
   const mjData* d = twin.data();
   const TwipLayout& L = twin.layout();
-  const firmware::StepOutput& o = fw.output();
-  const firmware::StateEstimate& e = fw.estimate();
   TraceRow r;
   r.tick = tick;
   r.t_tick = t_tick;
   r.t = d->time;
   r.u_R = d->ctrl[L.motor_R];
   r.u_L = d->ctrl[L.motor_L];
-  r.mode = static_cast<int>(fw.mode());
-  r.governor = static_cast<int>(o.governor);
-  r.V_D = o.V_D;
-  r.V_T = o.V_T;
-  r.eta_L = o.eta_L;
-  r.eta_S = o.eta_S;
-  r.sp_x = fw.setpoint().x;
-  r.sp_y = fw.setpoint().y;
-  r.sp_theta = fw.setpoint().theta;
-  r.est_x = e.x;
-  r.est_y = e.y;
-  r.est_theta = e.theta;
-  r.est_alpha = e.alpha;
+  if (fw) {
+    const firmware::StepOutput& o = fw->output();
+    const firmware::StateEstimate& e = fw->estimate();
+    r.mode = static_cast<int>(fw->mode());
+    r.governor = static_cast<int>(o.governor);
+    r.V_D = o.V_D;
+    r.V_T = o.V_T;
+    r.eta_L = o.eta_L;
+    r.eta_S = o.eta_S;
+    r.sp_x = fw->setpoint().x;
+    r.sp_y = fw->setpoint().y;
+    r.sp_theta = fw->setpoint().theta;
+    r.est_x = e.x;
+    r.est_y = e.y;
+    r.est_theta = e.theta;
+    r.est_alpha = e.alpha;
+  } else {  // another controller: no mode, no estimate
+    r.mode = kTraceNoFirmware;
+    r.est_x = r.est_y = r.est_theta = r.est_alpha = std::nan("");
+  }
   r.v_d = twin.v_d();
   r.i_R = d->act[L.i_R];
   r.i_L = d->act[L.i_L];
@@ -148,6 +154,7 @@ TraceHeader MakeTraceHeader(const RunScenario& rs, const Twin& twin) {
   h.scenario = rs.base.file;
   h.path = DesiredPath(rs, twin);
   h.pushes = rs.pushes;
+  h.perturbation = rs.mjcf_attributes;
   h.x = L.x;
   h.y = L.y;
   h.z = L.z;
@@ -215,7 +222,8 @@ void TraceWriter::OnStart(const RunScenario& rs, const Twin& twin, const PcLink&
   for (const TracePathPoint& p : h.path) path.push_back({p.t, p.x, p.y});
   json pushes = json::array();
   for (const Push& p : h.pushes) pushes.push_back({p.t, p.duration, p.f_x, p.f_y});
-  const model::Params p;
+  // The analytic model of the run's robot (Table A.1 for the nominal one).
+  const model::Params p = AnalyticParams(RobotValuesOf(ReadMjcfTargets(twin.model(), h.model)));
   json j = {{"nq", h.nq},
             {"nv", h.nv},
             {"timestep", h.timestep},
@@ -227,12 +235,16 @@ void TraceWriter::OnStart(const RunScenario& rs, const Twin& twin, const PcLink&
             {"pushes", pushes},
             {"layout", {{"x", h.x}, {"y", h.y}, {"z", h.z}, {"theta", h.theta}, {"alpha", h.alpha},
                         {"wheel_R", h.wheel_R}, {"wheel_L", h.wheel_L}}},
-            // Table A.1 (model/params.h), for the power flows of Fig. 3.4 in the report.
+            // The motors, for the power flows of Fig. 3.4 in the report.
             {"motor", {{"R_M", p.R_M}, {"L_M", p.L_M}, {"k_M", p.k_M}, {"n_WM", p.n_WM},
                        {"u_battery", p.u_battery}, {"i_max", p.i_max}}},
             // Friction between body and wheel (3.37), for P_diss,fric (3.100).
             {"friction", {{"d_V", p.d_V}, {"d_C", p.d_C}, {"d_0", p.d_0}}},
             {"columns", "trace.csv: " + std::string(kFixedColumns) + ",qpos_0..,qvel_0.."}};
+  for (const MjcfAttribute& a : h.perturbation) {
+    j["model_perturbation"].push_back({{"anchor", a.anchor}, {"element", a.element}, {"attribute", a.attribute},
+                                       {"value", a.value}});
+  }
   {
     std::ostringstream text;
     text << std::setprecision(17) << std::setw(2) << j << "\n";
@@ -245,14 +257,14 @@ void TraceWriter::OnStart(const RunScenario& rs, const Twin& twin, const PcLink&
   csv_ << '\n';
 }
 
-void TraceWriter::OnTick(int64_t tick, double t_tick, const Twin& twin, const firmware::Firmware& fw) {
-  const TraceRow r = MakeTraceRow(tick, t_tick, twin, fw);
+void TraceWriter::OnTick(const TickView& v) {
+  const TraceRow r = MakeTraceRow(v.tick, v.t_tick, v.twin, v.firmware);
   csv_ << r.tick << ',' << r.t_tick << ',' << r.t << ',' << r.u_R << ',' << r.u_L << ',' << r.mode << ','
        << r.governor << ',' << r.V_D << ',' << r.V_T << ',' << r.eta_L << ',' << r.eta_S << ',' << r.sp_x
        << ',' << r.sp_y << ',' << r.sp_theta << ',' << r.est_x << ',' << r.est_y << ',' << r.est_theta
        << ',' << r.est_alpha << ',' << r.v_d << ',' << r.i_R << ',' << r.i_L;
   for (double q : r.qpos) csv_ << ',' << q;
-  for (double v : r.qvel) csv_ << ',' << v;
+  for (double q : r.qvel) csv_ << ',' << q;
   csv_ << '\n';
 }
 
@@ -294,6 +306,12 @@ TraceHeader ReadTraceHeader(const std::string& dir) {
     h.scenario = j.at("scenario").get<std::string>();
     for (const json& p : j.at("path")) h.path.push_back({p.at(0).get<double>(), p.at(1).get<double>(),
                                                          p.at(2).get<double>()});
+    if (j.contains("model_perturbation")) {
+      for (const json& a : j.at("model_perturbation")) {
+        h.perturbation.push_back({a.at("anchor").get<std::string>(), a.at("element").get<std::string>(),
+                                  a.at("attribute").get<std::string>(), a.at("value").get<std::string>()});
+      }
+    }
     if (j.contains("pushes")) {  // [t, duration, f_x, f_y]
       for (const json& p : j.at("pushes")) {
         h.pushes.push_back({p.at(0).get<double>(), p.at(1).get<double>(), p.at(2).get<double>(),

@@ -24,13 +24,17 @@
 
 namespace twip::sim {
 
+// The trace's mode of a run whose controller is not the thesis firmware
+// (its estimate columns are then nan).
+inline constexpr int kTraceNoFirmware = -1;
+
 // One tick of the trace.
 struct TraceRow {
   int64_t tick = 0;
   double t_tick = 0;                // [s] robot-clock tick time
   double t = 0;                     // [s] physics time of the state
   double u_R = 0, u_L = 0;          // [V] terminal voltages applied from t on (ctrl)
-  int mode = 0, governor = 0;       // firmware::Mode, controller::rt::GovernorStatus
+  int mode = 0, governor = 0;       // firmware::Mode (kTraceNoFirmware), controller::rt::GovernorStatus
   double V_D = 0, V_T = 0, eta_L = 0, eta_S = 0;  // governor's Lyapunov values, level sets
   double sp_x = 0, sp_y = 0, sp_theta = 0;        // the firmware's set point [m, m, rad]
   double est_x = 0, est_y = 0, est_theta = 0, est_alpha = 0;  // the firmware's estimate
@@ -51,6 +55,9 @@ struct TraceHeader {
   std::string model, scenario;
   std::vector<TracePathPoint> path;  // start position, then the set points
   std::vector<Push> pushes;          // the scenario's (the ghost receives them too)
+  // The run's robot where it is not the model file's (the scenario's
+  // "robot" section, a rollout's draw): rendering the trace builds it again.
+  std::vector<MjcfAttribute> perturbation;
   // Layout addresses (sim::TwipLayout) for readers without the model.
   int x = -1, y = -1, z = -1, theta = -1, alpha = -1, wheel_R = -1, wheel_L = -1;
 };
@@ -87,7 +94,7 @@ class TraceWriter : public RunObserver {
  public:
   explicit TraceWriter(const std::string& dir);
   void OnStart(const RunScenario& rs, const Twin& twin, const PcLink& link) override;
-  void OnTick(int64_t tick, double t_tick, const Twin& twin, const firmware::Firmware& fw) override;
+  void OnTick(const TickView& v) override;
   void OnTrackerImage(const TrackerSample& s) override;
   void OnSend(uint64_t id, double t_ready, const std::vector<uint8_t>& frame) override;
   void OnEnd(const Twin& twin, const PcLink& link) override;
@@ -102,7 +109,7 @@ class TraceWriter : public RunObserver {
 TraceHeader MakeTraceHeader(const RunScenario& rs, const Twin& twin);
 
 // The row of the twin and firmware now (what TraceWriter writes).
-TraceRow MakeTraceRow(int64_t tick, double t_tick, const Twin& twin, const firmware::Firmware& fw);
+TraceRow MakeTraceRow(int64_t tick, double t_tick, const Twin& twin, const firmware::Firmware* fw);
 
 // The desired path of a scenario: the start position, then each set point.
 std::vector<TracePathPoint> DesiredPath(const RunScenario& rs, const Twin& twin);

@@ -18,85 +18,6 @@ namespace {
 
 using nlohmann::json;
 
-// Reads the fields of one JSON object, naming `prefix.key` in errors, and
-// rejects keys it was not asked for.
-class Fields {
- public:
-  Fields(const json& j, std::string file, std::string prefix)
-      : j_(j), file_(std::move(file)), prefix_(std::move(prefix)) {
-    if (!j_.is_object()) Fail(prefix_.empty() ? "the file" : "field '" + prefix_ + "'", "must be a JSON object");
-  }
-  std::string Name(const std::string& key) const { return prefix_.empty() ? key : prefix_ + "." + key; }
-  [[noreturn]] void Fail(const std::string& what, const std::string& msg) const {
-    throw ScenarioError(file_ + ": " + what + " " + msg);
-  }
-  [[noreturn]] void FailField(const std::string& key, const std::string& msg) const {
-    Fail("field '" + Name(key) + "'", msg);
-  }
-  bool Has(const std::string& key) {
-    known_.insert(key);
-    return j_.contains(key);
-  }
-  const json& At(const std::string& key) {
-    known_.insert(key);
-    return j_.at(key);
-  }
-  double Number(const std::string& key, double def, double lo, double hi, const char* unit,
-                bool lo_open = false) {
-    if (!Has(key)) return def;
-    return CheckNumber(key, At(key), lo, hi, unit, lo_open);
-  }
-  double Required(const std::string& key, double lo, double hi, const char* unit, bool lo_open) {
-    if (!Has(key)) FailField(key, std::string("is required (a number in ") + Range(lo, hi, unit, lo_open) + ")");
-    return CheckNumber(key, At(key), lo, hi, unit, lo_open);
-  }
-  uint64_t Seed(const std::string& key, uint64_t def) {
-    if (!Has(key)) return def;
-    const json& v = At(key);
-    if (!v.is_number_integer() || v.get<int64_t>() < 0) {
-      FailField(key, "must be a non-negative integer (got " + v.dump() + ")");
-    }
-    return v.get<uint64_t>();
-  }
-  std::string Text(const std::string& key, const std::string& def) {
-    if (!Has(key)) return def;
-    const json& v = At(key);
-    if (!v.is_string()) FailField(key, "must be a string (got " + v.dump() + ")");
-    return v.get<std::string>();
-  }
-  // Call last: any key not read is a typo or an unsupported field.
-  void RejectUnknown() const {
-    for (auto it = j_.begin(); it != j_.end(); ++it) {
-      if (known_.count(it.key())) continue;
-      std::string list;
-      for (const auto& k : known_) list += (list.empty() ? "" : ", ") + k;
-      Fail("field '" + Name(it.key()) + "'", "is not known here (known: " + list + ")");
-    }
-  }
-  double CheckNumber(const std::string& key, const json& v, double lo, double hi, const char* unit,
-                     bool lo_open) const {
-    if (!v.is_number()) FailField(key, "must be a number (got " + v.dump() + ")");
-    const double x = v.get<double>();
-    if (!std::isfinite(x) || x < lo || x > hi || (lo_open && x == lo)) {
-      std::ostringstream got;
-      got << x;
-      FailField(key, "must lie in " + Range(lo, hi, unit, lo_open) + " (got " + got.str() + ")");
-    }
-    return x;
-  }
-  static std::string Range(double lo, double hi, const char* unit, bool lo_open) {
-    std::ostringstream s;
-    s << (lo_open ? "(" : "[") << lo << ", " << hi << "]";
-    if (*unit) s << " " << unit;
-    return s.str();
-  }
-
- private:
-  const json& j_;
-  std::string file_, prefix_;
-  std::set<std::string> known_;
-};
-
 // [s] The shortest period of the robot's tick and of the tracker's images
 // (1 kHz): every period costs physics steps, sensor reads and log rows, so a
 // microsecond period would turn seconds of a run into minutes and gigabytes.
@@ -189,7 +110,7 @@ Scenario ParseScenario(const std::string& text, const std::string& path,
   const json j = ParseScenarioObject(text, path);
   Scenario s;
   s.file = path;
-  Fields top(j, path, "");
+  FieldReader top(j, path, "");
   for (const std::string& k : closed_loop_fields) top.Has(k);  // read by the caller
   if (top.Has("version")) {
     const json& v = top.At("version");
@@ -212,7 +133,7 @@ Scenario ParseScenario(const std::string& text, const std::string& path,
   s.seed = top.Seed("seed", 1);
 
   if (top.Has("start")) {
-    Fields start(top.At("start"), path, "start");
+    FieldReader start(top.At("start"), path, "start");
     s.keyframe = start.Text("keyframe", "");
     s.alpha0 = start.Number("alpha_deg", 0, -90, 90, "deg") * M_PI / 180.0;
     s.v_alpha0 = start.Number("v_alpha_deg_s", 0, -1000, 1000, "deg/s") * M_PI / 180.0;
@@ -227,7 +148,7 @@ Scenario ParseScenario(const std::string& text, const std::string& path,
 
   s.voltages.push_back({0, 0, 0});
   if (closed_loop_fields.empty() && top.Has("input")) {
-    Fields input(top.At("input"), path, "input");
+    FieldReader input(top.At("input"), path, "input");
     if (input.Has("voltage")) {
       const json& v = input.At("voltage");
       if (!v.is_array() || v.size() != 2) input.FailField("voltage", "must be [u_R, u_L] in volts");
@@ -261,13 +182,13 @@ Scenario ParseScenario(const std::string& text, const std::string& path,
 
   s.sensor_seed = s.seed;
   if (top.Has("sensors")) {
-    Fields sensors(top.At("sensors"), path, "sensors");
+    FieldReader sensors(top.At("sensors"), path, "sensors");
     s.sensor_seed = sensors.Seed("seed", s.seed);
     sensors.RejectUnknown();
   }
 
   if (top.Has("robot_clock")) {
-    Fields c(top.At("robot_clock"), path, "robot_clock");
+    FieldReader c(top.At("robot_clock"), path, "robot_clock");
     s.clock.nominal_period = c.Number("period", s.clock.nominal_period, kMinPeriod, 0.1, "s");
     s.clock.ppm = c.Number("ppm", 0, -1000, 1000, "ppm");
     s.clock.start = c.Number("start", 0, 0, 1e6, "s");
@@ -276,7 +197,7 @@ Scenario ParseScenario(const std::string& text, const std::string& path,
 
   s.tracker.seed = Derived(s.seed, "tracker");
   if (top.Has("tracker")) {
-    Fields t(top.At("tracker"), path, "tracker");
+    FieldReader t(top.At("tracker"), path, "tracker");
     TrackerConfig& c = s.tracker;
     c.sample_time = t.Number("sample_time", c.sample_time, kMinPeriod, 1, "s");
     const double offset = t.Number("offset", static_cast<double>(c.offset), 0, 4e9, "samples");
@@ -298,7 +219,7 @@ Scenario ParseScenario(const std::string& text, const std::string& path,
 
   s.link.seed = Derived(s.seed, "link");
   if (top.Has("link")) {
-    Fields l(top.At("link"), path, "link");
+    FieldReader l(top.At("link"), path, "link");
     LinkConfig& c = s.link;
     c.poll_period = l.Number("poll_period", c.poll_period, 0, 1, "s");
     c.hold_mean = l.Number("hold_mean", c.hold_mean, 0, 1, "s", true);

@@ -60,7 +60,7 @@ Scenario LoadScenario(const std::string& path, const std::string& default_model,
                       const std::string& mjcf_dir);
 // The same from JSON text; `path` names it in messages and anchors relative paths.
 // `closed_loop_fields`: the top-level fields a closed-loop caller (`twip run`,
-// sim/run.cc) reads itself; they are skipped here and listed with the known
+// sim/run_scenario.cc) reads itself; they are skipped here and listed with the known
 // fields when one is unknown, and the open-loop "input" is not known then.
 Scenario ParseScenario(const std::string& text, const std::string& path,
                        const std::string& default_model, const std::string& mjcf_dir,

@@ -35,6 +35,13 @@ twip_add_gtest(twin_validate_test SOURCES twin/validate_test.cc LIBS twip_test_f
 twip_add_gtest(twin_robot_test SOURCES twin/robot_test.cc LIBS twip_test_fixture)
 target_compile_definitions(twin_robot_test PRIVATE TWIP_EXE="$<TARGET_FILE:twip>")
 add_dependencies(twin_robot_test twip)
+# The layers of sim/: twin <- harness <- studies (ARCHITECTURE.md).
+find_package(Python3 REQUIRED COMPONENTS Interpreter)
+add_test(NAME LayersTest.SimIncludesPointDownwards
+         COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/layers/layers_test.py ${PROJECT_SOURCE_DIR})
+# The controller interface and the lockstep loop (sim/controllers.h, sim/closed_loop.h).
+twip_add_gtest(twin_controller_test SOURCES twin/controller_test.cc LIBS twip_test_fixture TIMEOUT 120)
+target_compile_definitions(twin_controller_test PRIVATE TWIP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_subdirectory(estimator)
 add_subdirectory(render)
 # Issue 10: batch rollouts (library and `twip rollout` command line).

@@ -441,7 +441,10 @@ class TrackingPerLoop : public RunObserver {
     size_t ticks = 0;
   };
   TrackingPerLoop(double lead, double period, double from) : lead_(lead), period_(period), from_(from) {}
-  void OnTick(int64_t, double t_tick, const Twin& twin, const firmware::Firmware& fw) override {
+  void OnTick(const TickView& v) override {
+    const double t_tick = v.t_tick;
+    const Twin& twin = v.twin;
+    const firmware::Firmware& fw = *v.firmware;
     if (fw.mode() != firmware::Mode::kTrajectory) return;
     if (t0_ < 0) t0_ = t_tick;
     const TrueState s = ReadTrueState(twin, 0.0);
@@ -628,7 +631,8 @@ TEST(FirmwareClosedLoop, ClockEstimationCorrectsTheTimeConversion) {
 // packet: nominal T_m, the offset for an assumed 64 ms delay).
 class FirstClockParameters : public RunObserver {
  public:
-  void OnTick(int64_t, double, const Twin&, const firmware::Firmware& fw) override {
+  void OnTick(const TickView& v) override {
+    const firmware::Firmware& fw = *v.firmware;
     if (!have && fw.clock().valid) {
       params = fw.clock();
       have = true;
@@ -803,7 +807,10 @@ class EstimationErrors : public RunObserver {
     settle_ = rs.settle_time;
     kp_ = rs.params.cqlkf ? rs.params.cqlkf : &estimator::gen::kCqlkf;
   }
-  void OnTick(int64_t, double t_tick, const Twin& twin, const firmware::Firmware& fw) override {
+  void OnTick(const TickView& v) override {
+    const double t_tick = v.t_tick;
+    const Twin& twin = v.twin;
+    const firmware::Firmware& fw = *v.firmware;
     const firmware::StateEstimate& e = fw.estimate();
     const firmware::Mode mode = fw.mode();
     const bool armed = mode == firmware::Mode::kBalancing || mode == firmware::Mode::kSetpoint ||
@@ -986,7 +993,9 @@ TEST(FirmwareClosedLoop, TwinWeightsInTheThesisSettingAgainstTables61And62) {
 // 4 or 6 ms long).
 class TickInstants : public RunObserver {
  public:
-  void OnTick(int64_t, double t_tick, const Twin& twin, const firmware::Firmware&) override {
+  void OnTick(const TickView& v) override {
+    const double t_tick = v.t_tick;
+    const Twin& twin = v.twin;
     max_late = std::max(max_late, std::abs(twin.data()->time - t_tick));
     if (have_last) {
       min_gap = std::min(min_gap, twin.data()->time - last);
@@ -1028,7 +1037,10 @@ TEST(FirmwareClosedLoop, TicksReadTheRegistersAtTheirOwnInstants) {
 // u_coulomb / R_M = 0.17 A at every tick, the same-tick pairing does not.
 class CurrentPairing : public RunObserver {
  public:
-  void OnTick(int64_t, double t_tick, const Twin& twin, const firmware::Firmware& fw) override {
+  void OnTick(const TickView& v) override {
+    const double t_tick = v.t_tick;
+    const Twin& twin = v.twin;
+    const firmware::Firmware& fw = *v.firmware;
     const model::Params p;
     const auto& kp = estimator::gen::kCqlkf;
     const double n_WM = p.n_WM, R = p.R_M;
@@ -1246,7 +1258,7 @@ TEST(FirmwareClosedLoop, ScenarioErrorsNameTheFileAndField) {
 // for bit.
 class StateRecorder : public RunObserver {
  public:
-  void OnTick(int64_t, double, const Twin& twin, const firmware::Firmware&) override { Take(twin); }
+  void OnTick(const TickView& v) override { Take(v.twin); }
   void OnEnd(const Twin& twin, const PcLink&) override { Take(twin); }
   std::vector<double> bits;
 

@@ -10,6 +10,7 @@
 #include <sstream>
 
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 
 #include "render/image.h"
 #include "render/run_video.h"
@@ -214,6 +215,42 @@ TEST_F(RunVideoTest, BadRunFoldersAreNamed) {
   const std::string m = message((dir_ / "run").string());
   EXPECT_NE(m.find("trace.csv:"), std::string::npos) << m;
   EXPECT_NE(m.find("columns"), std::string::npos) << m;
+}
+
+// A run of another robot (the scenario's "robot" section) rendered later
+// from its trace is that robot, not the model file's: the same pixels as
+// live (a larger wheel shows), and the trace's motor and friction values
+// are the robot's analytic model.
+TEST_F(RunVideoTest, RunOfAnotherRobotRendersAsThatRobotLater) {
+  std::string text = kScenario;
+  text.insert(text.rfind('}'), R"(, "robot": {"wheel.radius": 0.037, "friction.viscous": 0.0018})");
+  const sim::RunScenario rs = sim::ParseRunScenario(text, "inline.json", Mjcf("scene.xml"), TWIP_MJCF_DIR);
+  ASSERT_FALSE(rs.mjcf_attributes.empty());
+  render::LiveRunVideo live(Options(dir_ / "live"));
+  sim::RunClosedLoop(rs, (dir_ / "run").string(), {&live});
+  const render::RecordingSummary a = live.summary();
+  const render::RecordingSummary b = render::RenderRunLog((dir_ / "run").string(), Options(dir_ / "log"));
+  const render::RecordingSummary c =
+      render::RenderRunLog((dir_ / "run").string(), Options(dir_ / "nominal"), Mjcf("scene.xml"));
+  ASSERT_EQ(a.frames, 6);
+  ASSERT_EQ(b.frames, a.frames);
+  ASSERT_EQ(c.frames, a.frames);
+  int nominal_differs = 0;
+  for (long k = 0; k < a.frames; ++k) {
+    char name[32];
+    std::snprintf(name, sizeof name, "frame_%05ld.png", k);
+    const render::Image x = render::ReadPng((dir_ / "live" / "frames" / name).string());
+    const render::Image y = render::ReadPng((dir_ / "log" / "frames" / name).string());
+    const render::Image z = render::ReadPng((dir_ / "nominal" / "frames" / name).string());
+    EXPECT_TRUE(x.rgb == y.rgb) << "frame " << k << " differs between live and log";
+    if (x.rgb != z.rgb) ++nominal_differs;
+  }
+  EXPECT_EQ(nominal_differs, a.frames);  // the model file's robot (--model) looks different
+  const sim::TraceHeader h = sim::ReadTraceHeader((dir_ / "run").string());
+  EXPECT_EQ(h.perturbation.size(), rs.mjcf_attributes.size());
+  std::ifstream in(dir_ / "run" / "trace.json");
+  const nlohmann::json j = nlohmann::json::parse(in);
+  EXPECT_EQ(j["friction"]["d_V"].get<double>(), 0.0018);
 }
 
 }  // namespace

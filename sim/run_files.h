@@ -1,0 +1,49 @@
+// What `twip run --out DIR` writes besides the trace (sim/run_trace.h):
+//   DIR/run.csv        one row per tick: truth, what the controller applied,
+//                      and the thesis firmware's mode, governor, estimate and
+//                      desired point (empty with another controller);
+//   DIR/telemetry.csv  the 0x81 frames as the PC decoded them;
+//   DIR/summary.json   the metrics (sim/run_metrics.h), the scenario's
+//                      settings and the robot's parameter values.
+// Columns: docs/scenarios.md.
+#pragma once
+
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+#include "sim/run_metrics.h"
+#include "sim/run_observer.h"
+
+namespace twip::sim {
+
+class ClosedLoop;
+
+class RunCsvWriter : public RunObserver {
+ public:
+  explicit RunCsvWriter(const std::filesystem::path& dir);  // the file is made at OnStart
+  void OnStart(const RunScenario&, const Twin&, const PcLink&) override;
+  void OnTick(const TickView& v) override;
+  void OnEnd(const Twin&, const PcLink&) override;
+
+ private:
+  std::filesystem::path path_;
+  std::ofstream out_;
+};
+
+class TelemetryCsvWriter : public RunObserver {
+ public:
+  explicit TelemetryCsvWriter(const std::filesystem::path& dir);  // the file is made at OnStart
+  void OnStart(const RunScenario&, const Twin&, const PcLink&) override;
+  void OnTelemetry(double t_tick, const firmware::Telemetry& rx) override;
+  void OnEnd(const Twin&, const PcLink&) override;
+
+ private:
+  std::filesystem::path path_;
+  std::ofstream out_;
+};
+
+// DIR/summary.json of the finished loop, written whole (a temporary file, then renamed).
+void WriteRunSummary(const std::filesystem::path& dir, const ClosedLoop& loop, const RunSummary& sum);
+
+}  // namespace twip::sim
