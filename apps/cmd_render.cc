@@ -17,6 +17,8 @@
 #include "render/renderer.h"
 #include "render/run_video.h"
 #include "render/video.h"
+#include "sim/robot.h"
+#include "sim/run_scenario.h"
 
 namespace twip::apps {
 namespace {
@@ -160,7 +162,7 @@ void AddRender(CLI::App& app) {
     std::string camera = "chase";
     bool ghost = false, png = false, no_mp4 = false;
     double fps = 30;
-    std::string path_file, out, run_dir;
+    std::string path_file, out, run_dir, robot_from;
     QualityOptions quality;
     RunVideoFlags run_video;
   };
@@ -179,12 +181,17 @@ void AddRender(CLI::App& app) {
   cmd->add_flag("--png", o->png, "Also write PNG frames to DIR/frames/");
   cmd->add_flag("--no-mp4", o->no_mp4, "Do not write DIR/video.mp4 (with --png)");
   cmd->add_option("--out", o->out, "Output folder (with --run: default DIR/render, so the run's own run.mp4 stays)");
+  cmd->add_option("--robot", o->robot_from,
+                  "Scenario file whose \"robot\" section sets the rendered robot and its ghost (docs/robot.md)");
   cmd->add_option("--run", o->run_dir, "Render the closed-loop run of `twip run --out DIR` from its trace "
                                    "(DIR/run.mp4; options below)");
   o->quality.Add(cmd);
   o->run_video.Add(cmd, false);
   cmd->callback([o, model_opt] {
     if (!o->run_dir.empty()) {
+      if (!o->robot_from.empty()) {
+        throw CLI::ValidationError("--robot", "is for open-loop renders: a run's robot is in its trace");
+      }
       RunVideoFlags f = o->run_video;
       f.camera = o->camera;
       f.fps = o->fps;
@@ -222,7 +229,12 @@ void AddRender(CLI::App& app) {
     ro.video.preset = o->quality.preset;
     ro.render = o->quality.Settings();
     ro.camera.name = o->camera;
-    sim::Twin twin(o->model);
+    sim::Twin twin = o->robot_from.empty() ? sim::Twin(o->model) : [&] {
+      const sim::MjcfTargets& file = sim::FileMjcfTargets(o->model);
+      const sim::RobotValues robot = sim::LoadRunScenario(o->robot_from, o->model, MjcfDir()).robot;
+      return sim::Twin(sim::LoadMjcfVariant(o->model, {}, sim::MjcfAttributesFor(file, sim::ApplyRobot(file, robot))),
+                       o->model + " (the robot of " + o->robot_from + ")");
+    }();
     const auto t0 = std::chrono::steady_clock::now();
     const render::RecordingSummary s = render::RenderOpenLoop(twin, spec, ro);
     const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -230,6 +242,7 @@ void AddRender(CLI::App& app) {
                         {"duration_s", o->run.duration},
                         {"voltage", {o->run.u_R, o->run.u_L}},
                         {"alpha0_deg", o->alpha0_deg},
+                        {"robot", o->robot_from},
                         {"camera", o->camera},
                         {"ghost", o->ghost},
                         {"path", o->path_file},

@@ -6,6 +6,7 @@
 #include <stdexcept>
 
 #include "render/ghost.h"
+#include "sim/robot.h"
 
 namespace twip::render {
 namespace {
@@ -42,7 +43,11 @@ RecordingSummary RenderOpenLoop(sim::Twin& twin, const OpenLoopVideoSpec& spec,
   o.max_frames = std::lround(run.duration * o.video.fps);
   Recorder rec(m, o, twin.timestep());
   std::unique_ptr<CModelGhost> ghost;
-  if (spec.ghost) ghost = std::make_unique<CModelGhost>(twin);
+  // The analytic model of the rendered robot (Table A.1 for the nominal one).
+  if (spec.ghost) {
+    ghost = std::make_unique<CModelGhost>(
+        twin, sim::AnalyticParams(sim::RobotValuesOf(sim::ReadMjcfTargets(m, "the rendered model"))));
+  }
 
   Overlays overlays;
   if (spec.path) overlays.path = spec.path->xy;

@@ -21,13 +21,15 @@ class OutputError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-// `path` opened for writing; throws OutputError naming it (and why) if it cannot be.
-inline std::ofstream OpenOutput(const std::filesystem::path& path) {
+// `path` opened for writing, numbers at `precision` significant digits;
+// throws OutputError naming it (and why) if it cannot be.
+inline std::ofstream OpenOutput(const std::filesystem::path& path, int precision = 6) {
   errno = 0;
   std::ofstream out(path);
   if (!out) {
     throw OutputError("cannot write " + path.string() + (errno ? std::string(": ") + std::strerror(errno) : ""));
   }
+  out.precision(precision);
   return out;
 }
 

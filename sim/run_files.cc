@@ -1,6 +1,5 @@
 #include "sim/run_files.h"
 
-#include <iomanip>
 #include <tuple>
 
 #include <nlohmann/json.hpp>
@@ -20,18 +19,12 @@ namespace {
 constexpr const char* kNoFirmwareColumns =
     ",nan,nan,nan,nan,nan,nan,nan,nan,nan,nan,nan,nan,nan,nan,nan,nan,nan,nan,nan,nan,nan";
 
-std::ofstream Open(const fs::path& p) {
-  std::ofstream out = OpenOutput(p);
-  out << std::setprecision(9);
-  return out;
-}
-
 }  // namespace
 
 RunCsvWriter::RunCsvWriter(const fs::path& dir) : path_(dir / "run.csv") {}
 
 void RunCsvWriter::OnStart(const RunScenario&, const Twin&, const PcLink&) {
-  out_ = Open(path_);
+  out_ = OpenOutput(path_, 9);
   out_ << "tick,t_tick,t,x,y,theta,alpha,v_alpha,d,v_d,v_theta,i_R,i_L,u_R,u_L,duty_R,duty_L,"
           "mode,governor,est_alpha,est_v_alpha,est_d,est_v_d,est_x,est_y,est_theta,est_v_theta,"
           "est_i_R,est_i_L,des_x,des_y,des_theta,des_alpha,des_v_alpha,des_v_d,des_v_theta,"
@@ -66,7 +59,7 @@ void RunCsvWriter::OnEnd(const Twin&, const PcLink&) { CloseOutput(out_, path_);
 TelemetryCsvWriter::TelemetryCsvWriter(const fs::path& dir) : path_(dir / "telemetry.csv") {}
 
 void TelemetryCsvWriter::OnStart(const RunScenario&, const Twin&, const PcLink&) {
-  out_ = Open(path_);
+  out_ = OpenOutput(path_, 9);
   out_ << "tick,mode,flags,duty_R,duty_L,alpha,v_alpha,d,v_d,x,y,theta,v_theta,governor,falls,"
           "packets,crc_errors,rejected,seq_gaps,tracker_index,control_seq,control_duplicates\n";
 }

@@ -104,7 +104,9 @@ void ParseTrajectory(FieldReader f, double T, RunScenario& r) {
       f.FailField("file", "'" + s.file + "' does not exist (paths are relative to the scenario's folder)");
   }
   if (have_eight) {
-    FieldReader e(f.At("figure_eight"), path, f.Name("figure_eight"));
+    FieldReader e(f.At("figure_eight"), path, f.Name("figure_eight"),
+                  "{\"half_width\", \"half_height\", \"period\", \"ramp\", \"duration\"} "
+                  "(controller/reference_trajectory.h)");
     controller::FigureEightOptions& o = s.figure_eight;
     o.half_width = e.Number("half_width", o.half_width, 0.05, 10, "m");
     o.half_height = e.Number("half_height", o.half_height, 0.05, 10, "m");
@@ -114,14 +116,14 @@ void ParseTrajectory(FieldReader f, double T, RunScenario& r) {
     e.RejectUnknown();
   }
   if (f.Has("offset")) {  // the trajectory rotated by theta_deg about the origin, then shifted by x, y
-    FieldReader o(f.At("offset"), path, f.Name("offset"));
+    FieldReader o(f.At("offset"), path, f.Name("offset"), "{\"x\", \"y\", \"theta_deg\"}");
     s.offset_x = o.Number("x", s.offset_x, -1000, 1000, "m");
     s.offset_y = o.Number("y", s.offset_y, -1000, 1000, "m");
     s.offset_theta = o.Number("theta_deg", s.offset_theta / kDeg, -360, 360, "deg") * kDeg;
     o.RejectUnknown();
   }
   if (f.Has("shift")) {  // from t [s after the trajectory's start] on, sent shifted by x, y (5.8.5)
-    FieldReader sh(f.At("shift"), path, f.Name("shift"));
+    FieldReader sh(f.At("shift"), path, f.Name("shift"), "{\"t\", \"x\", \"y\"}");
     s.shift_t = sh.Required("t", 0, T, "s after the trajectory's start", false);
     s.shift_x = sh.Number("x", s.shift_x, -1000, 1000, "m");
     s.shift_y = sh.Number("y", s.shift_y, -1000, 1000, "m");
@@ -253,7 +255,11 @@ RunScenario ParseRunScenario(const std::string& text, const std::string& path,
   r.params.marker_x = static_cast<float>(r.base.tracker.marker[0]);
   r.params.marker_z = static_cast<float>(r.base.tracker.marker[2]);
   if (f.Has("firmware")) ParseFirmware(FieldReader(f.At("firmware"), path, "firmware"), r);
-  if (f.Has("trajectory")) ParseTrajectory(FieldReader(f.At("trajectory"), path, "trajectory"), T, r);
+  if (f.Has("trajectory")) {
+    ParseTrajectory(FieldReader(f.At("trajectory"), path, "trajectory",
+                                "with the fields t, file, figure_eight, offset, repeat, shift (docs/scenarios.md)"),
+                    T, r);
+  }
   if (f.Has("robot")) {
     r.robot = ParseRobotSection(f.At("robot"), path);
     const MjcfTargets& file = FileMjcfTargets(r.base.model);

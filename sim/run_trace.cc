@@ -26,12 +26,6 @@ constexpr int kNumFixed = 21;
 constexpr const char* kTrackerColumns =
     "index,t,x,y,theta,x_true,y_true,theta_true,t_ready,dropped,t_arrival,delay";
 
-std::ofstream OpenOut(const fs::path& p) {
-  std::ofstream out = OpenOutput(p);
-  out << std::setprecision(17);
-  return out;
-}
-
 std::vector<std::string> Split(const std::string& line) {
   std::vector<std::string> f;
   std::stringstream s(line);
@@ -250,7 +244,7 @@ void TraceWriter::OnStart(const RunScenario& rs, const Twin& twin, const PcLink&
     text << std::setprecision(17) << std::setw(2) << j << "\n";
     WriteFileAtomically(fs::path(dir_) / "trace.json", text.str());
   }
-  csv_ = OpenOut(fs::path(dir_) / "trace.csv");
+  csv_ = OpenOutput(fs::path(dir_) / "trace.csv", 17);
   csv_ << kFixedColumns;
   for (int i = 0; i < h.nq; ++i) csv_ << ",qpos_" << i;
   for (int i = 0; i < h.nv; ++i) csv_ << ",qvel_" << i;
@@ -277,7 +271,7 @@ void TraceWriter::OnSend(uint64_t id, double t_ready, const std::vector<uint8_t>
 void TraceWriter::OnEnd(const Twin& twin, const PcLink& link) {
   CloseOutput(csv_, fs::path(dir_) / "trace.csv");
   tracker_.Update(link, twin.time());  // what arrives after the end has not arrived
-  std::ofstream out = OpenOut(fs::path(dir_) / "tracker.csv");
+  std::ofstream out = OpenOutput(fs::path(dir_) / "tracker.csv", 17);
   out << kTrackerColumns << '\n';
   for (const TrackerRecord& r : tracker_.records()) {
     out << r.index << ',' << r.t << ',' << r.x << ',' << r.y << ',' << r.theta << ',' << r.x_true << ','

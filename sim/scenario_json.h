@@ -47,9 +47,13 @@ inline double CheckNumber(const std::string& file, const std::string& field, con
 // rejects keys it was not asked for (RejectUnknown, listing every known one).
 class FieldReader {
  public:
-  FieldReader(const nlohmann::json& j, std::string file, std::string prefix)
+  // `form`: the object's fields as the error for a non-object shows them.
+  FieldReader(const nlohmann::json& j, std::string file, std::string prefix, const std::string& form = "")
       : j_(j), file_(std::move(file)), prefix_(std::move(prefix)) {
-    if (!j_.is_object()) Fail(prefix_.empty() ? "the file" : "field '" + prefix_ + "'", "must be a JSON object");
+    if (!j_.is_object()) {
+      Fail(prefix_.empty() ? "the file" : "field '" + prefix_ + "'",
+           form.empty() ? "must be a JSON object" : "must be an object " + form);
+    }
   }
   std::string Name(const std::string& key) const { return prefix_.empty() ? key : prefix_ + "." + key; }
   const std::string& file() const { return file_; }

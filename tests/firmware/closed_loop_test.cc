@@ -1174,7 +1174,7 @@ TEST(FirmwareClosedLoop, ScenarioErrorsNameTheFileAndField) {
                 .find("field 'trajectory.repeat' needs a trajectory file"),
             std::string::npos);
   EXPECT_NE(error_at(R"({"duration": 1, "trajectory": {"figure_eight": {}, "shift": {"x": 1.5}}})")
-                .find("field 'trajectory.shift.t' is missing"),
+                .find("field 'trajectory.shift.t' is required"),
             std::string::npos);
   EXPECT_NE(error_at(R"({"duration": 1, "trajectory": {"figure_eight": {}, "shift": {"t": 0.5, "z": 1}}})")
                 .find("field 'trajectory.shift.z' is not known here (known: t, x, y)"),

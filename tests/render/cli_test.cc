@@ -176,6 +176,34 @@ TEST_F(RenderCliTest, BadOptionsAreNamed) {
     EXPECT_EQ(rc, 1) << log;
     EXPECT_NE(log.find("/nonexistent.csv: cannot open the path file"), std::string::npos) << log;
   }
+  {  // a robot section that is out of range is named as in `twip run`
+    const fs::path sc = dir_ / "heavy.json";
+    std::ofstream(sc) << R"({"version": 1, "duration": 1, "robot": {"body.mass": -1}})";
+    const auto [log, rc] = Shell(exe + " render --duration 0.1 --robot '" + sc.string() + "' --out '" + out + "'");
+    EXPECT_EQ(rc, 1) << log;
+    EXPECT_NE(log.find("heavy.json: field 'robot.body.mass'"), std::string::npos) << log;
+  }
+}
+
+// --robot renders another robot: a larger wheel shows in the frame (the
+// PNG of the same instant differs from the nominal robot's), and the run's
+// render.json names the scenario the robot came from.
+TEST_F(RenderCliTest, RobotSectionSetsTheRenderedRobot) {
+  const std::string exe = TWIP_EXE;
+  const fs::path sc = dir_ / "big_wheels.json";
+  std::ofstream(sc) << R"({"version": 1, "duration": 1, "robot": {"wheel.radius": 0.04}})";
+  const std::string common = " render --duration 0.1 --fps 10 --width 160 --height 120 --png --no-mp4 --ghost";
+  const auto [a_log, a_rc] = Shell(exe + common + " --out '" + (dir_ / "nominal").string() + "'");
+  ASSERT_EQ(a_rc, 0) << a_log;
+  const auto [b_log, b_rc] =
+      Shell(exe + common + " --robot '" + sc.string() + "' --out '" + (dir_ / "big").string() + "'");
+  ASSERT_EQ(b_rc, 0) << b_log;
+  const twip::render::Image x = twip::render::ReadPng((dir_ / "nominal" / "frames" / "frame_00000.png").string());
+  const twip::render::Image y = twip::render::ReadPng((dir_ / "big" / "frames" / "frame_00000.png").string());
+  EXPECT_FALSE(x.rgb == y.rgb);
+  std::ifstream in(dir_ / "big" / "render.json");
+  const nlohmann::json j = nlohmann::json::parse(in);
+  EXPECT_EQ(j["robot"], sc.string());
 }
 
 }  // namespace
