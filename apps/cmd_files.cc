@@ -66,12 +66,12 @@ void PrepareOutputFile(const std::string& option, const std::string& path) {
 void PrepareRunDir(const std::string& dir) {
   namespace fs = std::filesystem;
   PrepareOutputDir("--out", dir);
-  // What `twip run` writes (sim/run.cc, sim/run_trace.cc, --video, and the
-  // report of scripts/run_report.py), so that no output of an earlier run
+  // What `twip run` writes (sim/run.cc, sim/run_trace.cc, --video, --mcap and
+  // the report of scripts/run_report.py), so that no output of an earlier run
   // stays beside the new one. Other files in the folder are left alone.
   static const char* const kRunOutputs[] = {
       "run.csv", "telemetry.csv", "summary.json", "trace.json", "trace.csv", "tracker.csv",
-      "run.mp4", "report.md", "plots/states.png", "plots/errors.png", "plots/inputs.png",
+      "run.mp4", "run.mcap", "report.md", "plots/states.png", "plots/errors.png", "plots/inputs.png",
       "plots/governor.png", "plots/estimation.png", "plots/delays.png", "plots/power.png"};
   std::error_code ec;
   for (const char* name : kRunOutputs) {

@@ -26,6 +26,8 @@ void AddRunCommand(CLI::App& app) {
   cmd->add_option("--duration", *duration, "Override the scenario's duration [s]")->check(PositiveSeconds(1e6));
   auto no_report = std::make_shared<bool>(false);
   cmd->add_flag("--no-report", *no_report, "Do not write DIR/report.md and its plots");
+  auto mcap = std::make_shared<bool>(false);
+  cmd->add_flag("--mcap", *mcap, "Also write DIR/run.mcap (Foxglove, PlotJuggler; docs/mcap.md)");
   const std::shared_ptr<RunVideoCli> video = AddRunVideoOptions(cmd);  // --video (cmd_render.cc)
   cmd->callback([=] {
     const std::string text = ReadScenarioText(*scenario, *seed, *duration);
@@ -48,6 +50,7 @@ void AddRunCommand(CLI::App& app) {
               << " bad checksums; " << r.real_time_factor << "x real time -> " << *dir << "\n";
     video->Finish();
     if (!*no_report) WriteRunReport("twip run", *dir);
+    if (*mcap) ExportMcap("twip run", *dir);
   });
 }
 

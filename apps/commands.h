@@ -40,6 +40,7 @@ void AddDesignCommand(CLI::App& app);   // twip design (cmd_design.cc)
 void AddExperimentCommand(CLI::App& app);  // twip experiment (cmd_experiment.cc)
 void AddRenderCommand(CLI::App& app);  // twip render, twip render-bench (cmd_render.cc)
 void AddReportCommand(CLI::App& app);  // twip report (cmd_report.cc)
+void AddExportCommand(CLI::App& app);  // twip export DIR --mcap (cmd_export.cc)
 void AddRobotCommand(CLI::App& app);   // twip robot: the robot parameter table (cmd_robot.cc)
 void AddMeshCommand(CLI::App& app);    // twip mesh (cmd_mesh.cc)
 void AddDemoCommands(CLI::App& app);   // twip demo, twip bench-loop (cmd_demo.cc)
@@ -97,5 +98,10 @@ bool RunPlotScript(const std::string& who, const std::string& script, const std:
 
 // DIR/report.md of a closed-loop run (scripts/run_report.py).
 void WriteRunReport(const std::string& who, const std::string& dir);
+
+// DIR/run.mcap of a closed-loop run from its folder (cmd_export.cc,
+// scripts/export_mcap.py, docs/mcap.md). Throws sim::RunLogError naming a
+// missing or damaged file, ExitStatus{1} if the .venv or the script fails.
+void ExportMcap(const std::string& who, const std::string& dir);
 
 }  // namespace twip::apps

@@ -24,6 +24,7 @@ int main(int argc, char** argv) {
   twip::apps::AddExperimentCommand(app);
   twip::apps::AddRenderCommand(app);
   twip::apps::AddReportCommand(app);
+  twip::apps::AddExportCommand(app);
   twip::apps::AddRobotCommand(app);
   twip::apps::AddMeshCommand(app);
 #ifdef TWIP_HAVE_TRAJOPT

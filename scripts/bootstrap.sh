@@ -4,7 +4,8 @@
 #   - the pinned MuJoCo C SDK from the official `mujoco` PyPI wheel, into the
 #     project-local virtual environment .venv/ (headers + libmujoco.so);
 #   - matplotlib (pinned) in the same .venv/, for the plots in scripts/;
-#   - pyarrow (pinned) in the same .venv/, for the Parquet tables of `twip rollout`.
+#   - pyarrow (pinned) in the same .venv/, for the Parquet tables of `twip rollout`;
+#   - mcap and foxglove-sdk (pinned) in the same .venv/, for `twip export --mcap`.
 # Re-running it when everything is present prints a line per part and changes nothing.
 set -euo pipefail
 here=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
@@ -65,6 +66,12 @@ pin matplotlib "$MATPLOTLIB_VERSION"
 pin pyarrow "$PYARROW_VERSION"
 # mpmath for the 90-digit DARE reference of the estimator tests (scripts/dare_reference.py).
 pin mpmath "$MPMATH_VERSION"
+# mcap (the container) and foxglove-sdk (Foxglove's message schemas) for
+# run.mcap (scripts/export_mcap.py, docs/mcap.md); mcap-protobuf-support
+# decodes its Foxglove messages from the file's own schemas in the test.
+pin mcap "$MCAP_VERSION"
+pin foxglove-sdk "$FOXGLOVE_SDK_VERSION"
+pin mcap-protobuf-support "$MCAP_PROTOBUF_SUPPORT_VERSION"
 # CasADi's C++ API with IPOPT and MUMPS (include/casadi, libcasadi.so, the
 # nlpsol plugins) ships in the wheel; cmake/TwipCasADi.cmake finds it (trajectory/).
 pin casadi "$CASADI_VERSION"
