@@ -67,3 +67,9 @@ set_tests_properties(InstallTest.ConsumerProjectAndInstalledTool
 twip_add_gtest(apps_cli_test SOURCES apps/cli_test.cc LIBS nlohmann_json::nlohmann_json TIMEOUT 120)
 target_compile_definitions(apps_cli_test PRIVATE TWIP_EXE="$<TARGET_FILE:twip>")
 add_dependencies(apps_cli_test twip)
+# run.mcap of `twip run --mcap` and `twip export DIR --mcap`, read back with the
+# mcap reader of the .venv (tests/apps/mcap_export_test.py, docs/mcap.md).
+add_test(NAME McapExport.RunFolderReadsBack
+         COMMAND ${PROJECT_SOURCE_DIR}/.venv/bin/python ${CMAKE_CURRENT_SOURCE_DIR}/apps/mcap_export_test.py
+                 $<TARGET_FILE:twip> ${CMAKE_CURRENT_BINARY_DIR}/mcap_export_test)
+set_tests_properties(McapExport.RunFolderReadsBack PROPERTIES TIMEOUT 120)
