@@ -16,6 +16,7 @@
 #include <sstream>
 
 #include "apps/commands.h"
+#include "render/renderer.h"
 #include "sim/mujoco_ptr.h"
 #include "sim/output_file.h"
 #include "sim/robot.h"
@@ -105,6 +106,7 @@ json Geometry(const mjModel* m, const sim::TwipLayout& L) {
                 {"width", hi - lo}};
   }
   g["axle_height"] = m->body_pos[3 * L.body + 2];  // the body frame's height at z = 0: the axle
+  g["estimate_mast"] = {render::kEstimateMast[0], render::kEstimateMast[1]};  // the video's rod [m]
   return g;
 }
 

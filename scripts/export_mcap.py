@@ -30,7 +30,7 @@ from mcap.writer import CompressionType, Writer
 # Colours of the overlays, as in the video (docs/rendering.md).
 ROBOT = fm.Color(r=0.85, g=0.85, b=0.9, a=1.0)
 WHEEL = fm.Color(r=0.1, g=0.1, b=0.1, a=1.0)
-ESTIMATE = fm.Color(r=0.2, g=0.4, b=1.0, a=0.5)
+ESTIMATE = fm.Color(r=0.2, g=0.4, b=1.0, a=1.0)
 TRACKER = fm.Color(r=0.0, g=0.9, b=0.9, a=0.8)
 PATH = fm.Color(r=0.1, g=0.8, b=0.2, a=1.0)
 SETPOINT = fm.Color(r=0.9, g=0.1, b=0.9, a=1.0)
@@ -248,6 +248,7 @@ def main(argv):
                                        bottom_scale=1.0, top_scale=1.0, color=WHEEL)
             robot_entities.append((side, [], [cyl]))
         axle_height = geometry["axle_height"]
+        mast = geometry["estimate_mast"]  # [m] from the axle, render::kEstimateMast
         path = header["path"]  # [t, x, y]: the start, then each set point at its send time
 
         for n in range(len(trace.rows)):
@@ -265,14 +266,16 @@ def main(argv):
                 fm.SceneEntity(timestamp=ts, frame_id=frame, id="robot_" + frame, frame_locked=True, cubes=cubes,
                                cylinders=cyls) for frame, cubes, cyls in robot_entities]).encode())
 
-            # The firmware's estimate: the body box at the estimated pose (axle at the model's height).
+            # The firmware's estimate as in the video: a rod along the estimated
+            # body axis above the estimated axle (at the model's axle height),
+            # whose angle to the housing is the tilt error, and its heading.
             ex, ey, eth, eal = (trace.number(n, c) for c in ("est_x", "est_y", "est_theta", "est_alpha"))
-            q_est = mul(yaw_q(eth), pitch_q(eal))
+            axis = [math.cos(eth) * math.sin(eal), math.sin(eth) * math.sin(eal), math.cos(eal)]
+            rod = [fm.Point3(x=ex + r * axis[0], y=ey + r * axis[1], z=axle_height + r * axis[2]) for r in mast]
             out.add("/scene/estimate", t, fm.SceneUpdate(entities=[fm.SceneEntity(
                 timestamp=ts, frame_id="world", id="estimate",
-                cubes=[fm.CubePrimitive(pose=pose(add(
-                    [ex, ey, axle_height], rotate(q_est, box["pos"])), quat(mul(q_est, box["quat"]))),
-                    size=vec(box["size"]), color=ESTIMATE)],
+                lines=[fm.LinePrimitive(type=fm.LinePrimitiveLineType.LineList, thickness=0.008, points=rod,
+                                        color=ESTIMATE)],
                 arrows=[heading_arrow(ex, ey, eth, ESTIMATE)])]).encode())
 
             sx, sy, sth = (trace.number(n, c) for c in ("sp_x", "sp_y", "sp_theta"))
@@ -350,31 +353,6 @@ def main(argv):
 def heading_arrow(x, y, theta, color):
     return fm.ArrowPrimitive(pose=pose([x, y, 0.003], yaw(theta)), shaft_length=0.06, shaft_diameter=0.006,
                              head_length=0.02, head_diameter=0.015, color=color)
-
-
-# Quaternions (w, x, y, z) for the estimated pose: heading about z, then tilt about the body's y (mjcf/twip.xml).
-def yaw_q(theta):
-    return [math.cos(theta / 2), 0.0, 0.0, math.sin(theta / 2)]
-
-
-def pitch_q(alpha):
-    return [math.cos(alpha / 2), 0.0, math.sin(alpha / 2), 0.0]
-
-
-def mul(a, b):
-    return [a[0] * b[0] - a[1] * b[1] - a[2] * b[2] - a[3] * b[3],
-            a[0] * b[1] + a[1] * b[0] + a[2] * b[3] - a[3] * b[2],
-            a[0] * b[2] - a[1] * b[3] + a[2] * b[0] + a[3] * b[1],
-            a[0] * b[3] + a[1] * b[2] - a[2] * b[1] + a[3] * b[0]]
-
-
-def rotate(q, v):
-    p = mul(mul(q, [0.0, *v]), [q[0], -q[1], -q[2], -q[3]])
-    return p[1:]
-
-
-def add(a, b):
-    return [a[0] + b[0], a[1] + b[1], a[2] + b[2]]
 
 
 if __name__ == "__main__":

@@ -265,12 +265,26 @@ class McapExport(unittest.TestCase):
             cyl = e.cylinders[0]
             self.assertAlmostEqual(cyl.size.x, 2 * tyre_radius, delta=1e-15)
             self.assertTrue(0.002 < cyl.size.z < 0.03, cyl.size.z)  # the tyre's width along the axle [m]
-        # The estimate's box sits at the estimated pose, the set point where the firmware has it.
+        # The estimate's rod leans by the estimated tilt towards the estimated
+        # heading above the estimated axle; the set point is where the firmware has it.
+        body_z = float(robot.find(".//body[@name='body']").get("pos").split()[2])
         for row, est, sp in list(zip(self.trace, self.decoded["/scene/estimate"], self.decoded["/scene/setpoint"]))[::40]:
             e = est.entities[0]
             self.assertEqual((e.id, e.frame_id), ("estimate", "world"))
             arrow = e.arrows[0].pose.position
             self.assertEqual((arrow.x, arrow.y), (float(row["est_x"]), float(row["est_y"])))
+            p0, p1 = e.lines[0].points
+            d = [p1.x - p0.x, p1.y - p0.y, p1.z - p0.z]
+            length = math.sqrt(sum(v * v for v in d))
+            th, al = float(row["est_theta"]), float(row["est_alpha"])
+            self.assertAlmostEqual(math.acos(d[2] / length), abs(al), delta=1e-9)
+            if abs(al) > 1e-3:
+                self.assertAlmostEqual(math.atan2(d[1] * al, d[0] * al) % (2 * math.pi), th % (2 * math.pi),
+                                       delta=1e-9)
+            # The rod's line passes over the estimated axle at the model's axle height.
+            r0 = (p0.z - body_z) / math.cos(al)
+            self.assertAlmostEqual(p0.x - r0 * math.cos(th) * math.sin(al), float(row["est_x"]), delta=1e-12)
+            self.assertAlmostEqual(p0.y - r0 * math.sin(th) * math.sin(al), float(row["est_y"]), delta=1e-12)
             ball = sp.entities[0].spheres[0].pose.position
             self.assertEqual((ball.x, ball.y), (float(row["sp_x"]), float(row["sp_y"])))
         # The tracker's last disc is the pose that arrived at that time.
@@ -281,6 +295,28 @@ class McapExport(unittest.TestCase):
             self.assertEqual((disc.x, disc.y), (float(r["x"]), float(r["y"])))
         path = self.decoded["/scene/path"][-1].entities[0].lines[0].points
         self.assertEqual([(p.x, p.y) for p in path], [(p[1], p[2]) for p in self.header["path"]])
+
+    def test_the_foxglove_layout_shows_what_the_file_has(self):
+        layout = json.loads((SOURCE / "scripts" / "foxglove_layout.json").read_text())
+        s = self.summary
+        schema_of = {c.topic: s.schemas[c.schema_id] for c in s.channels.values()}
+        panels = layout["configById"]
+
+        def leaves(node):
+            return [node] if isinstance(node, str) else leaves(node["first"]) + leaves(node["second"])
+        self.assertEqual(sorted(leaves(layout["layout"])), sorted(panels))
+        paths = [p["value"] for c in panels.values() for p in c.get("paths", [])]
+        self.assertGreater(len(paths), 10)
+        for value in paths:
+            topic, field = value.split(".", 1)
+            self.assertIn(topic, schema_of, value)
+            self.assertIn(field, json.loads(schema_of[topic].data)["properties"], value)
+        scene = panels["3D!twip"]
+        for topic in scene["topics"]:
+            self.assertEqual(schema_of[topic].name, "foxglove.SceneUpdate", topic)
+        self.assertEqual(set(scene["topics"]), {t for t, n in FOXGLOVE.items() if n == "foxglove.SceneUpdate"})
+        frames = {t.child_frame_id for t in self.decoded["/tf"][0].transforms}
+        self.assertIn(scene["followTf"], frames)
 
     def test_export_gives_the_same_bytes_as_the_run(self):
         for _ in range(2):
