@@ -105,7 +105,8 @@ json Geometry(const mjModel* m, const sim::TwipLayout& L) {
                 {"radius", m->geom_size[3 * w.tyre]},
                 {"width", hi - lo}};
   }
-  g["axle_height"] = m->body_pos[3 * L.body + 2];  // the body frame's height at z = 0: the axle
+  g["axle_height"] = m->body_pos[3 * L.body + 2];     // the body frame's height at z = 0: the axle
+  g["body_com"] = Vec(m->body_ipos + 3 * L.body, 3);  // where a push acts, in the body's frame
   g["estimate_mast"] = {render::kEstimateMast[0], render::kEstimateMast[1]};  // the video's rod [m]
   return g;
 }

@@ -18,6 +18,7 @@ The container is written with the `mcap` package; the Foxglove messages
 schema. Log time and publish time are the simulated time, so the same run
 folder gives the same bytes. Channels: docs/mcap.md.
 """
+import bisect
 import csv
 import json
 import math
@@ -34,6 +35,8 @@ ESTIMATE = fm.Color(r=0.2, g=0.4, b=1.0, a=1.0)
 TRACKER = fm.Color(r=0.0, g=0.9, b=0.9, a=0.8)
 PATH = fm.Color(r=0.1, g=0.8, b=0.2, a=1.0)
 SETPOINT = fm.Color(r=0.9, g=0.1, b=0.9, a=1.0)
+PUSH = fm.Color(r=1.0, g=0.3, b=0.0, a=1.0)
+PUSH_ARROW = 0.15  # [m] length of a push's arrow, whatever the force
 TRACKER_TRAIL = 10  # arrived tracker poses shown, as the video's --tracker-trail default
 
 MODES = {0: "idle", 1: "balancing", 2: "set point", 3: "fallen", 4: "trajectory"}
@@ -94,6 +97,11 @@ def ns(t):
 def stamp(t):
     n = ns(t)
     return fm.Timestamp(sec=n // 1_000_000_000, nsec=n % 1_000_000_000)
+
+
+def duration_of(t):
+    n = ns(t)
+    return fm.Duration(sec=n // 1_000_000_000, nsec=n % 1_000_000_000)
 
 
 def vec(p):
@@ -209,7 +217,8 @@ def main(argv):
                                         "duration_s": repr(float(header["duration"])),
                                         "tick_period_s": repr(float(header["tick_period"]))})
         out.foxglove_channel("/tf", fm.FrameTransforms)
-        for topic in ("/scene/robot", "/scene/estimate", "/scene/setpoint", "/scene/path", "/scene/tracker"):
+        for topic in ("/scene/robot", "/scene/estimate", "/scene/setpoint", "/scene/path", "/scene/tracker",
+                      "/scene/pushes"):
             out.foxglove_channel(topic, fm.SceneUpdate)
         num = {c: "number" for c in state_cols}
         out.json_channel("/state/true", "twip.TrueState", {"t": "number", **num})
@@ -305,6 +314,28 @@ def main(argv):
                                                             for c in ("V_D", "V_T", "eta_L", "eta_S")}}))
             out.add("/firmware/setpoint", t, json_bytes({"t": t, "x": sx, "y": sy, "theta": sth}))
 
+        # The scenario's pushes: an arrow onto the body's centre of gravity
+        # along the force, from the push's first tick for its duration.
+        times = [trace.number(n, "t") for n in range(len(trace.rows))]
+        com = geometry["body_com"]
+        for t_push, duration, f_x, f_y in header.get("pushes", []):
+            n = bisect.bisect_left(times, t_push)
+            if n == len(times):
+                continue  # after the last tick
+            f = [frames.number(n, c) for c in frame_cols[:7]]
+            c = add(f[0:3], rotate(f[3:7], com))
+            heading = math.atan2(f_y, f_x)
+            start = [c[0] - PUSH_ARROW * math.cos(heading), c[1] - PUSH_ARROW * math.sin(heading), c[2]]
+            magnitude = math.hypot(f_x, f_y)
+            out.add("/scene/pushes", times[n], fm.SceneUpdate(entities=[fm.SceneEntity(
+                timestamp=stamp(times[n]), frame_id="world", id="push", lifetime=duration_of(duration),
+                arrows=[fm.ArrowPrimitive(pose=pose(start, yaw(heading)), shaft_length=0.7 * PUSH_ARROW,
+                                          shaft_diameter=0.008, head_length=0.3 * PUSH_ARROW, head_diameter=0.02,
+                                          color=PUSH)],
+                texts=[fm.TextPrimitive(pose=pose(add(start, [0.0, 0.0, 0.03]), IDENTITY), billboard=True,
+                                        font_size=14.0, scale_invariant=True, color=PUSH,
+                                        text=f"push {magnitude:.3g} N, {duration:.3g} s")])]).encode())
+
         # The desired path as it grows: at the start, then at each set point's send time.
         for k, p in enumerate(path):
             pts = [fm.Point3(x=q[1], y=q[2], z=0.001) for q in path[:k + 1]]
@@ -353,6 +384,21 @@ def main(argv):
 def heading_arrow(x, y, theta, color):
     return fm.ArrowPrimitive(pose=pose([x, y, 0.003], yaw(theta)), shaft_length=0.06, shaft_diameter=0.006,
                              head_length=0.02, head_diameter=0.015, color=color)
+
+
+def mul(a, b):  # quaternions (w, x, y, z)
+    return [a[0] * b[0] - a[1] * b[1] - a[2] * b[2] - a[3] * b[3],
+            a[0] * b[1] + a[1] * b[0] + a[2] * b[3] - a[3] * b[2],
+            a[0] * b[2] - a[1] * b[3] + a[2] * b[0] + a[3] * b[1],
+            a[0] * b[3] + a[1] * b[2] - a[2] * b[1] + a[3] * b[0]]
+
+
+def rotate(q, v):
+    return mul(mul(q, [0.0, *v]), [q[0], -q[1], -q[2], -q[3]])[1:]
+
+
+def add(a, b):
+    return [a[0] + b[0], a[1] + b[1], a[2] + b[2]]
 
 
 if __name__ == "__main__":

@@ -35,7 +35,8 @@ SCENARIO = {
 
 FOXGLOVE = {"/tf": "foxglove.FrameTransforms", "/scene/robot": "foxglove.SceneUpdate",
             "/scene/estimate": "foxglove.SceneUpdate", "/scene/setpoint": "foxglove.SceneUpdate",
-            "/scene/path": "foxglove.SceneUpdate", "/scene/tracker": "foxglove.SceneUpdate"}
+            "/scene/path": "foxglove.SceneUpdate", "/scene/tracker": "foxglove.SceneUpdate",
+            "/scene/pushes": "foxglove.SceneUpdate"}
 JSON = {"/state/true": "twip.TrueState", "/state/estimate": "twip.EstimatedState",
         "/state/desired": "twip.DesiredState", "/motor/pwm": "twip.Pwm", "/motor/current": "twip.Currents",
         "/firmware/mode": "twip.Mode", "/firmware/governor": "twip.Governor",
@@ -154,6 +155,7 @@ class McapExport(unittest.TestCase):
         self.assertEqual(counts["/telemetry"], len(self.telemetry))
         self.assertEqual(counts["/scene/path"], len(self.header["path"]))
         self.assertEqual(len(self.header["path"]), 2)  # the start and the set point
+        self.assertEqual(counts["/scene/pushes"], len(SCENARIO["pushes"]))
 
     def test_log_times_are_simulated_time_and_never_go_back(self):
         for topic, msgs in self.messages.items():
@@ -293,6 +295,28 @@ class McapExport(unittest.TestCase):
         for r, m in zip(arrived, self.decoded["/scene/tracker"]):
             disc = m.entities[0].cylinders[-1].pose.position
             self.assertEqual((disc.x, disc.y), (float(r["x"]), float(r["y"])))
+        # A push's arrow ends at the body's centre of gravity (its inertial
+        # pos, turned by the tilt and heading of (3.46)), along the force, for its duration.
+        inertial = [float(v) for v in robot.find(".//body[@name='body']/inertial").get("pos").split()]
+        (t_push, duration, f_x, f_y), = SCENARIO["pushes"]
+        row = next(r for r in self.trace if float(r["t"]) >= t_push)
+        L = self.layout
+        q = lambda name: float(row[f"qpos_{L(name)}"])  # noqa: E731
+        th, al = q("theta"), q("alpha")
+        lean = inertial[2] * math.sin(al)  # the centre of gravity leans along the heading
+        com = (q("x") + lean * math.cos(th), q("y") + lean * math.sin(th), body_z + q("z") + inertial[2] * math.cos(al))
+        push, = self.decoded["/scene/pushes"]
+        self.assertEqual(self.messages["/scene/pushes"][0].log_time, ns(float(row["t"])))
+        e = push.entities[0]
+        self.assertEqual(e.lifetime.seconds * 10**9 + e.lifetime.nanos, ns(duration))
+        a = e.arrows[0]
+        heading = math.atan2(f_y, f_x)
+        self.assertTrue(same_rotation((a.pose.orientation.w, a.pose.orientation.x, a.pose.orientation.y,
+                                       a.pose.orientation.z), about("z", heading), 1e-14))
+        tip = (a.pose.position.x + (a.shaft_length + a.head_length) * math.cos(heading),
+               a.pose.position.y + (a.shaft_length + a.head_length) * math.sin(heading), a.pose.position.z)
+        for got, want in zip(tip, com):
+            self.assertAlmostEqual(got, want, delta=1e-12)
         path = self.decoded["/scene/path"][-1].entities[0].lines[0].points
         self.assertEqual([(p.x, p.y) for p in path], [(p[1], p[2]) for p in self.header["path"]])
 
