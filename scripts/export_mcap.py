@@ -25,8 +25,12 @@ import math
 import pathlib
 import sys
 
-from foxglove import messages as fm
-from mcap.writer import CompressionType, Writer
+try:
+    from foxglove import messages as fm
+    from mcap.writer import CompressionType, Writer
+except ImportError as e:
+    raise SystemExit(f"export_mcap.py: {e.name} is missing from {sys.prefix}: scripts/bootstrap.sh installs the "
+                     "mcap and foxglove-sdk packages (scripts/versions.env)")
 
 # Colours of the overlays, as in the video (docs/rendering.md).
 ROBOT = fm.Color(r=0.85, g=0.85, b=0.9, a=1.0)
@@ -126,13 +130,18 @@ WHEEL_AXIS = fm.Quaternion(x=math.sqrt(0.5), y=0.0, z=0.0, w=math.sqrt(0.5))
 
 
 def json_schema(title, fields):
-    """JSON Schema of a flat message; fields: name -> JSON type ("number", "integer", "string", "boolean")."""
-    props = {name: {"type": kind if kind != "nullable" else ["number", "null"]} for name, kind in fields.items()}
+    """JSON Schema of a flat message; fields: name -> "number", "integer", "string" or "boolean".
+
+    Numbers may be null: JSON has no NaN or infinity, so a non-finite value
+    of the run (a diverged state) is written as null (json_bytes), and the
+    tracker's times are null where tracker.csv has -1."""
+    props = {name: {"type": [kind, "null"] if kind == "number" else kind} for name, kind in fields.items()}
     return json.dumps({"title": title, "type": "object", "properties": props}, separators=(",", ":")).encode()
 
 
 def json_bytes(obj):
-    return json.dumps(obj, separators=(",", ":"), allow_nan=True).encode()
+    clean = {k: None if isinstance(v, float) and not math.isfinite(v) else v for k, v in obj.items()}
+    return json.dumps(clean, separators=(",", ":"), allow_nan=False).encode()
 
 
 class Out:
@@ -243,8 +252,8 @@ def main(argv):
         out.json_channel("/tracker/images", "twip.TrackerImage",
                          {"index": "integer", "t": "number", "x": "number", "y": "number", "theta": "number",
                           "x_true": "number", "y_true": "number", "theta_true": "number",
-                          "t_ready": "nullable", "dropped": "boolean", "t_arrival": "nullable",
-                          "delay": "nullable"})
+                          "t_ready": "number", "dropped": "boolean", "t_arrival": "number",
+                          "delay": "number"})
 
         # The static primitives of the robot, in the body's and the wheels' frames.
         box = geometry["body_box"]
