@@ -69,6 +69,9 @@ pin mpmath "$MPMATH_VERSION"
 # mcap (the container) and foxglove-sdk (Foxglove's message schemas) for
 # run.mcap (scripts/export_mcap.py, docs/mcap.md); mcap-protobuf-support
 # decodes its Foxglove messages from the file's own schemas in the test.
+# zstandard compresses run.mcap's chunks: pinned so that the same run gives
+# the same bytes on every machine.
+pin zstandard "$ZSTANDARD_VERSION"
 pin mcap "$MCAP_VERSION"
 pin foxglove-sdk "$FOXGLOVE_SDK_VERSION"
 pin mcap-protobuf-support "$MCAP_PROTOBUF_SUPPORT_VERSION"

@@ -47,6 +47,9 @@ MODES = {0: "idle", 1: "balancing", 2: "set point", 3: "fallen", 4: "trajectory"
 GOVERNOR = {0: "inactive", 1: "temporary", 2: "reference only", 3: "outside DoA"}
 # Telemetry flag bits (docs/protocol.md, 0x81 byte 5).
 FLAGS = ["armed", "fallen", "tracker_fresh", "saturated", "control_seen"]
+# The integer fields of telemetry.csv (docs/protocol.md, docs/firmware.md); the others are numbers.
+TELEMETRY_INTEGERS = {"tick", "mode", "flags", "duty_R", "duty_L", "governor", "falls", "packets", "crc_errors",
+                      "rejected", "seq_gaps", "tracker_index", "control_seq", "control_duplicates"}
 
 
 def fail(msg):
@@ -148,7 +151,7 @@ class Out:
     """The MCAP writer: one channel per topic, messages at simulated time."""
 
     def __init__(self, stream):
-        self.w = Writer(stream, chunk_size=1 << 20, compression=CompressionType.LZ4)
+        self.w = Writer(stream, chunk_size=1 << 20, compression=CompressionType.ZSTD)
         self.w.start(profile="", library="twip-twin export_mcap.py")
         self.schemas = {}
         self.channels = {}
@@ -245,8 +248,7 @@ def main(argv):
                           "V_T": "number", "eta_L": "number", "eta_S": "number"})
         out.json_channel("/firmware/setpoint", "twip.Setpoint", {"t": "number", "x": "number", "y": "number",
                                                                  "theta": "number"})
-        tel_fields = {c: ("integer" if c in ("tick", "mode", "flags", "governor") else "number")
-                      for c in telemetry.header}
+        tel_fields = {c: ("integer" if c in TELEMETRY_INTEGERS else "number") for c in telemetry.header}
         tel_fields.update({f: "boolean" for f in FLAGS})
         out.json_channel("/telemetry", "twip.Telemetry", {"t": "number", **tel_fields})
         out.json_channel("/tracker/images", "twip.TrackerImage",

@@ -20,6 +20,8 @@ import unittest
 import xml.etree.ElementTree as ET
 
 from mcap.reader import make_reader
+from mcap.records import Message
+from mcap.stream_reader import StreamReader
 from mcap_protobuf.decoder import DecoderFactory
 
 TWIP = None
@@ -143,6 +145,17 @@ class McapExport(unittest.TestCase):
                              for kd in kinds)
                     self.assertTrue(ok, f"{c.topic}.{k} = {v!r} is not {kinds}")
 
+    def test_the_container_reads_record_by_record_with_its_checksums(self):
+        # Streamed from the start, every chunk's and the data section's CRC
+        # checked: the messages are those the summary's statistics count.
+        counts = {}
+        with open(self.run_dir / "run.mcap", "rb") as f:
+            for record in StreamReader(f, skip_magic=False, emit_chunks=False, validate_crcs=True).records:
+                if isinstance(record, Message):
+                    counts[record.channel_id] = counts.get(record.channel_id, 0) + 1
+        self.assertEqual(counts, dict(self.summary.statistics.channel_message_counts))
+        self.assertEqual(sum(counts.values()), self.summary.statistics.message_count)
+
     def test_message_counts_are_those_of_the_trace(self):
         counts = {self.summary.channels[cid].topic: n
                   for cid, n in self.summary.statistics.channel_message_counts.items()}
@@ -209,6 +222,7 @@ class McapExport(unittest.TestCase):
             self.assertEqual((tel["tick"], tel["flags"], tel["duty_R"]),
                              (int(row["tick"]), int(row["flags"]), float(row["duty_R"])))
             self.assertEqual(tel["armed"], bool(int(row["flags"]) & 1))
+            self.assertEqual((tel["packets"], tel["control_seq"]), (int(row["packets"]), int(row["control_seq"])))
         by_index = {int(r["index"]): r for r in self.tracker}
         for m in self.messages["/tracker/images"]:
             img = json.loads(m.data)
