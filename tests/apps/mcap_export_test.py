@@ -11,6 +11,7 @@ from two exports, and the errors of a folder that is not a run.
 import csv
 import json
 import math
+import os
 import pathlib
 import shutil
 import struct
@@ -379,6 +380,18 @@ class McapExport(unittest.TestCase):
         r = twip("export", str(WORK / "no_such_folder"), "--mcap")
         self.assertEqual(r.returncode, 1)
         self.assertIn("no_such_folder", r.stderr)
+
+    def test_without_the_venv_the_export_says_how_to_install_it(self):
+        d = WORK / "no_venv"
+        shutil.rmtree(d, ignore_errors=True)
+        shutil.copytree(self.run_dir, d)
+        (d / "run.mcap").unlink()
+        env = dict(os.environ, TWIP_PYTHON=str(WORK / "no_such_python"))
+        r = subprocess.run([TWIP, "export", str(d), "--mcap"], capture_output=True, text=True, env=env)
+        self.assertEqual(r.returncode, 1, r.stderr)
+        self.assertIn("no_such_python is missing", r.stderr)
+        self.assertIn("scripts/bootstrap.sh", r.stderr)
+        self.assertFalse((d / "run.mcap").exists())
 
     def test_a_damaged_file_is_named_with_its_line(self):
         d = WORK / "damaged"
