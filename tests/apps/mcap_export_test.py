@@ -81,6 +81,14 @@ def about(axis, angle):
     return tuple(q)
 
 
+def apply(transform, p):
+    """A point of the child frame in the parent frame of a FrameTransform."""
+    r, t = transform.rotation, transform.translation
+    q = (r.w, r.x, r.y, r.z)
+    v = quat_mul(quat_mul(q, (0.0, *p)), (q[0], -q[1], -q[2], -q[3]))
+    return (t.x + v[1], t.y + v[2], t.z + v[3])
+
+
 def same_rotation(q, want, tol):
     """q and want (w, x, y, z) are the same rotation (q or -q)."""
     d = sum(a * b for a, b in zip(q, want))
@@ -282,6 +290,15 @@ class McapExport(unittest.TestCase):
             cyl = e.cylinders[0]
             self.assertAlmostEqual(cyl.size.x, 2 * tyre_radius, delta=1e-15)
             self.assertTrue(0.002 < cyl.size.z < 0.03, cyl.size.z)  # the tyre's width along the axle [m]
+        # The wheels drawn touch the floor: the cylinder's centre (its pose in
+        # the wheel's frame, through the frames of /tf) one radius above z = 0,
+        # within the contact's penetration.
+        for tf in self.decoded["/tf"][::20]:
+            frames = {t.child_frame_id: t for t in tf.transforms}
+            for w in ("wheel_R", "wheel_L"):
+                c = entities["robot_" + w].cylinders[0].pose.position
+                centre = apply(frames["body"], apply(frames[w], (c.x, c.y, c.z)))
+                self.assertLess(abs(centre[2] - tyre_radius), 1e-3, w)
         # The estimate's rod leans by the estimated tilt towards the estimated
         # heading above the estimated axle; the set point is where the firmware has it.
         body_z = float(robot.find(".//body[@name='body']").get("pos").split()[2])
