@@ -13,7 +13,8 @@ friction). These are the process noises the weights are set from
 `compare` runs each weight set (`--set NAME=JSON`, the JSON an
 `estimator_weights` object of docs/scenarios.md; `current` = the generated
 defaults (the preset "twin"), `table_c2` = the thesis's Table C.2 and
-`previous` = the twin's weights before 2026-12-13 are built in) through
+`previous` = the twin's weights before their rescaling, docs/decisions.md,
+are built in) through
 the checks the lower weights trade against each other, and prints one
 markdown table per check:
 
@@ -23,8 +24,8 @@ markdown table per check:
   (masses, inertias, motors, radius, friction drawn, docs/scenarios.md):
   median and largest estimation errors, falls;
 - 5.7.2 and 5.8.5 over seeds 1-20 and 1-11: settled / released within 6 s;
-- a 3 N x 0.3 s push while balancing: the true tilt when the fall detector
-  fires (40 deg limit), and a 2 N x 0.3 s push: falls or not;
+- pushes while balancing (PUSHES): rejected (the largest true tilt) or
+  fallen (the true tilt when the fall detector fires, 40 deg limit);
 - `spin_clock.json` (turning on the spot): largest tilt, tilt-rate and
   heading errors.
 
@@ -32,7 +33,8 @@ markdown table per check:
     scripts/estimator_weights.py compare [--set NAME=JSON ...] [--sets current,previous]
         [--seeds 1-10] [--robots 20] [--threads 2] [--twip build/twip] [--out out/estimator_weights]
 
-Standard library only. Results are recorded in docs/estimator.md.
+Standard library only. Results are recorded in docs/estimator.md, where
+tests/firmware/weights_test.cc holds those of `current` and `table_c2`.
 """
 import argparse
 import csv
@@ -59,6 +61,8 @@ BUILT_IN = {
     "previous": {"q_alpha": 1e-8, "q_valpha": 1e-4, "q_omega": 1e-3, "q_i": 1e-2, "r_Ed": 0.2,
                  "r_Gx": 8, "r_Gy": 8, "r_Sz": 1e4},
 }
+# Pushes while balancing, 3 s into balance_5deg.json: (duration [s], force [N]).
+PUSHES = ((0.1, 1.0), (0.3, 1.0), (0.3, 1.25), (0.3, 1.5), (0.3, 3.0))
 # Tables 6.1/6.2, RMS (summary.json's estimation.settled_rms keys).
 THESIS = {"x_B_mm": 0.8, "y_B_mm": 1.0, "theta_deg": 0.44, "alpha_deg": 0.095,
           "v_alpha_dps": 0.58, "v_d_mmps": 1.9, "v_theta_dps": 1.1, "current_mA": 14}
@@ -170,14 +174,15 @@ def compare(args):
         thesis = scenario("reference_exact_clock", out, w)
         s572 = scenario("setpoint_5_7_2", out, w)
         s585 = scenario("trajectory_shift_5_8_5", out, w)
-        push3 = scenario("balance_5deg", out, w, "_push3", duration=6.0, pushes=[[3.0, 0.3, 3.0, 0.0]])
-        push2 = scenario("balance_5deg", out, w, "_push2", duration=6.0, pushes=[[3.0, 0.3, 2.0, 0.0]])
+        pushes = [scenario("balance_5deg", out, w, "_push%d" % i, duration=6.0, pushes=[[3.0, d, f, 0.0]])
+                  for i, (d, f) in enumerate(PUSHES)]
         spin = scenario("spin_clock", out, w)
         fig8 = scenario("figure_eight", out, w)
         jobs = {("thesis", s): (thesis, s) for s in seeds}
         jobs.update({("572", s): (s572, s) for s in range(1, 21)})
         jobs.update({("585", s): (s585, s) for s in range(1, 12)})
-        jobs.update({("push3", 7): (push3, 7), ("push2", 7): (push2, 7), ("spin", 7): (spin, 7)})
+        jobs.update({("push%d" % i, 7): (p, 7) for i, p in enumerate(pushes)})
+        jobs[("spin", 7)] = (spin, 7)
         futs = {k: pool.submit(run, args, sc, sd, os.path.join(out, "%s_%d" % k))
                 for k, (sc, sd) in jobs.items()}
         ro = os.path.join(out, "rollout")
@@ -215,22 +220,31 @@ def compare(args):
         print("| %s | %d | %s |" % (name, sum(int(x["fell"]) for x in rows), " | ".join(cells)))
     print("\nControl through the firmware, the push and the spin\n")
     print("| weights | 5.7.2 settled within 6 s (of 20), median, max [s] | 5.8.5 released within 6 s "
-          "(of 11), median, max [s] | 3 N push: true tilt at the fall detection [deg] | 2 N push | "
+          "(of 11), median, max [s] | 3 N push: true tilt at the fall detection [deg] | "
           "spin: max tilt [deg], tilt-rate, heading error RMS |")
-    print("|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|")
     for name, r in results.items():
         a = [r[("572", s)]["setpoint_settled_after_s"] for s in range(1, 21)]
         a = [x if x is not None and x >= 0 else math.inf for x in a]
         b = [r[("585", s)]["trajectory_shift"]["governor_released_after_s"] for s in range(1, 12)]
         b = [x if x is not None and x >= 0 else math.inf for x in b]
-        p3, p2, sp = r[("push3", 7)], r[("push2", 7)], r[("spin", 7)]
+        p3, sp = r[("push%d" % PUSHES.index((0.3, 3.0)), 7)], r[("spin", 7)]
         e = sp["estimation"]["settled_rms"]
-        print("| %s | %d, %.2f, %.2f | %d, %.3f, %.3f | %s | %s | %.1f, %.2f deg/s, %.2f deg |" % (
+        print("| %s | %d, %.2f, %.2f | %d, %.3f, %.3f | %s | %.1f, %.2f deg/s, %.2f deg |" % (
             name, sum(x <= 6 for x in a), statistics.median(a), max(a), sum(x <= 6 for x in b),
             statistics.median(b), max(b),
             "%.1f" % p3["alpha_at_fall_deg"] if p3["firmware_fall"] else "no fall",
-            "fell" if p2["fell"] else "balanced", sp["max_abs_alpha_deg"], e["v_alpha_dps"],
-            e["theta_deg"]))
+            sp["max_abs_alpha_deg"], e["v_alpha_dps"], e["theta_deg"]))
+    print("\nPushes while balancing (`balance_5deg.json`, 3 s in)\n")
+    print("| push | " + " | ".join(results) + " |")
+    print("|---" * (len(results) + 1) + "|")
+    for i, (d, f) in enumerate(PUSHES):
+        cells = []
+        for r in results.values():
+            p = r[("push%d" % i, 7)]
+            cells.append("fell, detected at a true tilt of %.1f deg" % p["alpha_at_fall_deg"] if p["fell"]
+                         else "rejected, largest tilt %.1f deg" % p["max_abs_alpha_deg"])
+        print("| %g N x %g s | %s |" % (f, d, " | ".join(cells)))
 
 
 def main():

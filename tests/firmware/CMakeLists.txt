@@ -53,3 +53,14 @@ twip_add_gtest(firmware_cli_test SOURCES cli_test.cc LIBS twip_sim nlohmann_json
 target_compile_definitions(firmware_cli_test PRIVATE TWIP_EXE="$<TARGET_FILE:twip>"
                            TWIP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(firmware_cli_test twip)
+
+# The CQLKF's weight sets against each other (docs/estimator.md, "The lower
+# weights"): one ctest test for the whole binary, whose fixture makes the
+# runs once in SetUpTestSuite for all its checks.
+add_executable(firmware_weights_test weights_test.cc)
+target_link_libraries(firmware_weights_test PRIVATE twip_sim twip_warnings nlohmann_json::nlohmann_json
+                      GTest::gtest GTest::gtest_main)
+target_compile_definitions(firmware_weights_test PRIVATE TWIP_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                           TWIP_MJCF_DIR="${TWIP_MJCF_DIR}")
+add_test(NAME firmware_weights_test COMMAND firmware_weights_test)
+set_tests_properties(firmware_weights_test PROPERTIES TIMEOUT 300)
