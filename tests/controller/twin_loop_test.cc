@@ -112,6 +112,10 @@ TEST(TwinLoopTest, StepOf30cmShowsNonMinimumPhaseReverseMotion) {
               d_min * 1e3, t_min, d_max * 1e3, alpha_max * 180 / M_PI);
   EXPECT_LT(d_min, 0.0);           // the inverted initial reaction
   EXPECT_LT(t_min, 0.5);           // and it comes first
+  // Measured (docs/controller.md, docs/thesis_comparison.md): -24.5 mm at
+  // 0.105 s, to 2 % and one 5 ms tick.
+  EXPECT_NEAR(d_min * 1e3, -24.5, 0.02 * 24.5);
+  EXPECT_NEAR(t_min, 0.105, 0.005);
   EXPECT_LT(alpha_max, M_PI / 6);  // stays in the linear region
   for (const auto& smp : log) {
     if (smp.state.t >= kSettleTime) {

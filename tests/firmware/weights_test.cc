@@ -53,8 +53,8 @@ std::string ScenarioPath(const std::string& name) {
   return std::string(TWIP_SOURCE_DIR) + "/scenarios/" + name;
 }
 
-// The scenario file as JSON with the weight set named.
-nlohmann::json ScenarioJson(const std::string& name, const std::string& weights) {
+// The scenario file as JSON with its "estimator_weights": a preset's name or an object.
+nlohmann::json ScenarioJson(const std::string& name, const nlohmann::json& weights) {
   std::ifstream in(ScenarioPath(name));
   nlohmann::json j = nlohmann::json::parse(in);
   j["estimator_weights"] = weights;
@@ -62,7 +62,7 @@ nlohmann::json ScenarioJson(const std::string& name, const std::string& weights)
 }
 
 // As `twip run --seed N` with the weights set in the scenario.
-RunScenario WithWeights(const std::string& name, const std::string& weights, uint64_t seed) {
+RunScenario WithWeights(const std::string& name, const nlohmann::json& weights, uint64_t seed) {
   nlohmann::json j = ScenarioJson(name, weights);
   j["seed"] = seed;
   return ParseRunScenario(j.dump(), ScenarioPath(name), kScene, TWIP_MJCF_DIR);
@@ -345,9 +345,9 @@ TEST_F(WeightSets, TurningOnTheSpot) {
 // the first armed tick on the tuning's own 8 robots x 25 s (as `twip tune`
 // evaluates a candidate), and the settled RMS errors on the nominal robot
 // (the figure eight, balancing, the square), to 2 %.
-constexpr const char* kTunedWeights =
-    R"({"q_alpha": 1e-08, "q_i": 1.0, "q_omega": 6.000000000000003e-10,
-    "q_theta": 1.0, "q_valpha": 1.2000000000000007e-05, "q_vd": 1311.6, "q_xy": 1.0, "r_Ed": 33.33333333333332,
+constexpr const char* kTunedWeights = R"({
+    "q_alpha": 1e-08, "q_i": 1.0, "q_omega": 6.000000000000003e-10, "q_theta": 1.0,
+    "q_valpha": 1.2000000000000007e-05, "q_vd": 1311.6, "q_xy": 1.0, "r_Ed": 33.33333333333332,
     "r_Gx": 8000.000000000004, "r_Gy": 7.999999999999999, "r_Sz": 100.0, "r_theta": 2.2439,
     "r_xy": 94493000000.0})";
 
@@ -390,24 +390,18 @@ TEST(TunedWeights, AgainstTheTwinSetOnTheTuningsRobotsAndTheNominalRobot) {
   // the settled estimation errors (FirmwareClosedLoop tests), its hold maximum is measured here.
   struct Nominal {
     const char* scenario;
-    std::string weights;
+    nlohmann::json weights;
     double want[8];  // the seven RMS columns, hold max (0: not checked)
   };
   const Nominal runs[] = {
-      {"figure_eight.json", tuned_json.dump(), {1.57, 1.20, 0.357, 0.948, 0.838, 0.676, 2.34, 0}},
-      {"balance_5deg.json",
-       tuned_json.dump(),
-       {0.123, 0.0315, 0.287, 0.545, 0.144, 0.197, 0.758, 4.36}},
-      {"square_2m.json", tuned_json.dump(), {2.28, 1.50, 0.370, 0.565, 0.547, 0.489, 2.22, 0}},
-      {"balance_5deg.json", "\"twin\"", {0, 0, 0, 0, 0, 0, 0, 1.28}},
+      {"figure_eight.json", tuned_json, {1.57, 1.20, 0.357, 0.948, 0.838, 0.676, 2.34, 0}},
+      {"balance_5deg.json", tuned_json, {0.123, 0.0315, 0.287, 0.545, 0.144, 0.197, 0.758, 4.36}},
+      {"square_2m.json", tuned_json, {2.28, 1.50, 0.370, 0.565, 0.547, 0.489, 2.22, 0}},
+      {"balance_5deg.json", "twin", {0, 0, 0, 0, 0, 0, 0, 1.28}},
   };
   std::vector<RunSummary> sums(std::size(runs));
   ParallelFor(std::size(runs), 2, [&](size_t k) {
-    std::ifstream in(ScenarioPath(runs[k].scenario));
-    nlohmann::json j = nlohmann::json::parse(in);
-    j["estimator_weights"] = nlohmann::json::parse(runs[k].weights);
-    sums[k] = RunClosedLoop(
-        ParseRunScenario(j.dump(), ScenarioPath(runs[k].scenario), kScene, TWIP_MJCF_DIR), "");
+    sums[k] = RunClosedLoop(WithWeights(runs[k].scenario, runs[k].weights, 7), "");
   });
   for (size_t k = 0; k < std::size(runs); ++k) {
     const RunSummary& r = sums[k];
@@ -416,8 +410,8 @@ TEST(TunedWeights, AgainstTheTwinSetOnTheTuningsRobotsAndTheNominalRobot) {
     const double got[8] = {e.x * 1e3,   e.y * 1e3,        e.theta * kDeg, e.alpha * kDeg,
                            e.v_d * 1e3, e.v_alpha * kDeg, e.i * 1e3,      r.hold_max * 1e3};
     std::printf("%s, %s: | %.3g | %.3g | %.3g | %.3g | %.3g | %.3g | %.3g | %.3g |\n",
-                runs[k].scenario, runs[k].weights == "\"twin\"" ? "twin set" : "tuned", got[0],
-                got[1], got[2], got[3], got[4], got[5], got[6], runs[k].want[7] > 0 ? got[7] : 0.0);
+                runs[k].scenario, runs[k].weights == "twin" ? "twin set" : "tuned", got[0], got[1],
+                got[2], got[3], got[4], got[5], got[6], runs[k].want[7] > 0 ? got[7] : 0.0);
     for (int c = 0; c < 8; ++c) {
       if (runs[k].want[c] > 0) {
         EXPECT_NEAR(got[c], runs[k].want[c], kTol * runs[k].want[c])
