@@ -62,5 +62,8 @@ target_link_libraries(firmware_weights_test PRIVATE twip_sim twip_warnings nlohm
                       GTest::gtest GTest::gtest_main)
 target_compile_definitions(firmware_weights_test PRIVATE TWIP_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                            TWIP_MJCF_DIR="${TWIP_MJCF_DIR}")
+# About 4700 simulated s on two threads: 70 to 110 s of CPU and 2 to 5 min of
+# wall time measured on two cores shared with other work, where it passed 300 s
+# beside the rest of the suite; hence the larger timeout.
 add_test(NAME firmware_weights_test COMMAND firmware_weights_test)
-set_tests_properties(firmware_weights_test PROPERTIES TIMEOUT 300)
+set_tests_properties(firmware_weights_test PROPERTIES TIMEOUT 900)
