@@ -16,6 +16,7 @@ target_compile_options(twip_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow
                                                -Wno-unused-parameter)
 
 list(APPEND CMAKE_MODULE_PATH ${PROJECT_SOURCE_DIR}/cmake)
+include(TwipSanitize)  # TWIP_SANITIZE, TWIP_FUZZ (build-sanitize/, docs/reliability.md)
 include(TwipMuJoCo)   # defines mujoco::mujoco
 include(TwipCasADi)   # casadi::casadi with IPOPT (trajectory/), if installed
 include(TwipRuntimeLibrary)  # twip_runtime_library(): firmware-side library + generated header
@@ -44,6 +45,9 @@ find_package(nlohmann_json 3.11 REQUIRED)
 set(_twip_dirs model controller estimator trajectory firmware plugins assets sim render apps)
 if(BUILD_TESTING)
   list(APPEND _twip_dirs tests bench)
+endif()
+if(TWIP_FUZZ)
+  list(APPEND _twip_dirs fuzz)
 endif()
 foreach(dir ${_twip_dirs})
   add_subdirectory(${dir})

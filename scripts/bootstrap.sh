@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Installs what twip-twin needs on a Debian 12 machine, and nothing twice.
-#   - Debian packages (apt-get), only those that are missing;
+#   - Debian packages (apt-get), only those that are missing (Debian 12's
+#     release fixes their versions);
 #   - the pinned MuJoCo C SDK from the official `mujoco` PyPI wheel, into the
 #     project-local virtual environment .venv/ (headers + libmujoco.so);
 #   - matplotlib (pinned) in the same .venv/, for the plots in scripts/;
@@ -24,6 +25,7 @@ apt_packages=(
   libassimp-dev  # mesh import (glTF, OBJ, PLY, STL, Collada) of the asset pipeline (docs/assets.md)
   gcc-arm-none-eabi libnewlib-arm-none-eabi libstdc++-arm-none-eabi-newlib  # Cortex-M4F size build of firmware/ (docs/firmware.md)
   valgrind  # callgrind: instructions per firmware step (docs/firmware.md, docs/performance.md)
+  clang libclang-rt-14-dev libfuzzer-14-dev llvm  # clang 14 of Debian 12: the sanitized build, its fuzz harnesses, symbolized reports (docs/reliability.md)
 )
 
 missing=()

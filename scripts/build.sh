@@ -1,16 +1,27 @@
 #!/usr/bin/env bash
 # Configure (once) and build twip-twin in build/ (Release, warnings on).
+#   --sanitize: the AddressSanitizer + UBSan build with clang, and the
+#   libFuzzer harnesses of fuzz/, in build-sanitize/ (docs/reliability.md).
 set -euo pipefail
 here=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 build="${TWIP_BUILD_DIR:-$here/build}"
+config=(-DCMAKE_BUILD_TYPE=Release)
+if [ "${1:-}" = "--sanitize" ]; then
+  build="${TWIP_SANITIZE_BUILD_DIR:-$here/build-sanitize}"
+  # RelWithDebInfo: line numbers in the sanitizers' reports.
+  config=(-DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_C_COMPILER=clang -DCMAKE_CXX_COMPILER=clang++
+          -DTWIP_SANITIZE=ON -DTWIP_FUZZ=ON)
+fi
 launcher=()
 if command -v ccache >/dev/null 2>&1; then
   # Paths below the source tree hash as relative paths, so clones and
   # worktrees of the project share one compiler cache.
-  cc="env;CCACHE_BASEDIR=$here;ccache"
+  # CCACHE_NOHASHDIR: the debug information of the sanitized build does not
+  # make every folder its own cache either.
+  cc="env;CCACHE_BASEDIR=$here;CCACHE_NOHASHDIR=1;ccache"
   launcher=("-DCMAKE_C_COMPILER_LAUNCHER=$cc" "-DCMAKE_CXX_COMPILER_LAUNCHER=$cc")
 fi
 if [ ! -f "$build/CMakeCache.txt" ]; then
-  cmake -S "$here" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Release "${launcher[@]}"
+  cmake -S "$here" -B "$build" -G Ninja "${config[@]}" "${launcher[@]}"
 fi
 cmake --build "$build" --parallel "$(nproc)"

@@ -3,39 +3,6 @@ twip_add_gtest(firmware_protocol_test SOURCES protocol_test.cc LIBS twip_firmwar
 twip_add_gtest(firmware_test SOURCES firmware_test.cc LIBS twip_firmware twip_link twip_estimator_design TIMEOUT 60)
 target_include_directories(firmware_test PRIVATE ${PROJECT_SOURCE_DIR})
 
-# libFuzzer target for the packet parser and the firmware's packet handling,
-# with AddressSanitizer and UBSan: built with clang++ when it is installed
-# (the project's compiler may be gcc), run by CTest for a bounded number of
-# inputs. The long run is in docs/firmware.md.
-find_program(TWIP_CLANGXX NAMES clang++ clang++-14)
-# clang without its libFuzzer runtime (Debian: libclang-rt-14-dev) cannot link it.
-file(GLOB _fuzz_rt /usr/lib/llvm-*/lib/clang/*/lib/linux/libclang_rt.fuzzer-*.a)
-if(TWIP_CLANGXX AND _fuzz_rt)
-  set(_fuzz ${CMAKE_CURRENT_BINARY_DIR}/fuzz_packet_parser)
-  set(_src ${PROJECT_SOURCE_DIR})
-  set(_gen ${PROJECT_BINARY_DIR}/controller/generated)
-  set(_egen ${PROJECT_BINARY_DIR}/estimator/generated)
-  set(_sources ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_parser.cc ${_src}/firmware/protocol.cc
-      ${_src}/firmware/firmware.cc
-      ${_src}/controller/runtime/command_governor.cc ${_src}/controller/runtime/guidance.cc
-      ${_src}/estimator/runtime/cqlkf.cc ${_src}/estimator/runtime/clock_estimator.cc
-      ${_src}/estimator/runtime/nelder_mead.cc)
-  file(GLOB _headers ${_src}/firmware/*.h ${_src}/controller/runtime/*.h
-       ${_src}/estimator/runtime/*.h)
-  add_custom_command(
-    OUTPUT ${_fuzz}
-    COMMAND ${TWIP_CLANGXX} -std=c++20 -O1 -g -fno-exceptions -fno-rtti
-            -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined
-            -I${_src} -I${_gen} -I${_egen} ${_sources} -o ${_fuzz}
-    DEPENDS ${_sources} ${_headers} twip_controller_params twip_estimator_params
-    COMMENT "Building the firmware packet fuzzer with clang (libFuzzer, ASan, UBSan)"
-    VERBATIM)
-  add_custom_target(firmware_parser_fuzz ALL DEPENDS ${_fuzz})
-  add_test(NAME FirmwareFuzz.PacketParser100k
-           COMMAND ${_fuzz} -runs=100000 -seed=1 -max_len=1024)
-  set_tests_properties(FirmwareFuzz.PacketParser100k PROPERTIES TIMEOUT 120)
-endif()
-
 # Closed loop through the firmware on the twin (sim/run.h).
 twip_add_gtest(firmware_closed_loop_test SOURCES closed_loop_test.cc LIBS twip_sim TIMEOUT 300)
 target_compile_definitions(firmware_closed_loop_test PRIVATE TWIP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -1,7 +1,7 @@
-// libFuzzer target: arbitrary bytes on the robot's UART, through the frame
-// parser and the whole firmware step (packet decoding, modes), with
-// AddressSanitizer and UBSan. Built with clang when it is there
-// (tests/firmware/CMakeLists.txt); docs/firmware.md has the long run.
+// libFuzzer harness: arbitrary bytes on the robot's UART, through the frame
+// parser, the payload decoders and whole firmware steps (packet handling,
+// modes, estimation) as the UART brings them. Clean: no crash, no sanitizer
+// report, PWM duties within full scale (docs/reliability.md).
 #include <stddef.h>
 #include <stdint.h>
 #include <string.h>
