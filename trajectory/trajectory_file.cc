@@ -54,6 +54,10 @@ void WriteTrajectoryCsv(const Trajectory& t, const std::string& path) {
 Trajectory ReadTrajectoryCsv(const std::string& path) {
   std::ifstream in(path);
   if (!in) throw TrajectoryFileError(path + ": cannot open the file");
+  return ReadTrajectoryCsv(in, path);
+}
+
+Trajectory ReadTrajectoryCsv(std::istream& in, const std::string& path) {
   auto fail = [&](int line, const std::string& what) {
     throw TrajectoryFileError(path + ":" + std::to_string(line) + ": " + what);
   };
@@ -80,7 +84,8 @@ Trajectory ReadTrajectoryCsv(const std::string& path) {
         if (!(s >> t.dt) || !(t.dt > 0.0 && t.dt <= 0.1)) fail(n, "dt_s must be a number in (0, 0.1] s");
       } else if (key == "repeat_k:") {
         RepeatSection r;
-        if (!(s >> r.k_begin >> r.k_end) || r.k_end <= r.k_begin) fail(n, "repeat_k needs two ascending steps");
+        if (!(s >> r.k_begin >> r.k_end) || r.k_begin < 0 || r.k_end <= r.k_begin)
+          fail(n, "repeat_k needs two ascending steps, the first 0 or later");
         t.repeat = r;
       }
       continue;

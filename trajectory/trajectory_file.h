@@ -4,6 +4,7 @@
 // and the power analysis of Table 3.1. No CasADi here.
 #pragma once
 
+#include <istream>
 #include <optional>
 #include <stdexcept>
 #include <string>
@@ -42,6 +43,8 @@ inline constexpr const char* kTrajectoryColumns =
 void WriteTrajectoryCsv(const Trajectory& t, const std::string& path);
 // Throws TrajectoryFileError("<file>:<line>: <what>").
 Trajectory ReadTrajectoryCsv(const std::string& path);
+// The same from a stream; `path` names it in messages.
+Trajectory ReadTrajectoryCsv(std::istream& in, const std::string& path);
 
 // Rows [0, k_begin) + `repeats` copies of [k_begin, k_end) + [k_end, end]
 // (with keep_ends = false only the copies and the closing row k_end). The

@@ -218,6 +218,9 @@ TEST(TrajectoryFileTest, RoundTripAndClearErrors) {
   expect_error(head + row0, "fewer than two rows");
   expect_error("# twip trajectory 1\n# dt_s: -1\n", ":2: dt_s");
   expect_error("# twip trajectory 1\n# dt_s: 0.005\n# repeat_k: 5 1\n", ":3: repeat_k");
+  // A section before step 0 was read, and RepeatSlice refused it only later
+  // (the reader's promise, checked by fuzz/trajectory_file.cc: 0 <= k_begin).
+  expect_error("# twip trajectory 1\n# dt_s: 0.005\n# repeat_k: -5 1\n", ":3: repeat_k needs two ascending steps, the first 0");
   expect_error(head + row0 + "1,0.005,0,0,0,0,0,0,0,0,0,0,0\n3,0.015,0,0,0,0,0,0,0,0,0,0,0\n", ":6: field k");
   // CRLF line ends (a file saved on Windows) read the same.
   {
