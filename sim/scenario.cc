@@ -6,6 +6,8 @@
 #include <fstream>
 #include <set>
 #include <sstream>
+#include <string>
+#include <system_error>
 
 #include <nlohmann/json.hpp>
 
@@ -68,10 +70,18 @@ json ParseScenarioObject(const std::string& text, const std::string& path) {
   // JSON keeps the last of two equal keys in one object; a scenario refuses
   // them (one would be ignored without a word). The parser's callback sees
   // every key of every open object; the enclosing objects' keys name it.
+  // Nesting is limited too: copying, comparing and printing a JSON value
+  // recurse, so a file of a million '[' would overflow the stack.
   std::vector<std::set<std::string>> keys;
   std::vector<std::string> names;  // the key being read in each open object
   std::string duplicate;
-  const json::parser_callback_t check = [&](int, json::parse_event_t event, json& parsed) {
+  const json::parser_callback_t check = [&](int depth, json::parse_event_t event, json& parsed) {
+    if ((event == json::parse_event_t::object_start || event == json::parse_event_t::array_start) &&
+        depth >= kMaxScenarioDepth) {
+      throw ScenarioError(path + ": objects and lists nest deeper than " +
+                          std::to_string(kMaxScenarioDepth) +
+                          " levels (a scenario needs 4): not a scenario file");
+    }
     if (event == json::parse_event_t::object_start) {
       keys.emplace_back();
       names.emplace_back();
@@ -100,6 +110,11 @@ json ParseScenarioObject(const std::string& text, const std::string& path) {
   return j;
 }
 
+bool PathExists(const std::string& path) {
+  std::error_code error;
+  return std::filesystem::exists(path, error) && !error;
+}
+
 void FailField(const std::string& file, const std::string& field, const std::string& msg) {
   throw ScenarioError(file + ": field '" + field + "' " + msg);
 }
@@ -125,8 +140,8 @@ Scenario ParseScenario(const std::string& text, const std::string& path,
     const fs::path p(model);
     const fs::path here = fs::path(path).parent_path() / p;
     if (p.is_absolute()) s.model = model;
-    else if (fs::exists(here)) s.model = here.string();
-    else if (fs::exists(fs::path(mjcf_dir) / p)) s.model = (fs::path(mjcf_dir) / p).string();
+    else if (PathExists(here.string())) s.model = here.string();
+    else if (PathExists((fs::path(mjcf_dir) / p).string())) s.model = (fs::path(mjcf_dir) / p).string();
     else top.FailField("model", "names '" + model + "', found neither next to the scenario nor in " + mjcf_dir);
   }
   s.duration = top.Required("duration", 0, 1e6, "s", true);

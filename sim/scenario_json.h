@@ -15,8 +15,14 @@
 
 namespace twip::sim {
 
-// `text` parsed as a JSON object; a ScenarioError naming `path` otherwise.
+// `text` parsed as a JSON object; a ScenarioError naming `path` otherwise:
+// not JSON, a key twice in one object, or nested deeper than kMaxScenarioDepth.
+inline constexpr int kMaxScenarioDepth = 32;
 nlohmann::json ParseScenarioObject(const std::string& text, const std::string& path);
+
+// Whether `path` names an existing file or folder; false, not an exception,
+// when the system cannot look it up (a name too long, a folder not readable).
+bool PathExists(const std::string& path);
 
 // Throws ScenarioError("<file>: field '<field>' <msg>").
 [[noreturn]] void FailField(const std::string& file, const std::string& field,

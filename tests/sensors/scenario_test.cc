@@ -79,6 +79,30 @@ TEST(Scenario, ErrorsNameTheFileAndTheField) {
   }
 }
 
+// Inputs that crashed the reader or escaped it with another exception
+// (found by reasoning beside the fuzzer of fuzz/scenario.cc, docs/reliability.md):
+// a ScenarioError that names the file now.
+TEST(Scenario, DeepNestingAndUnusableNamesAreScenarioErrors) {
+  // A million '[': printing or copying the value overflowed the stack (SIGSEGV).
+  const std::string deep = std::string(1000000, '[') + std::string(1000000, ']');
+  EXPECT_NE(ErrorOf(R"({"duration": 1, "seed": )" + deep + "}").find(
+                "s.json: objects and lists nest deeper than 32 levels"),
+            std::string::npos);
+  EXPECT_NE(ErrorOf(R"({"duration": 1, "tracker": {"marker": )" + deep + "}}").find(
+                "s.json: objects and lists nest deeper than 32 levels"),
+            std::string::npos);
+  // 32 levels (the top object and 31 lists) still parse, to the field's own error.
+  const std::string d31 = std::string(31, '[') + std::string(31, ']');
+  EXPECT_NE(ErrorOf(R"({"duration": 1, "seed": )" + d31 + "}").find("field 'seed' must be"),
+            std::string::npos);
+  // A model name longer than the system's file names: std::filesystem_error
+  // ("File name too long") escaped the reader before.
+  const std::string name(300, 'a');
+  EXPECT_NE(ErrorOf(R"({"duration": 1, "model": ")" + name + R"("})").find(
+                "s.json: field 'model' names '" + name + "', found neither"),
+            std::string::npos);
+}
+
 std::string ReadAll(const std::filesystem::path& p) {
   std::ifstream in(p, std::ios::binary);
   std::stringstream s;
