@@ -3,14 +3,17 @@
 // (`twip run`, which also reads the trajectory file, the robot section's MJCF
 // and designs the estimator a scenario names). The file stands in
 // scenarios/ of the source tree, so its relative paths resolve as those of
-// the committed scenarios do. Clean: a scenario, or sim::ScenarioError.
-// Anything else (another exception, a sanitizer report) aborts: a finding.
+// the committed scenarios do. Clean: a scenario, or sim::ScenarioError; for
+// ParseRunScenario also sim::LoadError, when the model file a "robot" section
+// needs does not load (the tool's exit status 2, "bad model", naming that
+// file). Anything else (another exception, a sanitizer report) aborts: a finding.
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
 #include <cstdlib>
 #include <string>
 
+#include "sim/load.h"
 #include "sim/run.h"
 #include "sim/scenario.h"
 
@@ -34,6 +37,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
         twip::sim::ParseRunScenario(text, kPath, kDefaultModel, kMjcfDir);
     if (!(r.base.duration > 0) || !std::isfinite(r.settle_time)) std::abort();
   } catch (const twip::sim::ScenarioError&) {
+  } catch (const twip::sim::LoadError&) {
   }
   return 0;
 }
