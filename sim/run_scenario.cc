@@ -100,7 +100,7 @@ void ParseTrajectory(FieldReader f, double T, RunScenario& r) {
                           "folder, e.g. \"../trajectory/reference/reference.csv\"");
     const fs::path p = v.get<std::string>();
     s.file = (p.is_absolute() || path.empty()) ? p.string() : (fs::path(path).parent_path() / p).string();
-    if (!fs::exists(s.file))
+    if (!PathExists(s.file))
       f.FailField("file", "'" + s.file + "' does not exist (paths are relative to the scenario's folder)");
   }
   if (have_eight) {

@@ -1144,6 +1144,16 @@ TEST(FirmwareClosedLoop, ScenarioErrorsNameTheFileAndField) {
   EXPECT_NE(error(R"({"duration": 1, "estimator_weights": "thesis"})").find("\"twin\" (the default), \"table_c2\""),
             std::string::npos);
   EXPECT_NE(error(R"({"duration": 1, "estimator_weights": 3})").find("field 'estimator_weights'"), std::string::npos);
+  // A trajectory file name longer than the system's file names, and nesting
+  // a million deep: std::filesystem_error and a stack overflow escaped the
+  // reader before (docs/reliability.md, "Findings").
+  const std::string long_name(300, 'b');
+  EXPECT_NE(error(R"({"duration": 1, "trajectory": {"t": 0, "file": ")" + long_name + R"("}})")
+                .find("field 'trajectory.file' 'runs/" + long_name + "' does not exist"),
+            std::string::npos);
+  EXPECT_NE(error(R"({"duration": 1, "pushes": )" + std::string(1000000, '[') + std::string(1000000, ']') + "}")
+                .find("runs/x.json: objects and lists nest deeper than 32 levels"),
+            std::string::npos);
   // "trajectory": a file relative to the scenario's folder, or the figure
   // eight, never both; offsets and repeat checked; the file's own errors
   // (line and field) come through under 'trajectory.file'.
