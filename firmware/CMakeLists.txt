@@ -12,4 +12,10 @@ target_link_libraries(twip_firmware PUBLIC twip_firmware_protocol twip_controlle
                       twip_estimator_runtime
                       PRIVATE twip_warnings)
 target_compile_options(twip_firmware PRIVATE -fno-exceptions -fno-rtti)
+if(TWIP_SANITIZE)
+  # UBSan's vptr check, in the harness code that calls the program through
+  # firmware::Controller, needs the class's type information; the MCU build
+  # (firmware/mcu/) keeps -fno-rtti.
+  target_compile_options(twip_firmware PRIVATE -frtti)
+endif()
 add_subdirectory(mcu)

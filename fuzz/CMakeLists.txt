@@ -24,8 +24,10 @@ function(twip_add_fuzzer name)
   set_tests_properties(Fuzz.${name} PROPERTIES LABELS fuzz TIMEOUT ${F_TIMEOUT})
 endfunction()
 
-twip_add_fuzzer(scenario LIBS twip_sim TIMEOUT 600)
+twip_add_fuzzer(scenario LIBS twip_harness TIMEOUT 600)
 twip_add_fuzzer(trajectory_file LIBS twip_trajectory_file TIMEOUT 300)
-twip_add_fuzzer(plugin_config LIBS twip_sim TIMEOUT 600)
+# 100 000 inputs at about 2.6 ms of CPU each (a model compiled per input): 5 min
+# on a free core; the timeout leaves room for a shared machine.
+twip_add_fuzzer(plugin_config LIBS twip_twin TIMEOUT 1800)
 twip_add_fuzzer(packet_parser LIBS twip_firmware TIMEOUT 300)
 target_compile_options(fuzz_packet_parser PRIVATE -fno-exceptions -fno-rtti)

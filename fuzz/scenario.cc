@@ -14,7 +14,7 @@
 #include <string>
 
 #include "sim/load.h"
-#include "sim/run.h"
+#include "sim/run_scenario.h"
 #include "sim/scenario.h"
 
 namespace {

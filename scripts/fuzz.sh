@@ -38,7 +38,7 @@ for name in "${names[@]}"; do
   if [ -f "$here/fuzz/$name.dict" ]; then options+=("-dict=$here/fuzz/$name.dict"); fi
   # Whole frames and the bytes of many ticks; the default (the largest seed) is too short.
   if [ "$name" = packet_parser ]; then options+=(-max_len=1024); fi
-  log="$build/fuzz/$name.log"
+  log="$build/fuzz/$name-$runs.log"
   echo "fuzz.sh: $name, $runs inputs"
   start=$(date +%s)
   set +e
