@@ -100,7 +100,8 @@ json ParseScenarioObject(const std::string& text, const std::string& path) {
   json j;
   try {
     j = json::parse(text, check);
-  } catch (const json::parse_error& e) {
+  } catch (const json::exception& e) {
+    // parse_error, and out_of_range for a number beyond double (3E750).
     throw ScenarioError(path + ": not valid JSON: " + e.what());
   }
   if (!duplicate.empty()) {

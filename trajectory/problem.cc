@@ -344,7 +344,8 @@ Problem LoadProblem(const std::string& path) {
   json j;
   try {
     j = json::parse(in, nullptr, true, /*ignore_comments=*/true);
-  } catch (const json::parse_error& e) {
+  } catch (const json::exception& e) {
+    // parse_error, and out_of_range for a number beyond double (3E750).
     throw ProblemError(path + ": not valid JSON: " + e.what());
   }
   return ParseProblem(j, path);

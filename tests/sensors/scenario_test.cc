@@ -95,6 +95,9 @@ TEST(Scenario, DeepNestingAndUnusableNamesAreScenarioErrors) {
   const std::string d31 = std::string(31, '[') + std::string(31, ']');
   EXPECT_NE(ErrorOf(R"({"duration": 1, "seed": )" + d31 + "}").find("field 'seed' must be"),
             std::string::npos);
+  // A number beyond double: nlohmann::json's out_of_range escaped the reader
+  // (found by fuzz/scenario.cc).
+  EXPECT_NE(ErrorOf(R"({"duration": 3E750})").find("s.json: not valid JSON"), std::string::npos);
   // A model name longer than the system's file names: std::filesystem_error
   // ("File name too long") escaped the reader before.
   const std::string name(300, 'a');

@@ -199,6 +199,19 @@ void ExpectProblemError(const nlohmann::json& j, const std::string& field) {
   }
 }
 
+// A number beyond double: nlohmann::json's out_of_range escaped the reader
+// (the scenario reader's finding of fuzz/scenario.cc, docs/reliability.md).
+TEST(TrajectoryProblemTest, NumberBeyondDoubleIsAProblemError) {
+  const std::string path = ::testing::TempDir() + "/overflow.json";
+  std::ofstream(path) << R"({"duration": 3E750})";
+  try {
+    LoadProblem(path);
+    ADD_FAILURE() << "accepted";
+  } catch (const ProblemError& e) {
+    EXPECT_NE(std::string(e.what()).find(path + ": not valid JSON"), std::string::npos) << e.what();
+  }
+}
+
 TEST(TrajectoryProblemTest, ErrorsNameFileAndField) {
   const nlohmann::json ok = {{"duration", 1.0},
                              {"initial", nlohmann::json::object()},
