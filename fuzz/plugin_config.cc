@@ -9,6 +9,8 @@
 // driven. Clean: a model, or sim::LoadError. Anything else (another
 // exception, a sanitizer report, a non-finite state after steps of a model
 // that loaded) aborts: a finding.
+#include <mujoco/mujoco.h>
+
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
@@ -16,8 +18,6 @@
 #include <map>
 #include <sstream>
 #include <string>
-
-#include <mujoco/mujoco.h>
 
 #include "sim/load.h"
 
@@ -30,10 +30,18 @@ std::string Escape(const std::string& v) {
   std::string out;
   for (const char c : v) {
     switch (c) {
-      case '&': out += "&amp;"; break;
-      case '<': out += "&lt;"; break;
-      case '>': out += "&gt;"; break;
-      case '"': out += "&quot;"; break;
+      case '&':
+        out += "&amp;";
+        break;
+      case '<':
+        out += "&lt;";
+        break;
+      case '>':
+        out += "&gt;";
+        break;
+      case '"':
+        out += "&quot;";
+        break;
       default:
         if (static_cast<unsigned char>(c) >= 0x20 && c != 0x7f) out += c;
     }
@@ -43,7 +51,8 @@ std::string Escape(const std::string& v) {
 
 std::string Configs(const Config& c) {
   std::string xml;
-  for (const auto& [k, v] : c) xml += "<config key=\"" + Escape(k) + "\" value=\"" + Escape(v) + "\"/>";
+  for (const auto& [k, v] : c)
+    xml += "<config key=\"" + Escape(k) + "\" value=\"" + Escape(v) + "\"/>";
   return xml;
 }
 
@@ -57,20 +66,24 @@ std::string Rig(std::map<std::string, Config>& c) {
          "<body name=\"body\"><joint name=\"alpha\" type=\"hinge\" axis=\"0 1 0\"/>"
          "<inertial pos=\"0 0 0.05\" mass=\"0.3\" diaginertia=\"1e-3 1e-3 1e-3\"/>"
          "<site name=\"imu\" pos=\"0 0 0.05\"/>"
-         "<body name=\"wheel_R\" pos=\"0 -0.05 0\"><joint name=\"wheel_R\" type=\"hinge\" axis=\"0 1 0\"/>"
+         "<body name=\"wheel_R\" pos=\"0 -0.05 0\"><joint name=\"wheel_R\" type=\"hinge\" axis=\"0 "
+         "1 0\"/>"
          "<inertial pos=\"0 0 0\" mass=\"0.02\" diaginertia=\"1e-5 1e-5 1e-5\"/></body>"
-         "<body name=\"wheel_L\" pos=\"0 0.05 0\"><joint name=\"wheel_L\" type=\"hinge\" axis=\"0 1 0\"/>"
+         "<body name=\"wheel_L\" pos=\"0 0.05 0\"><joint name=\"wheel_L\" type=\"hinge\" axis=\"0 "
+         "1 0\"/>"
          "<inertial pos=\"0 0 0\" mass=\"0.02\" diaginertia=\"1e-5 1e-5 1e-5\"/></body>"
          "</body></worldbody><actuator>"
          "<plugin name=\"motor\" joint=\"wheel_R\" plugin=\"twip.dcmotor\" actdim=\"1\" "
          "ctrlrange=\"-7.4 7.4\">" +
          Configs(c["motor"]) +
          "</plugin></actuator><sensor>"
-         "<plugin name=\"accelerometer\" plugin=\"twip.accelerometer\" objtype=\"site\" objname=\"imu\">" +
+         "<plugin name=\"accelerometer\" plugin=\"twip.accelerometer\" objtype=\"site\" "
+         "objname=\"imu\">" +
          Configs(c["accelerometer"]) +
          "</plugin><plugin name=\"gyro\" plugin=\"twip.gyro\" objtype=\"site\" objname=\"imu\">" +
          Configs(c["gyro"]) +
-         "</plugin><plugin name=\"encoder\" plugin=\"twip.encoder\" objtype=\"joint\" objname=\"wheel_R\">" +
+         "</plugin><plugin name=\"encoder\" plugin=\"twip.encoder\" objtype=\"joint\" "
+         "objname=\"wheel_R\">" +
          Configs(c["encoder"]) + "</plugin></sensor></mujoco>";
 }
 
@@ -82,7 +95,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   std::istringstream in(std::string(reinterpret_cast<const char*>(data), size));
   std::string line;
   while (std::getline(in, line)) {
-    const size_t space = line.find(' '), eq = line.find('=', space == std::string::npos ? 0 : space);
+    const size_t space = line.find(' '),
+                 eq = line.find('=', space == std::string::npos ? 0 : space);
     if (space == std::string::npos || eq == std::string::npos) continue;
     auto it = config.find(line.substr(0, space));
     if (it == config.end()) continue;

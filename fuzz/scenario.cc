@@ -7,6 +7,8 @@
 // ParseRunScenario also sim::LoadError, when the model file a "robot" section
 // needs does not load (the tool's exit status 2, "bad model", naming that
 // file). Anything else (another exception, a sanitizer report) aborts: a finding.
+#include "sim/scenario.h"
+
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
@@ -15,7 +17,6 @@
 
 #include "sim/load.h"
 #include "sim/run_scenario.h"
-#include "sim/scenario.h"
 
 namespace {
 

@@ -4,6 +4,8 @@
 // a trajectory that keeps the reader's promises, TrajectoryFileError from the
 // reader, std::invalid_argument from RepeatSlice. Anything else (another
 // exception, a broken promise, a sanitizer report) aborts: a finding.
+#include "trajectory/trajectory_file.h"
+
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
@@ -12,8 +14,6 @@
 #include <sstream>
 #include <stdexcept>
 #include <string>
-
-#include "trajectory/trajectory_file.h"
 
 using twip::trajectory::ReadTrajectoryCsv;
 using twip::trajectory::RepeatSlice;
