@@ -30,4 +30,6 @@ twip_add_fuzzer(trajectory_file LIBS twip_trajectory_file TIMEOUT 300)
 # on a free core; the timeout leaves room for a shared machine.
 twip_add_fuzzer(plugin_config LIBS twip_twin TIMEOUT 1800)
 twip_add_fuzzer(packet_parser LIBS twip_firmware TIMEOUT 300)
-target_compile_options(fuzz_packet_parser PRIVATE -fno-exceptions -fno-rtti)
+# Without exceptions like the firmware; with its type information, as the
+# sanitized firmware library has it (firmware/CMakeLists.txt), for UBSan's vptr check.
+target_compile_options(fuzz_packet_parser PRIVATE -fno-exceptions)
