@@ -27,6 +27,10 @@ all=(scenario trajectory_file plugin_config packet_parser)
 [ "$do_build" -eq 0 ] || "$here/scripts/build.sh" --sanitize
 # shellcheck source=scripts/sanitize.env
 source "$here/scripts/sanitize.env"
+build=$(cd "$build" && pwd)
+# MuJoCo writes its warnings to MUJOCO_LOG.TXT in the working folder: the build's.
+mkdir -p "$build/fuzz"
+cd "$build/fuzz"
 for name in "${names[@]}"; do
   exe="$build/fuzz/fuzz_$name"
   if [ ! -x "$exe" ]; then
