@@ -13,7 +13,7 @@
 #include <sstream>
 
 #include "apps/commands.h"
-#include "sim/scenario_json.h"
+#include "sim/run_scenario.h"
 
 namespace twip::apps {
 
@@ -135,12 +135,7 @@ std::string ReadScenarioText(const std::string& path, int64_t seed, double durat
   if (!in) throw sim::ScenarioError(path + ": cannot read the scenario file");
   std::stringstream s;
   s << in.rdbuf();
-  if (seed < 0 && duration <= 0) return s.str();
-  // The master seed replaces the file's; explicit per-part seeds in the file stay.
-  nlohmann::json j = sim::ParseScenarioObject(s.str(), path);
-  if (seed >= 0) j["seed"] = seed;
-  if (duration > 0) j["duration"] = duration;
-  return j.dump();
+  return sim::OverrideScenarioText(s.str(), path, seed, duration);
 }
 
 int RunChild(const std::string& command) {

@@ -52,7 +52,9 @@ ClosedLoop::ClosedLoop(const RunScenario& rs, std::vector<RunObserver*> observer
   mj_forward(m, d);
 
   const ControllerSetup setup{&hal_, sc.clock.nominal_period, &rs};
-  if (rs.controller == kThesisFirmware) {
+  if (rs.make_controller) {
+    controller_ = rs.make_controller(setup);
+  } else if (rs.controller == kThesisFirmware) {
     fw_ = MakeThesisFirmware(setup);
     controller_ = fw_;
   } else {

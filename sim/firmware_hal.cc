@@ -34,7 +34,11 @@ FirmwareHal::FirmwareHal(Twin* twin) : twin_(twin) {
   if (m->actuator_ctrllimited[a]) u_battery_ = m->actuator_ctrlrange[2 * a + 1];
 }
 
-firmware::ImuRegisters FirmwareHal::ReadImu() {
+firmware::ImuRegisters FirmwareHal::ReadImu() { return Imu(); }
+
+firmware::EncoderCounters FirmwareHal::ReadEncoders() { return Encoders(); }
+
+firmware::ImuRegisters FirmwareHal::Imu() const {
   const mjModel* m = twin_->model();
   const mjData* d = twin_->data();
   const mjtNum* a = d->sensordata + m->sensor_adr[acc_] + plugins::ChipOutput::kRegisters;
@@ -47,7 +51,7 @@ firmware::ImuRegisters FirmwareHal::ReadImu() {
   return r;
 }
 
-firmware::EncoderCounters FirmwareHal::ReadEncoders() {
+firmware::EncoderCounters FirmwareHal::Encoders() const {
   const mjModel* m = twin_->model();
   const mjData* d = twin_->data();
   auto reg = [&](int s) {

@@ -30,6 +30,9 @@ class FirmwareHal : public firmware::Hal {
   void WriteStatus(uint8_t bits) override { status_ = bits; }
 
   // Harness side.
+  // The registers ReadImu and ReadEncoders give now, without reading them.
+  firmware::ImuRegisters Imu() const;
+  firmware::EncoderCounters Encoders() const;
   void Receive(uint8_t byte) { rx_.push_back(byte); }
   std::vector<uint8_t> TakeTx();  // bytes the firmware sent since the last call
   int16_t duty_R() const { return duty_R_; }

@@ -1,6 +1,8 @@
 #include "sim/run.h"
 
+#include <filesystem>
 #include <memory>
+#include <system_error>
 
 #include "sim/run_files.h"
 #include "sim/run_trace.h"
@@ -8,7 +10,7 @@
 namespace twip::sim {
 
 RunSummary RunClosedLoop(const RunScenario& rs, const std::string& dir,
-                         const std::vector<RunObserver*>& observers) {
+                         const std::vector<RunObserver*>& observers, nlohmann::json* summary_json) {
   RunMetrics metrics;
   std::vector<RunObserver*> obs{&metrics};
   std::unique_ptr<TraceWriter> trace;
@@ -21,11 +23,23 @@ RunSummary RunClosedLoop(const RunScenario& rs, const std::string& dir,
     obs.insert(obs.end(), {trace.get(), csv.get(), tel.get()});
   }
   obs.insert(obs.end(), observers.begin(), observers.end());
-  ClosedLoop loop(rs, obs);
-  loop.Run();
-  const RunSummary sum = metrics.Summary(loop);
-  if (!dir.empty()) WriteRunSummary(dir, loop, sum);
-  return sum;
+  try {
+    ClosedLoop loop(rs, obs);
+    loop.Run();
+    const RunSummary sum = metrics.Summary(loop);
+    if (!dir.empty() || summary_json) {
+      nlohmann::json j = RunSummaryJson(loop, sum);
+      if (!dir.empty()) WriteRunSummary(dir, j);
+      if (summary_json) *summary_json = std::move(j);
+    }
+    return sum;
+  } catch (...) {
+    std::error_code ec;
+    if (!dir.empty()) {
+      for (const char* name : kRunFiles) std::filesystem::remove(std::filesystem::path(dir) / name, ec);
+    }
+    throw;
+  }
 }
 
 }  // namespace twip::sim

@@ -83,7 +83,10 @@ void TelemetryCsvWriter::OnTelemetry(double, const firmware::Telemetry& rx) {
 
 void TelemetryCsvWriter::OnEnd(const Twin&, const PcLink&) { CloseOutput(out_, path_); }
 
-void WriteRunSummary(const fs::path& dir, const ClosedLoop& loop, const RunSummary& sum) {
+const char* const kRunFiles[6] = {"run.csv", "telemetry.csv", "summary.json",
+                                  "trace.json", "trace.csv", "tracker.csv"};
+
+json RunSummaryJson(const ClosedLoop& loop, const RunSummary& sum) {
   const RunScenario& rs = loop.scenario();
   const Scenario& sc = rs.base;
   const ControlSender& control = loop.control();
@@ -225,7 +228,11 @@ void WriteRunSummary(const fs::path& dir, const ClosedLoop& loop, const RunSumma
       j[k] = nullptr;
     }
   }
-  WriteFileAtomically(dir / "summary.json", j.dump(2) + "\n");
+  return j;
+}
+
+void WriteRunSummary(const fs::path& dir, const json& summary) {
+  WriteFileAtomically(dir / "summary.json", summary.dump(2) + "\n");
 }
 
 }  // namespace twip::sim

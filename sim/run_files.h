@@ -12,6 +12,8 @@
 #include <fstream>
 #include <string>
 
+#include <nlohmann/json.hpp>
+
 #include "sim/run_metrics.h"
 #include "sim/run_observer.h"
 
@@ -43,7 +45,12 @@ class TelemetryCsvWriter : public RunObserver {
   std::ofstream out_;
 };
 
-// DIR/summary.json of the finished loop, written whole (a temporary file, then renamed).
-void WriteRunSummary(const std::filesystem::path& dir, const ClosedLoop& loop, const RunSummary& sum);
+// The content of summary.json for the finished loop and its metrics.
+nlohmann::json RunSummaryJson(const ClosedLoop& loop, const RunSummary& sum);
+// DIR/summary.json, written whole (a temporary file, then renamed).
+void WriteRunSummary(const std::filesystem::path& dir, const nlohmann::json& summary);
+// The files a run with an output folder writes (run.csv, telemetry.csv,
+// summary.json, the trace's trace.json, trace.csv, tracker.csv).
+extern const char* const kRunFiles[6];
 
 }  // namespace twip::sim

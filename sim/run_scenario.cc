@@ -278,6 +278,15 @@ RunScenario LoadRunScenario(const std::string& path, const std::string& default_
   return ParseRunScenario(text.str(), path, default_model, mjcf_dir);
 }
 
+std::string OverrideScenarioText(const std::string& text, const std::string& path, int64_t seed,
+                                 double duration) {
+  if (seed < 0 && duration <= 0) return text;
+  json j = ParseScenarioObject(text, path);
+  if (seed >= 0) j["seed"] = seed;
+  if (duration > 0) j["duration"] = duration;
+  return j.dump();
+}
+
 double HoldFrom(const RunScenario& rs) {
   return rs.setpoints.empty() ? rs.settle_time : rs.setpoints.back().t + rs.settle_time;
 }

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "firmware/firmware.h"
+#include "sim/controllers.h"
 #include "sim/load.h"
 #include "sim/robot.h"
 #include "sim/scenario.h"
@@ -88,6 +89,10 @@ struct RunScenario {
   // "controller": the program the loop runs at every tick through the HAL
   // (sim/controllers.h): "firmware" (the thesis's) or another registered one.
   std::string controller = "firmware";
+  // When set, the loop makes its controller with this instead of the
+  // registry's `controller` (which then only names it in the outputs): a
+  // controller that belongs to one run, e.g. a Python callable (python/).
+  ControllerFactory make_controller;
 };
 
 // [s] Where the hold metrics (RunSummary::hold_max ...) start: settle_time,
@@ -104,6 +109,12 @@ constexpr double kMinHoldWindow = 0.5;
 // pushes, settle_time, tracking_from, firmware, estimator_weights,
 // trajectory, robot and controller; every field checked, errors name file
 // and field (ScenarioError). "input" (open-loop voltages) is rejected.
+// The scenario's text with the master seed (seed >= 0; the seeds derived
+// from it follow, explicit per-part seeds stay) and the duration (> 0)
+// replaced, as `twip run --seed --duration` does; the text itself when both
+// are unset. ScenarioError naming `path` if the text is not a JSON object.
+std::string OverrideScenarioText(const std::string& text, const std::string& path, int64_t seed,
+                                 double duration);
 RunScenario LoadRunScenario(const std::string& path, const std::string& default_model,
                             const std::string& mjcf_dir);
 RunScenario ParseRunScenario(const std::string& text, const std::string& path,
