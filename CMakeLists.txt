@@ -41,11 +41,15 @@ find_package(CLI11 REQUIRED)
 find_package(nlohmann_json 3.11 REQUIRED)
 
 # Folders in dependency order (ARCHITECTURE.md).
-set(_twip_dirs model controller estimator trajectory firmware plugins assets sim render apps)
+set(_twip_dirs model controller estimator trajectory firmware plugins assets sim render apps python)
 if(BUILD_TESTING)
   list(APPEND _twip_dirs tests bench)
 endif()
 foreach(dir ${_twip_dirs})
   add_subdirectory(${dir})
 endforeach()
-include(TwipInstall)  # cmake --install: the tool, the libraries, headers, data, find_package(twip)
+# cmake --install: the tool, the libraries, headers, data, find_package(twip);
+# a wheel (pyproject.toml) installs only the Python package (python/).
+if(NOT SKBUILD)
+  include(TwipInstall)
+endif()

@@ -4,7 +4,8 @@
 #  1. an installed MuJoCo given with -Dmujoco_DIR=... (its mujocoConfig.cmake);
 #  2. the pinned wheel in the project's .venv (scripts/bootstrap.sh), whose
 #     package folder holds include/mujoco and libmujoco.so.<version>;
-#  3. MUJOCO_ROOT=<folder with include/ and libmujoco.so*>.
+#  3. MUJOCO_ROOT=<folder with include/ and libmujoco.so*>;
+#  building a wheel (pyproject.toml), the `mujoco` package of the build's Python.
 file(STRINGS ${PROJECT_SOURCE_DIR}/scripts/versions.env _twip_versions REGEX "^MUJOCO_VERSION=")
 string(REGEX REPLACE "^MUJOCO_VERSION=" "" TWIP_MUJOCO_VERSION "${_twip_versions}")
 
@@ -17,6 +18,10 @@ if(mujoco_DIR)
   return()
 endif()
 
+if(NOT MUJOCO_ROOT AND SKBUILD AND Python_EXECUTABLE)
+  execute_process(COMMAND ${Python_EXECUTABLE} -c "import os, mujoco; print(os.path.dirname(mujoco.__file__))"
+                  OUTPUT_VARIABLE MUJOCO_ROOT OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
+endif()
 if(NOT MUJOCO_ROOT)
   file(GLOB _twip_mj_candidates
        ${PROJECT_SOURCE_DIR}/.venv/lib/python3*/site-packages/mujoco)

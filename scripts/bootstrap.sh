@@ -4,7 +4,9 @@
 #   - the pinned MuJoCo C SDK from the official `mujoco` PyPI wheel, into the
 #     project-local virtual environment .venv/ (headers + libmujoco.so);
 #   - matplotlib (pinned) in the same .venv/, for the plots in scripts/;
-#   - pyarrow (pinned) in the same .venv/, for the Parquet tables of `twip rollout`.
+#   - pyarrow (pinned) in the same .venv/, for the Parquet tables of `twip rollout`;
+#   - nanobind, scikit-build-core and pytest (pinned) in the same .venv/, for the
+#     Python package `twip` (python/, docs/python.md) and its tests.
 # Re-running it when everything is present prints a line per part and changes nothing.
 set -euo pipefail
 here=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
@@ -17,7 +19,7 @@ apt_packages=(
   libeigen3-dev libgtest-dev libgmock-dev libbenchmark-dev
   libcli11-dev nlohmann-json3-dev
   libsdpa-dev  # SDP solver of the controller's DoA (Debian 12: 7.3.16+dfsg-1; docs/decisions.md)
-  python3 python3-venv
+  python3 python3-venv python3-dev  # python3-dev: the headers of the Python package's extension (python/)
   xz-utils  # unpacks trajectory/reference/reference.csv.xz at configure time (trajectory/CMakeLists.txt)
   libosmesa6-dev ffmpeg libpng-dev  # headless rendering, MP4 encoding, PNG frames (docs/rendering.md)
   libassimp-dev  # mesh import (glTF, OBJ, PLY, STL, Collada) of the asset pipeline (docs/assets.md)
@@ -68,3 +70,8 @@ pin mpmath "$MPMATH_VERSION"
 # CasADi's C++ API with IPOPT and MUMPS (include/casadi, libcasadi.so, the
 # nlpsol plugins) ships in the wheel; cmake/TwipCasADi.cmake finds it (trajectory/).
 pin casadi "$CASADI_VERSION"
+# nanobind and scikit-build-core build the Python package twip (python/,
+# docs/python.md); pytest runs its tests (python/tests/, scripts/test.sh).
+pin nanobind "$NANOBIND_VERSION"
+pin scikit-build-core "$SCIKIT_BUILD_CORE_VERSION"
+pin pytest "$PYTEST_VERSION"

@@ -14,3 +14,14 @@ if [ ! -f "$build/CMakeCache.txt" ]; then
   cmake -S "$here" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Release "${launcher[@]}"
 fi
 cmake --build "$build" --parallel "$(nproc)"
+# The Python package: build/python holds twip/ (the extension and the
+# pure-Python files, python/CMakeLists.txt). A .pth file in the venv's
+# site-packages puts it on the path, so that `.venv/bin/python -c "import twip"`
+# works; only into the venv that belongs to this tree (a worktree whose .venv
+# links to another checkout's leaves that checkout's pointing at its own build:
+# PYTHONPATH=build/python there).
+venv="$here/.venv"
+if [ -d "$build/python/twip" ] && [ -x "$venv/bin/python" ] && [ ! -L "$venv" ]; then
+  site=$("$venv/bin/python" -c 'import sysconfig; print(sysconfig.get_paths()["purelib"])')
+  echo "$build/python" > "$site/twip_build.pth"
+fi

@@ -1,0 +1,39 @@
+"""The twip-twin digital twin from Python (docs/python.md).
+
+    import twip
+    summary = twip.run("scenarios/balance_5deg.json")
+    sim = twip.Sim("scenarios/balance_5deg.json")
+    sim.step(200)
+    print(sim.time, sim.state["alpha"], sim.mode)
+"""
+# mujoco first: its libmujoco is the one the extension links, so that one
+# MuJoCo is in the process; loading the extension loads the twin's plugin
+# library, which registers twip.dcmotor, twip.friction and the sensors in
+# it, so that mujoco.MjModel.from_xml_path loads the scenes too.
+import mujoco  # noqa: F401
+
+from ._core import (
+    ModelError,
+    OutputError,
+    Scenario,
+    ScenarioError,
+    Sim,
+    controller_names,
+    data_dir,
+    encoder_lqr_gain,
+    load_scenario,
+    run,
+)
+
+__all__ = [
+    "ModelError",
+    "OutputError",
+    "Scenario",
+    "ScenarioError",
+    "Sim",
+    "controller_names",
+    "data_dir",
+    "encoder_lqr_gain",
+    "load_scenario",
+    "run",
+]
