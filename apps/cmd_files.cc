@@ -13,6 +13,7 @@
 #include <sstream>
 
 #include "apps/commands.h"
+#include "sim/run_files.h"
 #include "sim/run_scenario.h"
 
 namespace twip::apps {
@@ -64,24 +65,11 @@ void PrepareOutputFile(const std::string& option, const std::string& path) {
 }
 
 void PrepareRunDir(const std::string& dir) {
-  namespace fs = std::filesystem;
   PrepareOutputDir("--out", dir);
-  // What `twip run` writes (sim/run_files.cc, sim/run_trace.cc, --video, and the
-  // report of scripts/run_report.py), so that no output of an earlier run
-  // stays beside the new one. Other files in the folder are left alone.
-  static const char* const kRunOutputs[] = {
-      "run.csv", "telemetry.csv", "summary.json", "trace.json", "trace.csv", "tracker.csv",
-      "run.mp4", "report.md", "plots/states.png", "plots/errors.png", "plots/inputs.png",
-      "plots/governor.png", "plots/estimation.png", "plots/delays.png", "plots/power.png"};
-  std::error_code ec;
-  for (const char* name : kRunOutputs) {
-    const fs::path p = fs::path(dir) / name;
-    if (fs::is_regular_file(p, ec) && !fs::remove(p, ec)) {
-      throw CLI::ValidationError("--out", "cannot remove the earlier run's " + p.string() + ": " + ec.message());
-    }
-  }
-  if (fs::is_directory(fs::path(dir) / "plots", ec) && fs::is_empty(fs::path(dir) / "plots", ec)) {
-    fs::remove(fs::path(dir) / "plots", ec);
+  try {
+    sim::RemoveRunOutputs(dir);
+  } catch (const sim::OutputError& e) {
+    throw CLI::ValidationError("--out", e.what());
   }
 }
 

@@ -86,6 +86,23 @@ void TelemetryCsvWriter::OnEnd(const Twin&, const PcLink&) { CloseOutput(out_, p
 const char* const kRunFiles[6] = {"run.csv", "telemetry.csv", "summary.json",
                                   "trace.json", "trace.csv", "tracker.csv"};
 
+void RemoveRunOutputs(const fs::path& dir) {
+  // The video (render/run_video.h) and the report of scripts/run_report.py.
+  static const char* const kOthers[] = {
+      "run.mp4", "report.md", "plots/states.png", "plots/errors.png", "plots/inputs.png",
+      "plots/governor.png", "plots/estimation.png", "plots/delays.png", "plots/power.png"};
+  std::error_code ec;
+  auto remove = [&](const char* name) {
+    const fs::path p = dir / name;
+    if (fs::is_regular_file(p, ec) && !fs::remove(p, ec)) {
+      throw OutputError("cannot remove the earlier run's " + p.string() + ": " + ec.message());
+    }
+  };
+  for (const char* name : kRunFiles) remove(name);
+  for (const char* name : kOthers) remove(name);
+  if (fs::is_directory(dir / "plots", ec) && fs::is_empty(dir / "plots", ec)) fs::remove(dir / "plots", ec);
+}
+
 json RunSummaryJson(const ClosedLoop& loop, const RunSummary& sum) {
   const RunScenario& rs = loop.scenario();
   const Scenario& sc = rs.base;

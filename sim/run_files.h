@@ -52,5 +52,10 @@ void WriteRunSummary(const std::filesystem::path& dir, const nlohmann::json& sum
 // The files a run with an output folder writes (run.csv, telemetry.csv,
 // summary.json, the trace's trace.json, trace.csv, tracker.csv).
 extern const char* const kRunFiles[6];
+// Removes from `dir` what an earlier run left there: the files of kRunFiles,
+// the video run.mp4 and the report (report.md, plots/*.png, and plots/ if
+// it is then empty), so that no output of an earlier run stays beside a new
+// one; other files stay. OutputError naming a file that cannot be removed.
+void RemoveRunOutputs(const std::filesystem::path& dir);
 
 }  // namespace twip::sim

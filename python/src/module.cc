@@ -83,13 +83,26 @@ sim::RunScenario WithController(const Scenario& sc, nb::handle controller,
 
 std::string SummaryText(const nlohmann::json& j) { return j.dump(); }
 
+// Lets Ctrl-C stop a long run: every 200 ticks (1 s simulated) it takes the
+// GIL and checks Python's signal handlers; their exception (KeyboardInterrupt)
+// stops the run and comes out of Sim.step or twip.run.
+class SignalCheck final : public sim::RunObserver {
+ public:
+  void OnTick(const sim::TickView& v) override {
+    if (v.tick % 200 != 199) return;
+    nb::gil_scoped_acquire gil;
+    if (PyErr_CheckSignals() != 0) throw nb::python_error();
+  }
+};
+
 // A closed loop stepped from Python (twip.Sim).
 class Loop {
  public:
   Loop(const Scenario& sc, nb::handle controller)
       : rs_(std::make_unique<sim::RunScenario>(WithController(sc, controller, &volts_))),
         metrics_(std::make_unique<sim::RunMetrics>()),
-        loop_(std::make_unique<sim::ClosedLoop>(*rs_, std::vector<sim::RunObserver*>{metrics_.get()})) {}
+        loop_(std::make_unique<sim::ClosedLoop>(*rs_,
+                                                std::vector<sim::RunObserver*>{metrics_.get(), &signals_})) {}
   ~Loop() {  // the loop (and a Python controller in it) before the scenario that holds its factory
     loop_.reset();
     rs_.reset();
@@ -139,14 +152,7 @@ class Loop {
   }
 
   nb::dict Registers() const {
-    const firmware::ImuRegisters imu = loop_->hal().Imu();
-    const firmware::EncoderCounters enc = loop_->hal().Encoders();
-    nb::dict d;
-    d["acc"] = nb::make_tuple(imu.acc[0], imu.acc[1], imu.acc[2]);
-    d["gyro"] = nb::make_tuple(imu.gyro[0], imu.gyro[1], imu.gyro[2]);
-    d["encoder_R"] = enc.right;
-    d["encoder_L"] = enc.left;
-    return d;
+    return RegistersDict(loop_->hal().Imu(), loop_->hal().Encoders());
   }
 
   nb::tuple Duties() const { return nb::make_tuple(loop_->hal().duty_R(), loop_->hal().duty_L()); }
@@ -164,6 +170,7 @@ class Loop {
   std::shared_ptr<VoltageController> volts_;
   std::unique_ptr<sim::RunScenario> rs_;
   std::unique_ptr<sim::RunMetrics> metrics_;
+  SignalCheck signals_;
   std::unique_ptr<sim::ClosedLoop> loop_;
   bool failed_ = false;
 };
@@ -171,9 +178,10 @@ class Loop {
 std::string Run(const Scenario& sc, nb::handle controller, const std::string& out) {
   const sim::RunScenario rs = WithController(sc, controller, nullptr);
   nlohmann::json j;
+  SignalCheck signals;
   {
     nb::gil_scoped_release nogil;
-    sim::RunClosedLoop(rs, out, {}, &j);
+    sim::RunClosedLoop(rs, out, {&signals}, &j);
   }
   return SummaryText(j);
 }
@@ -205,6 +213,7 @@ NB_MODULE(_twip, m) {
   m.def("parse_scenario", &python::Parse, "text"_a, "path"_a, "data_dir"_a, "seed"_a = -1, "duration"_a = -1.0);
   m.def("run", &python::Run, "scenario"_a, "controller"_a.none(), "out"_a);
   m.def("controller_names", &sim::ControllerNames);
+  m.def("remove_run_outputs", [](const std::string& dir) { sim::RemoveRunOutputs(dir); }, "dir"_a);
   m.def("encoder_lqr_gain", [](double dt) {
     const Eigen::Matrix<double, 2, 6> K = sim::EncoderLqr::Design(dt);
     std::vector<std::vector<double>> rows(2, std::vector<double>(6));

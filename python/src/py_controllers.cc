@@ -36,6 +36,15 @@ nb::object Item(const nb::object& seq, size_t i) {
 
 }  // namespace
 
+nb::dict RegistersDict(const firmware::ImuRegisters& imu, const firmware::EncoderCounters& enc) {
+  nb::dict regs;
+  regs["acc"] = nb::make_tuple(imu.acc[0], imu.acc[1], imu.acc[2]);
+  regs["gyro"] = nb::make_tuple(imu.gyro[0], imu.gyro[1], imu.gyro[2]);
+  regs["encoder_R"] = enc.right;
+  regs["encoder_L"] = enc.left;
+  return regs;
+}
+
 CallableController::CallableController(firmware::Hal* hal, const nb::object& f) : hal_(hal) {
   nb::gil_scoped_acquire gil;
   f_ = f;
@@ -56,12 +65,7 @@ void CallableController::Step() {
   std::string tx;
   {
     nb::gil_scoped_acquire gil;
-    nb::dict regs;
-    regs["acc"] = nb::make_tuple(imu.acc[0], imu.acc[1], imu.acc[2]);
-    regs["gyro"] = nb::make_tuple(imu.gyro[0], imu.gyro[1], imu.gyro[2]);
-    regs["encoder_R"] = enc.right;
-    regs["encoder_L"] = enc.left;
-    const nb::object out = f_(regs, nb::bytes(rx.data(), rx.size()));
+    const nb::object out = f_(RegistersDict(imu, enc), nb::bytes(rx.data(), rx.size()));
     if (!nb::isinstance<nb::tuple>(out) && !nb::isinstance<nb::list>(out)) {
       throw nb::type_error("the controller must return (duty_R, duty_L) or (duty_R, duty_L, tx_bytes)");
     }

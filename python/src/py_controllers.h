@@ -13,9 +13,12 @@
 
 namespace twip::python {
 
+// The registers as Python sees them: {"acc": (x, y, z), "gyro": (x, y, z),
+// "encoder_R": n, "encoder_L": n}, raw. The GIL must be held.
+nanobind::dict RegistersDict(const firmware::ImuRegisters& imu, const firmware::EncoderCounters& enc);
+
 // f(registers, rx_bytes) -> (duty_R, duty_L) or (duty_R, duty_L, tx_bytes),
-// registers {"acc": (x, y, z), "gyro": (x, y, z), "encoder_R": n,
-// "encoder_L": n} raw as the chips give them. The GIL is held for the call
+// registers as RegistersDict gives them. The GIL is held for the call
 // only; an exception in f leaves Step as nanobind::python_error (the
 // original exception), a bad return value as TypeError or ValueError.
 class CallableController final : public firmware::Controller {

@@ -103,3 +103,18 @@ def test_encoder_lqr_by_name_and_its_gain():
     s.step(1000)
     assert s.mode is None and abs(s.state["alpha"]) < math.radians(3)
     assert "encoder_lqr" in twip.controller_names()
+
+
+def test_ctrl_c_stops_a_long_run(tmp_path):
+    import _thread
+    import threading
+
+    long = dict(TEN_S, duration=600.0)
+    timer = threading.Timer(0.5, _thread.interrupt_main)
+    timer.start()
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            twip.run(long, out=tmp_path)
+    finally:
+        timer.cancel()
+    assert os.listdir(tmp_path) == []

@@ -17,9 +17,14 @@ def without_wall(summary):
 @pytest.mark.parametrize("scenario", ["scenarios/setpoint_0p3m.json", "scenarios/encoder_lqr.json"])
 def test_run_matches_the_tool(scenario, tmp_path, twip_tool):
     cli, py = tmp_path / "cli", tmp_path / "py"
+    (py / "plots").mkdir(parents=True)
+    for stale in ("report.md", "plots/states.png", "run.mp4"):  # an earlier run's, removed as the tool does
+        (py / stale).write_text("old")
+    (py / "notes.txt").write_text("mine")
     subprocess.run([str(twip_tool), "run", "--scenario", scenario, "--out", str(cli), "--no-report"],
                    check=True, capture_output=True)
     summary = twip.run(scenario, out=py)
+    assert sorted(p.name for p in py.iterdir()) == sorted(p.name for p in cli.iterdir()) + ["notes.txt"]
     for name in ("run.csv", "telemetry.csv", "trace.csv", "tracker.csv", "trace.json"):
         assert (py / name).read_bytes() == (cli / name).read_bytes(), name
     on_disk = json.loads((py / "summary.json").read_text())

@@ -93,13 +93,14 @@ def run(scenario, out=None, controller=None):
     """Runs the scenario to its end; returns the summary as a dict (the content
     of summary.json). With `out`, writes into that folder what `twip run
     --no-report` writes (run.csv, telemetry.csv, summary.json, trace.json,
-    trace.csv, tracker.csv). `controller`: as for Sim (not "voltages"). An
+    trace.csv, tracker.csv), removing first what an earlier run left there. `controller`: as for Sim (not "voltages"). An
     exception in a Python controller stops the run and is raised here
     unchanged; none of the run's files is left behind then."""
     s = load_scenario(scenario)
     if out is not None:
         out = os.fspath(out)
         os.makedirs(out, exist_ok=True)
+        _twip.remove_run_outputs(out)  # what an earlier run left there, as `twip run` does
     return json.loads(_twip.run(s._s, controller, out or ""))
 
 
