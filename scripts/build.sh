@@ -13,6 +13,12 @@ fi
 if [ ! -f "$build/CMakeCache.txt" ]; then
   cmake -S "$here" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Release "${launcher[@]}"
 fi
+# A build configured before nanobind was in the venv skipped the Python
+# package (python/CMakeLists.txt): configure again once it is there.
+if [ ! -d "$build/python/twip" ] && [ -x "$here/.venv/bin/python" ] &&
+   "$here/.venv/bin/python" -c "import nanobind" 2>/dev/null; then
+  cmake -S "$here" -B "$build" >/dev/null
+fi
 cmake --build "$build" --parallel "$(nproc)"
 # The Python package: build/python holds twip/ (the extension and the
 # pure-Python files, python/CMakeLists.txt). A .pth file in the venv's
