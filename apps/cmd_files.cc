@@ -13,6 +13,7 @@
 #include <sstream>
 
 #include "apps/commands.h"
+#include "sim/output_file.h"
 #include "sim/run_files.h"
 #include "sim/run_scenario.h"
 
