@@ -24,7 +24,7 @@ def test_run_matches_the_tool(scenario, tmp_path, twip_tool):
     subprocess.run([str(twip_tool), "run", "--scenario", scenario, "--out", str(cli), "--no-report"],
                    check=True, capture_output=True)
     summary = twip.run(scenario, out=py)
-    assert sorted(p.name for p in py.iterdir()) == sorted(p.name for p in cli.iterdir()) + ["notes.txt"]
+    assert sorted(p.name for p in py.iterdir()) == sorted([p.name for p in cli.iterdir()] + ["notes.txt"])
     for name in ("run.csv", "telemetry.csv", "trace.csv", "tracker.csv", "trace.json"):
         assert (py / name).read_bytes() == (cli / name).read_bytes(), name
     on_disk = json.loads((py / "summary.json").read_text())
@@ -63,7 +63,7 @@ def test_a_bad_field_names_it_with_the_tools_text(tmp_path, twip_tool):
     with pytest.raises(twip.ScenarioError, match="cannot read"):
         twip.load_scenario(tmp_path / "missing.json")
     with pytest.raises(twip.ScenarioError, match="'colour'"):
-        twip.load_scenario({"version": 1, "colour": "red"})
+        twip.load_scenario({"version": 1, "duration": 1.0, "colour": "red"})
 
 
 def test_unknown_controller_names_the_known_ones():
