@@ -13,7 +13,9 @@
 #include <sstream>
 
 #include "apps/commands.h"
-#include "sim/scenario_json.h"
+#include "sim/output_file.h"
+#include "sim/run_files.h"
+#include "sim/run_scenario.h"
 
 namespace twip::apps {
 
@@ -64,24 +66,11 @@ void PrepareOutputFile(const std::string& option, const std::string& path) {
 }
 
 void PrepareRunDir(const std::string& dir) {
-  namespace fs = std::filesystem;
   PrepareOutputDir("--out", dir);
-  // What `twip run` writes (sim/run_files.cc, sim/run_trace.cc, --video, --mcap
-  // and the report of scripts/run_report.py), so that no output of an earlier run
-  // stays beside the new one. Other files in the folder are left alone.
-  static const char* const kRunOutputs[] = {
-      "run.csv", "telemetry.csv", "summary.json", "trace.json", "trace.csv", "tracker.csv",
-      "run.mp4", "run.mcap", "report.md", "plots/states.png", "plots/errors.png", "plots/inputs.png",
-      "plots/governor.png", "plots/estimation.png", "plots/delays.png", "plots/power.png"};
-  std::error_code ec;
-  for (const char* name : kRunOutputs) {
-    const fs::path p = fs::path(dir) / name;
-    if (fs::is_regular_file(p, ec) && !fs::remove(p, ec)) {
-      throw CLI::ValidationError("--out", "cannot remove the earlier run's " + p.string() + ": " + ec.message());
-    }
-  }
-  if (fs::is_directory(fs::path(dir) / "plots", ec) && fs::is_empty(fs::path(dir) / "plots", ec)) {
-    fs::remove(fs::path(dir) / "plots", ec);
+  try {
+    sim::RemoveRunOutputs(dir);
+  } catch (const sim::OutputError& e) {
+    throw CLI::ValidationError("--out", e.what());
   }
 }
 
@@ -135,12 +124,7 @@ std::string ReadScenarioText(const std::string& path, int64_t seed, double durat
   if (!in) throw sim::ScenarioError(path + ": cannot read the scenario file");
   std::stringstream s;
   s << in.rdbuf();
-  if (seed < 0 && duration <= 0) return s.str();
-  // The master seed replaces the file's; explicit per-part seeds in the file stay.
-  nlohmann::json j = sim::ParseScenarioObject(s.str(), path);
-  if (seed >= 0) j["seed"] = seed;
-  if (duration > 0) j["duration"] = duration;
-  return j.dump();
+  return sim::OverrideScenarioText(s.str(), path, seed, duration);
 }
 
 int RunChild(const std::string& command) {
