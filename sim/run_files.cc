@@ -7,6 +7,7 @@
 #include "sim/closed_loop.h"
 #include "sim/output_file.h"
 #include "sim/robot.h"
+#include "sim/scenario_json.h"
 
 namespace twip::sim {
 
@@ -121,14 +122,8 @@ json RunSummaryJson(const ClosedLoop& loop, const RunSummary& sum) {
     tracking_max[name] = max * scale;
     tracking_rms[name] = rms * scale;
   }
-  json j = {
-      {"scenario", sc.file},
-      {"model", sc.model},
-      {"duration_s", sc.duration},
-      {"timestep_s", h},
-      {"seeds", {{"master", sc.seed}, {"sensors", sc.sensor_seed}, {"tracker", sc.tracker.seed},
-                 {"link", sc.link.seed}}},
-      {"robot_clock", {{"period_s", sc.clock.nominal_period}, {"ppm", sc.clock.ppm}}},
+  json j = ScenarioRunJson(sc, h);
+  j.update(json{
       {"start_alpha_deg", sc.alpha0 * deg},
       {"start_v_alpha_deg_s", sc.v_alpha0 * deg},
       {"start_theta_deg", sc.theta0 * deg},
@@ -218,7 +213,7 @@ json RunSummaryJson(const ClosedLoop& loop, const RunSummary& sum) {
                              {"tx_dropped", c.tx_dropped}}},
       {"wall_time_s", sum.wall_time},
       {"real_time_factor", sum.real_time_factor},
-  };
+  });
   for (const ControlRecord& r : control.records()) {
     j["control_link"]["packets_detail"].push_back(
         {{"t_s", r.t_due}, {"type", r.type == firmware::kPacketSetpoint ? "setpoint" : "command"},

@@ -28,6 +28,18 @@ bool PathExists(const std::string& path);
 [[noreturn]] void FailField(const std::string& file, const std::string& field,
                             const std::string& msg);
 
+// What a run's summary says of its scenario: file, model, duration, physics
+// step, seeds, robot clock (summary.json of `twip run` and `twip sensors`).
+inline nlohmann::json ScenarioRunJson(const Scenario& sc, double timestep) {
+  return {{"scenario", sc.file},
+          {"model", sc.model},
+          {"duration_s", sc.duration},
+          {"timestep_s", timestep},
+          {"seeds", {{"master", sc.seed}, {"sensors", sc.sensor_seed}, {"tracker", sc.tracker.seed},
+                     {"link", sc.link.seed}}},
+          {"robot_clock", {{"period_s", sc.clock.nominal_period}, {"ppm", sc.clock.ppm}}}};
+}
+
 // "[lo, hi] unit" ("(lo, hi]" when lo is excluded).
 inline std::string RangeText(double lo, double hi, const char* unit, bool lo_open = false) {
   std::ostringstream s;

@@ -12,6 +12,7 @@
 #include "plugins/imu_sensor.h"
 #include "sim/output_file.h"
 #include "sim/pc_link.h"
+#include "sim/scenario_json.h"
 #include "firmware/protocol.h"
 #include "sim/tracker.h"
 #include "sim/twin.h"
@@ -166,15 +167,9 @@ SensorRunSummary RunSensorScenario(const Scenario& sc, const std::string& dir) {
   CloseOutput(serial_bin, fs::path(dir) / "serial.bin");
   sum.delay = Summarize(delays);
 
-  nlohmann::json j = {
-      {"scenario", sc.file},
-      {"model", sc.model},
-      {"duration_s", sc.duration},
-      {"timestep_s", h},
-      {"seeds", {{"master", sc.seed}, {"sensors", sc.sensor_seed}, {"tracker", sc.tracker.seed},
-                 {"link", sc.link.seed}}},
-      {"robot_clock", {{"period_s", sc.clock.nominal_period}, {"ppm", sc.clock.ppm},
-                       {"start_s", sc.clock.start}}},
+  nlohmann::json j = ScenarioRunJson(sc, h);
+  j["robot_clock"]["start_s"] = sc.clock.start;
+  j.update(nlohmann::json{
       {"tracker", {{"sample_time_s", sc.tracker.sample_time}, {"offset", sc.tracker.offset},
                    {"noise_xy_m", sc.tracker.noise_xy}, {"noise_theta_rad", sc.tracker.noise_theta},
                    {"latency_s", sc.tracker.latency}}},
@@ -184,7 +179,7 @@ SensorRunSummary RunSensorScenario(const Scenario& sc, const std::string& dir) {
                   {"bytes", sum.bytes}}},
       {"delay_s", {{"n", sum.delay.n}, {"mean", sum.delay.mean}, {"max", sum.delay.max},
                    {"min", sum.delay.min}, {"p95", sum.delay.p95}}},
-  };
+  });
   for (const auto& [name, s] : {std::pair{"encoder_R", enc_R}, std::pair{"encoder_L", enc_L}}) {
     const mjtNum* st = d->plugin_state + m->plugin_stateadr[m->sensor_plugin[s]];
     const plugins::Encoder* e = plugins::FindEncoder(m, d, s);
