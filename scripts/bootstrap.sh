@@ -8,7 +8,10 @@
 #   - pyarrow (pinned) in the same .venv/, for the Parquet tables of `twip rollout`;
 #   - mcap and foxglove-sdk (pinned) in the same .venv/, for `twip export --mcap`;
 #   - nanobind, scikit-build-core and pytest (pinned) in the same .venv/, for the
-#     Python package `twip` (python/, docs/python.md) and its tests.
+#     Python package `twip` (python/, docs/python.md) and its tests;
+#   - gymnasium, pandas, dask/distributed, pytest-benchmark and kubernetes
+#     (pinned) for the environments, the Dask rollouts, the Python benchmarks
+#     and the manifest check of jobs/.
 # Re-running it when everything is present prints a line per part and changes nothing.
 set -euo pipefail
 here=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
@@ -28,6 +31,8 @@ apt_packages=(
   gcc-arm-none-eabi libnewlib-arm-none-eabi libstdc++-arm-none-eabi-newlib  # Cortex-M4F size build of firmware/ (docs/firmware.md)
   valgrind  # callgrind: instructions per firmware step (docs/firmware.md, docs/performance.md)
   clang libclang-rt-14-dev libfuzzer-14-dev llvm  # clang 14 of Debian 12: the sanitized build, its fuzz harnesses, symbolized reports (docs/reliability.md)
+  slurmctld slurmd slurm-client munge  # a single-node Slurm for the cluster test of jobs/ (scripts/slurm_local.sh, docs/rollout.md)
+  chromium  # headless browser of the HTML report test (docs/reports.md)
 )
 
 missing=()
@@ -87,3 +92,14 @@ pin casadi "$CASADI_VERSION"
 pin nanobind "$NANOBIND_VERSION"
 pin scikit-build-core "$SCIKIT_BUILD_CORE_VERSION"
 pin pytest "$PYTEST_VERSION"
+# pytest-benchmark measures the Python package's speed (python/bench/, docs/performance.md).
+pin pytest-benchmark "$PYTEST_BENCHMARK_VERSION"
+# gymnasium: the environments twip/Balance-v0 and twip/Setpoint-v0 (docs/python.md).
+pin gymnasium "$GYMNASIUM_VERSION"
+# pandas: the rollout table as a DataFrame (examples/, docs/python.md).
+pin pandas "$PANDAS_VERSION"
+# dask and distributed: rollouts through a Dask cluster (twip.rollout(executor=), docs/rollout.md).
+pin dask "$DASK_VERSION"
+pin distributed "$DISTRIBUTED_VERSION"
+# kubernetes: its API models validate jobs/rollout-indexed-job.yaml in the suite.
+pin kubernetes "$KUBERNETES_VERSION"
