@@ -144,8 +144,17 @@ void ClosedLoop::DecodeTelemetry(double t_tick) {
   });
 }
 
+void ClosedLoop::ForwardToTick() {
+  while (!done() && !TickDue()) PhysicsStep(false);
+  if (done() || forwarded_) return;
+  mj_forward(twin_.model(), twin_.data());
+  forwarded_ = true;
+}
+
 void ClosedLoop::DoTicks() {
-  mj_forward(twin_.model(), twin_.data());  // the registers at t, under the voltages held since the last tick
+  // the registers at t, under the voltages held since the last tick
+  if (!forwarded_) mj_forward(twin_.model(), twin_.data());
+  forwarded_ = false;
   const double t = twin_.data()->time;
   while (rs_.base.clock.TickTime(tick_) <= t + 1e-9) {
     const double t_tick = rs_.base.clock.TickTime(tick_);
@@ -162,6 +171,7 @@ void ClosedLoop::DoTicks() {
 }
 
 void ClosedLoop::PhysicsStep(bool after_forward) {
+  forwarded_ = false;  // the state moves on
   mjModel* m = twin_.model();
   mjData* d = twin_.data();
   const TwipLayout& L = twin_.layout();

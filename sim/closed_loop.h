@@ -65,6 +65,12 @@ class ClosedLoop {
   void Run();
   // The observers' OnEnd, once (Run calls it).
   void Finish();
+  // Physics up to the next tick and the mj_forward that tick starts with,
+  // done now, so that hal().Imu() and hal().Encoders() give the registers
+  // the controller reads there (a policy outside the loop sees them before
+  // it chooses the duties, python/src/vector.cc); the tick does not repeat
+  // the forward. The same bits as without the call.
+  void ForwardToTick();
 
   const RunScenario& scenario() const { return rs_; }
   const Twin& twin() const { return twin_; }
@@ -106,6 +112,7 @@ class ClosedLoop {
   double d_true_ = 0;
   int64_t tick_ = 0;
   bool finished_ = false;
+  bool forwarded_ = false;  // ForwardToTick did the next tick's mj_forward
 };
 
 }  // namespace twip::sim
