@@ -23,7 +23,7 @@ endif()
 find_package(nanobind CONFIG REQUIRED)
 message(STATUS "Python package: ${Python_EXECUTABLE}, nanobind in ${nanobind_ROOT}")
 
-nanobind_add_module(_twip NB_STATIC src/module.cc src/py_controllers.cc)
+nanobind_add_module(_twip NB_STATIC src/module.cc src/py_controllers.cc src/vector.cc)
 target_link_libraries(_twip PRIVATE twip_harness)
 target_compile_definitions(_twip PRIVATE TWIP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 set(_twip_pkg ${CMAKE_CURRENT_BINARY_DIR}/twip)

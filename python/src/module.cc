@@ -187,6 +187,9 @@ std::string Run(const Scenario& sc, nb::handle controller, const std::string& ou
 }
 
 }  // namespace
+
+void BindBatch(nb::module_& m);  // vector.cc: the twins of the Gymnasium environments
+
 }  // namespace twip::python
 
 NB_MODULE(_twip, m) {
@@ -235,4 +238,5 @@ NB_MODULE(_twip, m) {
       .def_prop_ro("mode", &Loop::Mode)
       .def_prop_ro("controller", &Loop::controller)
       .def("summary", &Loop::Summary);
+  python::BindBatch(m);
 }

@@ -25,6 +25,13 @@ from ._core import (
     run,
 )
 
+try:
+    import gymnasium  # noqa: F401
+except ImportError:  # the environments need gymnasium (pip install gymnasium)
+    pass
+else:
+    from . import envs  # noqa: F401  registers twip/Balance-v0 and twip/Setpoint-v0
+
 __all__ = [
     "ModelError",
     "OutputError",
