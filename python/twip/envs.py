@@ -115,6 +115,7 @@ class _Twins:
         self.targets = np.zeros((n, 3))
         self.steps = np.zeros(n, dtype=np.int64)
         self.scenarios = [None] * n
+        self._state = None
 
     def start(self, slots):
         """New episodes on `slots`, drawn from their generators."""
@@ -130,22 +131,34 @@ class _Twins:
             self.scenarios[i] = scenario
             texts.append(json.dumps(scenario))
         self.batch.reset(list(slots), texts)
+        self._state = None
 
     def step(self, actions, skip=()):
         """One tick of the slots not in `skip`; (reward, terminated, truncated) of all."""
         actions = np.clip(np.asarray(actions, dtype=np.float64).reshape(-1, 2), -U_MAX, U_MAX)
-        self.batch.step(np.ascontiguousarray(actions), [int(i) for i in skip])
-        stepped = np.ones(len(self.steps), dtype=bool)
-        stepped[list(skip)] = False
-        self.steps[stepped] += 1
-        state = self.batch.state()
+        skip = [int(i) for i in skip]
+        self.batch.step(np.ascontiguousarray(actions), skip)
+        self._state = None
+        if skip:
+            stepped = np.ones(len(self.steps), dtype=bool)
+            stepped[skip] = False
+            self.steps[stepped] += 1
+        else:
+            self.steps += 1
+        state = self.true_state()
         reward = self.task.reward(state, actions, self.targets)
         terminated = np.abs(state[:, _ALPHA]) > FALL
         truncated = ~terminated & (self.steps >= self.max_steps)
         return reward, terminated, truncated
 
+    def true_state(self):
+        """The true states (n, 10) after the last reset or step."""
+        if self._state is None:
+            self._state = self.batch.state()
+        return self._state
+
     def observe(self):
-        obs = self.batch.state() if self.state_obs else self.batch.sensors()
+        obs = self.true_state().copy() if self.state_obs else self.batch.sensors()
         return np.hstack([obs, self.targets]) if self.task.has_target else obs
 
 
@@ -185,7 +198,7 @@ class TwipEnv(gymnasium.Env):
         return json.loads(json.dumps(self._twins.scenarios[0]))
 
     def _info(self):
-        return {"time": self._twins.batch.times()[0], "state": self._twins.batch.state()[0]}
+        return {"time": self._twins.batch.times()[0], "state": self._twins.true_state()[0].copy()}
 
 
 class TwipVectorEnv(VectorEnv):
@@ -239,7 +252,7 @@ class TwipVectorEnv(VectorEnv):
         return self._twins.observe(), reward, terminated, truncated, self._infos()
 
     def _infos(self):
-        return {"state": self._twins.batch.state(), "_state": np.ones(self.num_envs, dtype=bool)}
+        return {"state": self._twins.true_state(), "_state": np.ones(self.num_envs, dtype=bool)}
 
 
 def _register():
