@@ -230,6 +230,8 @@ def test_bad_arguments_name_what_is_wrong():
     env.reset(seed=1)
     with pytest.raises(ValueError, match="not finite"):
         env.step(np.array([np.nan, 0.0]))
+    with pytest.raises(ValueError, match=r"shape \(2,\)"):
+        env.step(np.zeros(3))
 
 
 def test_the_examples_run(capsys, monkeypatch):

@@ -135,7 +135,11 @@ class _Twins:
 
     def step(self, actions, skip=()):
         """One tick of the slots not in `skip`; (reward, terminated, truncated) of all."""
-        actions = np.clip(np.asarray(actions, dtype=np.float64).reshape(-1, 2), -U_MAX, U_MAX)
+        actions = np.asarray(actions, dtype=np.float64)
+        if actions.size != 2 * len(self.steps):
+            shape = "(2,)" if len(self.steps) == 1 else f"({len(self.steps)}, 2)"
+            raise ValueError(f"actions must have the shape {shape}: (u_R, u_L) [V] per env (got {actions.shape})")
+        actions = np.clip(actions.reshape(-1, 2), -U_MAX, U_MAX)
         skip = [int(i) for i in skip]
         self.batch.step(np.ascontiguousarray(actions), skip)
         self._state = None
