@@ -297,6 +297,10 @@ double CpuSeconds() {
 }
 }  // namespace
 
+std::string BatchManifestText(const RolloutSpec& spec, const BatchOptions& o) {
+  return ToJson(ManifestOf(spec, o)).dump(2) + "\n";
+}
+
 BatchResult RunBatch(const RolloutSpec& spec, const BatchOptions& o) {
   if (o.count == 0 || o.count > kMaxRuns) {
     throw std::invalid_argument("--count N needs 1 <= N <= " + std::to_string(kMaxRuns) + " (got " +
@@ -331,7 +335,7 @@ BatchResult RunBatch(const RolloutSpec& spec, const BatchOptions& o) {
       if (fs::exists(dir / "runs.jsonl")) {
         throw std::runtime_error(o.out_dir + " has runs.jsonl but no rollout.json: not resuming over it");
       }
-      WriteFileAtomically(dir / "rollout.json", ToJson(manifest).dump(2) + "\n");
+      WriteFileAtomically(dir / "rollout.json", BatchManifestText(spec, o));
       log = std::make_unique<Appender>(dir / "runs.jsonl");
     }
   }

@@ -142,6 +142,11 @@ struct BatchResult {
 // out_dir is refused), and at the end writes summary.csv and aggregate.json.
 BatchResult RunBatch(const RolloutSpec& spec, const BatchOptions& options);
 
+// The text of the batch's rollout.json (what RunBatch writes for these
+// options; with shard 0/1 that of a merged batch), e.g. for a caller that
+// runs the shards itself and merges their rows.
+std::string BatchManifestText(const RolloutSpec& spec, const BatchOptions& options);
+
 // Combines the shards in `dirs` (the same scenario and count, every run once)
 // into out_dir as one batch: rollout.json, runs.jsonl, summary.csv, aggregate.json.
 BatchResult MergeBatches(const std::vector<std::string>& dirs, const std::string& out_dir);

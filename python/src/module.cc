@@ -10,6 +10,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "bindings.h"
 #include "plugins/register.h"
 #include "py_controllers.h"
 #include "sim/closed_loop.h"
@@ -235,4 +236,6 @@ NB_MODULE(_twip, m) {
       .def_prop_ro("mode", &Loop::Mode)
       .def_prop_ro("controller", &Loop::controller)
       .def("summary", &Loop::Summary);
+
+  python::BindRollout(m);
 }

@@ -24,6 +24,7 @@ from ._core import (
     load_scenario,
     run,
 )
+from ._rollout import rollout
 
 __all__ = [
     "ModelError",
@@ -35,5 +36,6 @@ __all__ = [
     "data_dir",
     "encoder_lqr_gain",
     "load_scenario",
+    "rollout",
     "run",
 ]

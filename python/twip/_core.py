@@ -63,19 +63,24 @@ def load_scenario(scenario, seed=None):
     file and the field, with the text of `twip run`."""
     if isinstance(scenario, Scenario):
         return scenario if seed is None else scenario.with_seed(seed)
+    text, path = scenario_text(scenario)
+    s = Scenario(_twip.parse_scenario(text, path, data_dir()))
+    return s if seed is None else s.with_seed(seed)
+
+
+def scenario_text(scenario):
+    """(JSON text, name) of a scenario given as a file name or a dict (named
+    "<dict>"), unparsed. ScenarioError if the file cannot be read."""
     if isinstance(scenario, dict):
-        text, path = json.dumps(scenario), "<dict>"
-    elif isinstance(scenario, (str, os.PathLike)):
+        return json.dumps(scenario), "<dict>"
+    if isinstance(scenario, (str, os.PathLike)):
         path = os.fspath(scenario)
         try:
             with open(path, encoding="utf-8") as f:
-                text = f.read()
+                return f.read(), path
         except OSError:
             raise ScenarioError(f"{path}: cannot read the scenario file") from None
-    else:
-        raise TypeError(f"a scenario is a file name, a dict or a twip.Scenario (got {type(scenario).__name__})")
-    s = Scenario(_twip.parse_scenario(text, path, data_dir()))
-    return s if seed is None else s.with_seed(seed)
+    raise TypeError(f"a scenario is a file name, a dict or a twip.Scenario (got {type(scenario).__name__})")
 
 
 def controller_names():
