@@ -13,18 +13,18 @@
 namespace twip::sim {
 namespace {
 
+Pose PoseOf(const mjData* d, const TwipLayout& L) {
+  return {d->time, d->qpos[L.x], d->qpos[L.y], d->qpos[L.z], d->qpos[L.theta], d->qpos[L.alpha]};
+}
+
+}  // namespace
+
 Twin MakeTwin(const RunScenario& rs) {
   const Scenario& sc = rs.base;
   return rs.mjcf_attributes.empty() && rs.mjcf_edits.empty()
              ? Twin(sc.model)
              : Twin(LoadMjcfVariant(sc.model, rs.mjcf_edits, rs.mjcf_attributes), sc.model + " (perturbed)");
 }
-
-Pose PoseOf(const mjData* d, const TwipLayout& L) {
-  return {d->time, d->qpos[L.x], d->qpos[L.y], d->qpos[L.z], d->qpos[L.theta], d->qpos[L.alpha]};
-}
-
-}  // namespace
 
 double PhysicsStepForTicks(double step, const RobotClock& clock) {
   const double n = std::max(1.0, std::round(clock.true_period() / step));

@@ -46,6 +46,11 @@ namespace twip::sim {
 // tick reads the same fraction of a step late.
 double PhysicsStepForTicks(double step, const RobotClock& clock);
 
+// The robot the scenario simulates, as loaded from its MJCF: the model file
+// with the scenario's attribute edits (its "robot" section, a rollout run's
+// perturbed robot), before the loop adjusts the physics step.
+Twin MakeTwin(const RunScenario& rs);
+
 class ClosedLoop {
  public:
   // The twin of the scenario's robot at its start, the controller it names,

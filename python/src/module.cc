@@ -238,4 +238,5 @@ NB_MODULE(_twip, m) {
       .def("summary", &Loop::Summary);
 
   python::BindRollout(m);
+  python::BindMujoco(m);
 }

@@ -24,6 +24,7 @@ from ._core import (
     load_scenario,
     run,
 )
+from ._mujoco import load_mujoco
 from ._rollout import rollout
 
 __all__ = [
@@ -35,6 +36,7 @@ __all__ = [
     "controller_names",
     "data_dir",
     "encoder_lqr_gain",
+    "load_mujoco",
     "load_scenario",
     "rollout",
     "run",
