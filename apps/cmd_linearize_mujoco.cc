@@ -3,6 +3,7 @@
 // its continuous-time eigenvalues matched to the analytic c-model's.
 #include <cmath>
 #include <stdexcept>
+#include <tuple>
 
 #include "apps/cmd_linearize.h"
 #include "apps/commands.h"
@@ -22,11 +23,7 @@ nlohmann::json MuJoCoLinearization(const LinearizeRequest& req) {
     throw std::invalid_argument("--source mujoco gives the twin's full state; --decoupled applies "
                                 "to the analytic models only");
   }
-  // Linear friction, as the analytic linearization assumes (Section 3.3.1).
-  sim::Twin twin(sim::LoadMjcfVariant(DefaultScene(), {{"twip.xml", "key=\"coulomb\" value=\"32.6e-3\"",
-                                                        "key=\"coulomb\" value=\"0\""}}),
-                 DefaultScene() + " (linear friction)");
-  const sim::TwinLinearization lin = sim::LinearizeTwin(twin);
+  const sim::TwinLinearization lin = sim::LinearizeTwinLinearFriction(DefaultScene());
   model::LinearSystem sys;
   sys.states = lin.states;
   sys.inputs = lin.inputs;
@@ -34,21 +31,7 @@ nlohmann::json MuJoCoLinearization(const LinearizeRequest& req) {
   sys.B = lin.B;
   sys.dt = lin.dt;
   if (req.discrete_dt > 0) {
-    // The twin's transition over the requested period with the input held (ZOH).
-    const double ratio = req.discrete_dt / lin.dt;
-    const long k = std::lround(ratio);
-    if (k < 1 || std::abs(ratio - k) > 1e-9 * ratio) {
-      throw std::invalid_argument("--discrete must be a multiple of the twin's physics step (" +
-                                  std::to_string(lin.dt) + " s)");
-    }
-    Eigen::MatrixXd Ak = Eigen::MatrixXd::Identity(lin.A.rows(), lin.A.cols());
-    Eigen::MatrixXd Bk = Eigen::MatrixXd::Zero(lin.B.rows(), lin.B.cols());
-    for (long s = 0; s < k; ++s) {
-      Bk = lin.A * Bk + lin.B;
-      Ak = lin.A * Ak;
-    }
-    sys.A = Ak;
-    sys.B = Bk;
+    std::tie(sys.A, sys.B) = sim::HeldOver(lin, req.discrete_dt);
     sys.dt = req.discrete_dt;
   }
   nlohmann::json j = LinearSystemToJson(sys);

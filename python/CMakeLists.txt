@@ -24,7 +24,7 @@ find_package(nanobind CONFIG REQUIRED)
 message(STATUS "Python package: ${Python_EXECUTABLE}, nanobind in ${nanobind_ROOT}")
 
 nanobind_add_module(_twip NB_STATIC src/module.cc src/py_controllers.cc src/rollout_bindings.cc
-                    src/mujoco_bindings.cc)
+                    src/mujoco_bindings.cc src/design_bindings.cc)
 target_link_libraries(_twip PRIVATE twip_studies)
 target_compile_definitions(_twip PRIVATE TWIP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 set(_twip_pkg ${CMAKE_CURRENT_BINARY_DIR}/twip)

@@ -2,8 +2,34 @@
 
 #include <cmath>
 #include <limits>
+#include <stdexcept>
+#include <string>
+
+#include "sim/load.h"
 
 namespace twip::sim {
+
+TwinLinearization LinearizeTwinLinearFriction(const std::string& scene) {
+  Twin twin(LoadMjcfVariant(scene, {{"twip.xml", "key=\"coulomb\" value=\"32.6e-3\"", "key=\"coulomb\" value=\"0\""}}),
+            scene + " (linear friction)");
+  return LinearizeTwin(twin);
+}
+
+std::pair<Eigen::MatrixXd, Eigen::MatrixXd> HeldOver(const TwinLinearization& lin, double period) {
+  const double ratio = period / lin.dt;
+  const long k = std::lround(ratio);
+  if (k < 1 || std::abs(ratio - k) > 1e-9 * ratio) {
+    throw std::invalid_argument("--discrete must be a multiple of the twin's physics step (" +
+                                std::to_string(lin.dt) + " s)");
+  }
+  Eigen::MatrixXd Ak = Eigen::MatrixXd::Identity(lin.A.rows(), lin.A.cols());
+  Eigen::MatrixXd Bk = Eigen::MatrixXd::Zero(lin.B.rows(), lin.B.cols());
+  for (long s = 0; s < k; ++s) {
+    Bk = lin.A * Bk + lin.B;
+    Ak = lin.A * Ak;
+  }
+  return {Ak, Bk};
+}
 
 TwinLinearization LinearizeTwin(Twin& twin, double settle) {
   mjModel* m = twin.model();

@@ -5,6 +5,7 @@
 
 #include <complex>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <Eigen/Dense>
@@ -26,6 +27,16 @@ struct TwinLinearization {
 // Settles the upright robot (zero input) for `settle` seconds, zeroes velocities
 // and currents, and differentiates one step with central differences.
 TwinLinearization LinearizeTwin(Twin& twin, double settle = 0.3);
+
+// `twip linearize --source mujoco`: the twin of `scene` (an MJCF laid out as
+// mjcf/scene.xml) with linear friction, the friction plugin's Coulomb term 0
+// as the analytic linearization assumes (Section 3.3.1), linearized.
+TwinLinearization LinearizeTwinLinearFriction(const std::string& scene);
+
+// The transition over `period` with the input held (ZOH): k = period / lin.dt
+// physics steps, A_k = A^k, B_k = sum_j A^j B. Throws std::invalid_argument
+// unless period is a multiple of lin.dt.
+std::pair<Eigen::MatrixXd, Eigen::MatrixXd> HeldOver(const TwinLinearization& lin, double period);
 
 struct ModeMatch {
   std::string label;            // e.g. "forward 4 (balancing, unstable)"

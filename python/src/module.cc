@@ -239,4 +239,5 @@ NB_MODULE(_twip, m) {
 
   python::BindRollout(m);
   python::BindMujoco(m);
+  python::BindDesign(m);
 }

@@ -24,6 +24,7 @@ from ._core import (
     load_scenario,
     run,
 )
+from ._design import design, estimator_design, linearize
 from ._mujoco import load_mujoco
 from ._rollout import rollout
 
@@ -35,7 +36,10 @@ __all__ = [
     "Sim",
     "controller_names",
     "data_dir",
+    "design",
     "encoder_lqr_gain",
+    "estimator_design",
+    "linearize",
     "load_mujoco",
     "load_scenario",
     "rollout",
