@@ -27,6 +27,11 @@ nanobind_add_module(_twip NB_STATIC src/module.cc src/py_controllers.cc src/roll
                     src/mujoco_bindings.cc src/design_bindings.cc)
 target_link_libraries(_twip PRIVATE twip_studies)
 target_compile_definitions(_twip PRIVATE TWIP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+if(TARGET twip_render)  # twip.render_frames (needs OSMesa)
+  target_sources(_twip PRIVATE src/render_bindings.cc)
+  target_link_libraries(_twip PRIVATE twip_render)
+  target_compile_definitions(_twip PRIVATE TWIP_HAVE_RENDER)
+endif()
 set(_twip_pkg ${CMAKE_CURRENT_BINARY_DIR}/twip)
 set_target_properties(_twip PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${_twip_pkg})
 

@@ -16,11 +16,12 @@ double Seconds(std::chrono::steady_clock::time_point a, std::chrono::steady_cloc
 
 Recorder::Recorder(const mjModel* m, const RecorderOptions& options, double sample_dt)
     : options_(options), half_dt_(0.5 * std::max(0.0, sample_dt)) {
-  if (options.dir.empty()) throw RenderError("recorder: no output folder given");
-  if (!options.mp4 && !options.png) throw RenderError("recorder: neither MP4 nor PNG output asked for");
+  const bool files = options.mp4 || options.png;
+  if (files && options.dir.empty()) throw RenderError("recorder: no output folder given");
+  if (!files && !options.on_frame) throw RenderError("recorder: neither MP4 nor PNG output asked for");
   if (!(options.video.fps > 0)) throw RenderError("recorder: the frame rate must be positive");
   std::error_code ec;
-  std::filesystem::create_directories(options.dir, ec);
+  if (files) std::filesystem::create_directories(options.dir, ec);
   if (ec) throw RenderError(options.dir + ": cannot create the output folder: " + ec.message());
   options_.render.width = options.video.width;
   options_.render.height = options.video.height;
@@ -99,6 +100,7 @@ void Recorder::Offer(const mjModel* m, mjData* d, const Overlays& overlays) {
       std::snprintf(name, sizeof name, "/frame_%05ld.png", frames_);
       WritePng(summary_.frames_dir + name, image);
     }
+    if (options_.on_frame) options_.on_frame(image);
     summary_.state_times.push_back(d->time);
     ++frames_;
   }

@@ -12,6 +12,7 @@
 //   RecordingSummary s = rec.Finish();
 #pragma once
 
+#include <functional>
 #include <memory>
 #include <optional>
 #include <string>
@@ -39,6 +40,9 @@ struct RecorderOptions {
   bool side_model = false;
   double t0 = 0;                       // [s] time of frame 0
   long max_frames = -1;                // stop after this many frames (-1: no limit)
+  // Also handed every frame as it is written (e.g. to Python's numpy
+  // frames); with it, `dir` is needed only for an MP4 or PNGs.
+  std::function<void(const Image&)> on_frame;
 };
 
 struct RecordingSummary {

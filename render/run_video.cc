@@ -1,5 +1,6 @@
 #include "render/run_video.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -73,7 +74,8 @@ void RunFrames::Add(const sim::TraceRow& row, const std::vector<sim::TrackerReco
   if (!recorder_) {
     RecorderOptions o = options_.recorder;
     o.t0 = row.t;
-    o.max_frames = std::lround(h_.duration * o.video.fps);
+    const long whole = std::lround(h_.duration * o.video.fps);  // the run's frames; fewer if the caller asks
+    o.max_frames = o.max_frames >= 0 ? std::min(o.max_frames, whole) : whole;
     recorder_ = std::make_unique<Recorder>(m_, o, h_.tick_period);
     StartGhost(row);
   } else if (options_.ghost_resync > 0 && row.t - ghost_start_ >= options_.ghost_resync - 1e-9) {

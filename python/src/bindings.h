@@ -14,6 +14,7 @@ namespace twip::python {
 void BindRollout(nanobind::module_& m);  // rollout_bindings.cc
 void BindMujoco(nanobind::module_& m);   // mujoco_bindings.cc
 void BindDesign(nanobind::module_& m);   // design_bindings.cc
+void BindRender(nanobind::module_& m);   // render_bindings.cc (with render/)
 
 // The batch's spec as `twip rollout --scenario` reads it from `text` (a
 // master seed >= 0 replaces the scenario's); `data_dir` holds mjcf/.

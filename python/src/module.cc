@@ -240,4 +240,7 @@ NB_MODULE(_twip, m) {
   python::BindRollout(m);
   python::BindMujoco(m);
   python::BindDesign(m);
+#ifdef TWIP_HAVE_RENDER
+  python::BindRender(m);
+#endif
 }

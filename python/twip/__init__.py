@@ -26,6 +26,7 @@ from ._core import (
 )
 from ._design import design, estimator_design, linearize
 from ._mujoco import load_mujoco
+from ._render import render_frames
 from ._rollout import rollout
 
 __all__ = [
@@ -42,6 +43,7 @@ __all__ = [
     "linearize",
     "load_mujoco",
     "load_scenario",
+    "render_frames",
     "rollout",
     "run",
 ]
