@@ -84,3 +84,14 @@ def test_bad_input_names_it(batch, tmp_path):
     bad["randomize"] = {"body.mass": {"dist": "uniform", "rel": 5}}
     with pytest.raises(twip.ScenarioError, match="randomize.body.mass"):
         twip.rollout(bad, 4)
+
+
+def test_seed_replaces_the_master_seed(batch):
+    scenario, cli = batch
+    reseeded = twip.rollout(scenario, 2, threads=2, seed=8)
+    with open(scenario) as f:
+        d = dict(json.load(f), seed=8)
+    assert reseeded.equals(twip.rollout(d, 2, threads=2))  # the same runs (the manifests name other texts)
+    # a twip.Scenario made with another seed carries it (its text is the file's)
+    assert reseeded.equals(twip.rollout(twip.load_scenario(scenario).with_seed(8), 2, threads=2))
+    assert reseeded.column("seed").to_pylist() != cli.column("seed").to_pylist()[:2]
