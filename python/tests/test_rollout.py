@@ -4,6 +4,7 @@ import concurrent.futures
 import json
 import subprocess
 
+import distributed
 import pyarrow.parquet as pq
 import pytest
 
@@ -60,7 +61,6 @@ def test_a_process_pool_equals_the_tool(batch):
 
 
 def test_a_dask_cluster_equals_the_tool(batch):
-    distributed = pytest.importorskip("distributed")
     scenario, cli = batch
     with distributed.LocalCluster(n_workers=2, processes=True, threads_per_worker=1, dashboard_address=None) as c, \
             distributed.Client(c) as client:
