@@ -10,6 +10,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "bindings.h"
 #include "plugins/register.h"
 #include "py_controllers.h"
 #include "sim/closed_loop.h"
@@ -239,4 +240,10 @@ NB_MODULE(_twip, m) {
       .def_prop_ro("controller", &Loop::controller)
       .def("summary", &Loop::Summary);
   python::BindBatch(m);
+  python::BindRollout(m);
+  python::BindMujoco(m);
+  python::BindDesign(m);
+#ifdef TWIP_HAVE_RENDER
+  python::BindRender(m);
+#endif
 }

@@ -24,6 +24,10 @@ from ._core import (
     load_scenario,
     run,
 )
+from ._design import design, estimator_design, linearize
+from ._mujoco import load_mujoco
+from ._render import render_frames
+from ._rollout import rollout
 
 try:
     import gymnasium  # noqa: F401
@@ -40,7 +44,13 @@ __all__ = [
     "Sim",
     "controller_names",
     "data_dir",
+    "design",
     "encoder_lqr_gain",
+    "estimator_design",
+    "linearize",
+    "load_mujoco",
     "load_scenario",
+    "render_frames",
+    "rollout",
     "run",
 ]
