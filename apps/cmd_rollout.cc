@@ -127,6 +127,7 @@ void AddRolloutCommand(CLI::App& app) {
   auto threads = std::make_shared<int>(0);
   auto shard = std::make_shared<std::string>("0/1");
   auto keep = std::make_shared<std::string>();
+  auto dry_run = std::make_shared<bool>(false);
   cmd->add_option("--scenario", *scenario, "Scenario file (JSON; \"randomize\" and \"success\": docs/scenarios.md)");
   cmd->add_option("--count", *count, "Number of runs N of the whole batch (run i has its own seed)")
       ->check(UnsignedValidator(1, sim::kMaxRuns));
@@ -134,6 +135,8 @@ void AddRolloutCommand(CLI::App& app) {
   cmd->add_option("--shard", *shard, "I/N: this process runs the runs i with i % N == I (cluster array jobs)");
   cmd->add_option("--keep-logs", *keep, "Runs whose full logs to keep, e.g. 0,5,10-12 (DIR/logs/run_NNNNNN)");
   cmd->add_option("--out", *out, "Output directory (resumes the batch found there)");
+  cmd->add_flag("--dry-run", *dry_run,
+                "Check the options and the scenario, say what this shard would run, run nothing and write nothing");
 
   auto* merge = cmd->add_subcommand("merge", "Combine shard directories of one batch into one");
   auto dirs = std::make_shared<std::vector<std::string>>();
@@ -194,6 +197,15 @@ void AddRolloutCommand(CLI::App& app) {
       }
     }
     const sim::RolloutSpec spec = sim::LoadRolloutSpec(*scenario, DefaultScene(), MjcfDir());
+    if (*dry_run) {
+      const uint64_t runs =
+          o.shard.index < o.count ? (o.count - o.shard.index + o.shard.count - 1) / o.shard.count : 0;
+      std::cout << "twip rollout: shard " << o.shard.index << "/" << o.shard.count << " of " << o.count
+                << " runs of " << *scenario << ": " << runs << " runs, " << spec.parameters.size()
+                << " drawn parameters, " << (o.threads > 0 ? std::to_string(o.threads) : std::string("all"))
+                << " threads, into " << *out << " (dry run: nothing run or written)\n";
+      return;
+    }
     PrepareOutputDir("--out", *out);
     auto bar = std::make_shared<ProgressBar>();
     o.progress = [bar](const sim::BatchProgress& p) { bar->Update(p); };
