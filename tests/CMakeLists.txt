@@ -48,6 +48,8 @@ add_subdirectory(render)
 twip_add_gtest(rollout_test SOURCES rollout/rollout_test.cc LIBS twip_sim TIMEOUT 120)
 target_compile_definitions(rollout_test PRIVATE TWIP_EXE="$<TARGET_FILE:twip>")
 add_dependencies(rollout_test twip)
+# The cluster jobs of jobs/: Slurm, the Kubernetes manifest, the Dockerfile.
+add_subdirectory(jobs)
 # Issue 6: the estimator tuning of thesis 6.3.6 on the rollouts (sim/tune.h).
 twip_add_gtest(tune_test SOURCES rollout/tune_test.cc LIBS twip_sim TIMEOUT 120)
 target_compile_definitions(tune_test PRIVATE TWIP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
