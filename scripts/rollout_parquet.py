@@ -10,12 +10,12 @@ the units go into the schema's field metadata, and the manifest into the
 file's metadata (key "twip_rollout"). Load with
 pandas.read_parquet(DIR + "/summary.parquet") or pyarrow.parquet.read_table.
 """
-import csv
 import json
 import os
 import sys
 
 import pyarrow as pa
+import pyarrow.csv as pcsv
 import pyarrow.parquet as pq
 
 
@@ -23,23 +23,26 @@ def main(directory):
     with open(os.path.join(directory, "rollout.json")) as f:
         manifest = json.load(f)
     columns = manifest["columns"]
-    with open(os.path.join(directory, "summary.csv"), newline="") as f:
-        reader = csv.reader(f)
-        header = next(reader)
-        rows = list(reader)
+    path = os.path.join(directory, "summary.csv")
+    with open(path, newline="") as f:
+        header = f.readline().rstrip("\r\n").split(",")
     names = [c["name"] for c in columns]
     if header != names:
-        sys.exit(f"{directory}/summary.csv: header {header} is not the columns of rollout.json {names}")
+        sys.exit(f"{path}: header {header} is not the columns of rollout.json {names}")
     types = {"int64": pa.int64(), "bool": pa.bool_(), "float64": pa.float64()}
-    convert = {"int64": int, "bool": lambda s: s == "1", "float64": float}
-    arrays, fields = [], []
-    for i, c in enumerate(columns):
-        kind = c["type"]
-        values = [None if r[i] == "" else convert[kind](r[i]) for r in rows]
-        arrays.append(pa.array(values, type=types[kind]))
-        fields.append(pa.field(c["name"], types[kind], metadata={"unit": c["unit"]}))
+    fields = [pa.field(c["name"], types[c["type"]], metadata={"unit": c["unit"]}) for c in columns]
     schema = pa.schema(fields, metadata={"twip_rollout": json.dumps(manifest)})
-    table = pa.Table.from_arrays(arrays, schema=schema)
+    # Arrow's CSV reader: typed columns straight from the text, memory about
+    # the table's (8 bytes a cell), not a Python object per cell.
+    try:
+        table = pcsv.read_csv(
+            path,
+            convert_options=pcsv.ConvertOptions(
+                column_types={f.name: f.type for f in fields}, null_values=[""], strings_can_be_null=True,
+                true_values=["1"], false_values=["0"]))
+    except pa.ArrowInvalid as e:
+        sys.exit(f"{path}: {e}")
+    table = table.cast(schema).combine_chunks()
     tmp = os.path.join(directory, "summary.parquet.tmp")
     pq.write_table(table, tmp, compression="zstd")
     os.replace(tmp, os.path.join(directory, "summary.parquet"))

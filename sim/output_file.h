@@ -7,6 +7,7 @@
 #include <unistd.h>
 
 #include <cerrno>
+#include <concepts>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -58,14 +59,18 @@ inline void FlushOutput(std::ostream& out, const std::string& what) {
   }
 }
 
-// Writes `text` to `path` atomically: into a temporary file beside it, which
-// replaces `path` only once it is complete. Throws OutputError naming `path`.
-inline void WriteFileAtomically(const std::filesystem::path& path, const std::string& text) {
+// Writes `path` atomically with `write`, which writes the whole file to the
+// stream it is given: into a temporary file beside it, which replaces `path`
+// only once it is complete (a large table streamed, not held in memory).
+// Throws OutputError naming `path`.
+template <class Write>
+  requires std::invocable<Write&, std::ostream&>
+void WriteFileAtomically(const std::filesystem::path& path, Write&& write) {
   std::filesystem::path tmp = path;
   tmp += ".tmp." + std::to_string(::getpid());
   try {
     std::ofstream out = OpenOutput(tmp);
-    out << text;
+    write(static_cast<std::ostream&>(out));
     CloseOutput(out, tmp);
   } catch (const OutputError& e) {
     std::error_code ec;
@@ -79,6 +84,11 @@ inline void WriteFileAtomically(const std::filesystem::path& path, const std::st
     std::filesystem::remove(tmp, ec);
     throw OutputError("writing " + path.string() + " failed: cannot rename the temporary file: " + why);
   }
+}
+
+// Writes `text` to `path` atomically (as above).
+inline void WriteFileAtomically(const std::filesystem::path& path, const std::string& text) {
+  WriteFileAtomically(path, [&](std::ostream& out) { out << text; });
 }
 
 }  // namespace twip::sim

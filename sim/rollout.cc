@@ -15,7 +15,7 @@
 #include <fstream>
 #include <map>
 #include <mutex>
-#include <sstream>
+#include <iterator>
 
 #include <nlohmann/json.hpp>
 
@@ -126,9 +126,7 @@ std::vector<ResultRow> ReadRecords(const fs::path& dir, const Manifest& m, bool 
   std::vector<ResultRow> rows;
   if (!fs::exists(p)) return rows;
   std::ifstream in(p, std::ios::binary);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  const std::string text = ss.str();
+  const std::string text{std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
   const size_t complete = text.rfind('\n') == std::string::npos ? 0 : text.rfind('\n') + 1;
   if (complete < text.size() && repair) fs::resize_file(p, complete);
   std::set<uint64_t> seen;
@@ -185,14 +183,14 @@ json Stats(std::vector<double> v, const std::string& unit) {
 }
 
 void WriteOutputs(const fs::path& dir, const Manifest& m, const std::vector<ResultRow>& rows) {
-  std::string csv;
-  for (size_t i = 0; i < m.columns.size(); ++i) csv += (i ? "," : "") + m.columns[i].name;
-  csv += "\n";
-  for (const ResultRow& r : rows) {
-    for (size_t i = 0; i < r.cells.size(); ++i) csv += (i ? "," : "") + Cell(r.cells[i], m.columns[i].type);
-    csv += "\n";
-  }
-  WriteFileAtomically(dir / "summary.csv", csv);
+  WriteFileAtomically(dir / "summary.csv", [&](std::ostream& csv) {
+    for (size_t i = 0; i < m.columns.size(); ++i) csv << (i ? "," : "") << m.columns[i].name;
+    csv << "\n";
+    for (const ResultRow& r : rows) {
+      for (size_t i = 0; i < r.cells.size(); ++i) csv << (i ? "," : "") << Cell(r.cells[i], m.columns[i].type);
+      csv << "\n";
+    }
+  });
 
   // Aggregate statistics; a pure function of the rows (the same for one run
   // and for merged shards).
@@ -417,9 +415,9 @@ BatchResult MergeBatches(const std::vector<std::string>& dirs, const std::string
   first.shard = {0, 1};
   fs::create_directories(out);
   WriteFileAtomically(out / "rollout.json", ToJson(first).dump(2) + "\n");
-  std::string lines;
-  for (const ResultRow& r : result.rows) lines += RecordLine(r);
-  WriteFileAtomically(out / "runs.jsonl", lines);
+  WriteFileAtomically(out / "runs.jsonl", [&](std::ostream& lines) {
+    for (const ResultRow& r : result.rows) lines << RecordLine(r);
+  });
   WriteOutputs(out, first, result.rows);
   return result;
 }
