@@ -7,9 +7,11 @@
 #   sbatch --dependency=afterok:$jid --export=ALL jobs/rollout_merge.sbatch
 #
 # Task I of an array of N runs the runs i with i % N == I into $OUT/shard_I,
-# with --threads = the CPUs Slurm gave it. A task that is preempted, requeued
-# or fails is simply run again: it resumes from $OUT/shard_I and redoes only
-# the runs that were in flight.
+# with --threads = the CPUs Slurm gave it. A task that is preempted or put
+# back with `scontrol requeue JOB_I` (after a failure or an scancel too) runs
+# again: it resumes from $OUT/shard_I and redoes only the runs that were in
+# flight. After an scancel or a failure, afterok on the whole array never
+# holds: make the merge depend on the tasks (docs/rollout.md).
 #SBATCH --job-name=twip-rollout
 #SBATCH --cpus-per-task=4
 #SBATCH --mem-per-cpu=500M
