@@ -13,9 +13,9 @@
 #include <exception>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <map>
 #include <mutex>
-#include <iterator>
 
 #include <nlohmann/json.hpp>
 
