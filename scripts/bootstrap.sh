@@ -32,6 +32,7 @@ apt_packages=(
   valgrind  # callgrind: instructions per firmware step (docs/firmware.md, docs/performance.md)
   clang libclang-rt-14-dev libfuzzer-14-dev llvm  # clang 14 of Debian 12: the sanitized build, its fuzz harnesses, symbolized reports (docs/reliability.md)
   slurmctld slurmd slurm-client munge  # a single-node Slurm for the cluster test of jobs/ (scripts/slurm_local.sh, docs/rollout.md)
+  time  # /usr/bin/time -v: the merge's peak memory in scripts/rollout_cluster_bench.sh (docs/rollout.md)
   chromium  # headless browser of the HTML report test (docs/reports.md)
 )
 
