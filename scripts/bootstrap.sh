@@ -104,3 +104,9 @@ pin dask "$DASK_VERSION"
 pin distributed "$DISTRIBUTED_VERSION"
 # kubernetes: its API models validate jobs/rollout-indexed-job.yaml in the suite.
 pin kubernetes "$KUBERNETES_VERSION"
+# Read directly by the tests, so pinned although the packages above bring
+# them: pillow (PNG frames, python/tests/), pydantic and PyYAML (the
+# manifest check of tests/jobs/).
+pin pillow "$PILLOW_VERSION"
+pin pydantic "$PYDANTIC_VERSION"
+pin PyYAML "$PYYAML_VERSION"
