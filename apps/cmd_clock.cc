@@ -9,13 +9,13 @@
 #include <iomanip>
 #include <iostream>
 #include <memory>
-#include <mutex>
 #include <sstream>
 
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
 #include "apps/commands.h"
+#include "apps/run_progress.h"
 #include "sim/output_file.h"
 #include "sim/clock_data.h"
 #include "sim/clock_log.h"
@@ -141,19 +141,23 @@ void AddClockCommand(CLI::App& app) {
     std::cerr << "twip clock: " << runs.size() << " runs of " << rs.base.duration << " s ("
               << (*source == "data" ? "data sets from the trajectory" : rs.base.model) << ") on "
               << *threads << " thread(s)\n";
-    std::mutex mu;  // std::cerr
+    // Simulated seconds of all runs; a data-set run counts when it is done.
+    Progress progress("twip clock", double(runs.size()) * rs.base.duration, "s");
     sim::ParallelFor(runs.size(), *threads, [&](size_t i) {
       VariantRun* r = runs[i].get();
       if (r->data) {
         r->data_summary = sim::RunClockData(rs, r->variant, &r->log);
+        progress.Add(rs.base.duration);
       } else {
-        r->summary = sim::RunClosedLoop(sim::ClockVariantScenario(rs, r->variant), "", {&r->log});
+        RunProgress ticks(progress);
+        r->summary = sim::RunClosedLoop(sim::ClockVariantScenario(rs, r->variant), "", {&r->log, &ticks});
       }
-      std::lock_guard<std::mutex> l(mu);
-      std::cerr << "twip clock: " << sim::ClockVariantName(r->variant) << " done, "
-                << r->log.status().optimizations << " optimizations, final time error "
-                << r->log.last_error() * 1e3 << " ms\n";
+      std::ostringstream line;
+      line << "twip clock: " << sim::ClockVariantName(r->variant) << " done, " << r->log.status().optimizations
+           << " optimizations, final time error " << r->log.last_error() * 1e3 << " ms";
+      progress.Log(line.str());
     });
+    progress.Finish();
 
     json out = {{"scenario", *scenario}, {"source", *source},
                 {"model", *source == "data" ? "" : rs.base.model}, {"duration_s", rs.base.duration},

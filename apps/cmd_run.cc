@@ -7,6 +7,7 @@
 #include <CLI/CLI.hpp>
 
 #include "apps/commands.h"
+#include "apps/run_progress.h"
 #include "sim/controllers.h"
 #include "sim/run.h"
 #include "sim/scenario.h"
@@ -26,7 +27,7 @@ void AddRunCommand(CLI::App& app) {
       ->check(SeedValidator());
   cmd->add_option("--duration", *duration, "Override the scenario's duration [s]")->check(PositiveSeconds(1e6));
   auto no_report = std::make_shared<bool>(false);
-  cmd->add_flag("--no-report", *no_report, "Do not write DIR/report.md and its plots");
+  cmd->add_flag("--no-report", *no_report, "Do not write DIR/report.html, report.md and their plots");
   auto mcap = std::make_shared<bool>(false);
   cmd->add_flag("--mcap", *mcap, "Also write DIR/run.mcap (Foxglove, PlotJuggler; docs/mcap.md)");
   const std::shared_ptr<RunVideoCli> video = AddRunVideoOptions(cmd);  // --video (cmd_render.cc)
@@ -36,7 +37,11 @@ void AddRunCommand(CLI::App& app) {
     PrepareRunDir(*dir);
     std::vector<sim::RunObserver*> observers;
     if (sim::RunObserver* v = video->Start(*dir)) observers.push_back(v);
+    Progress progress("twip run", rs.base.duration, "s");
+    RunProgress ticks(progress);
+    observers.push_back(&ticks);
     const sim::RunSummary r = sim::RunClosedLoop(rs, *dir, observers);
+    progress.Finish();
     std::ostringstream hold;
     if (r.hold_ticks == 0) {
       hold << "no hold window (it starts at " << sim::HoldFrom(rs) << " s)";

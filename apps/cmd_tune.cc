@@ -9,6 +9,7 @@
 #include <CLI/CLI.hpp>
 
 #include "apps/commands.h"
+#include "apps/progress.h"
 #include "sim/tune.h"
 
 namespace twip::apps {
@@ -62,17 +63,24 @@ void AddTuneCommand(CLI::App& app) {
               << " weights, up to " << opt.search.iterations << " iterations of up to " << 2 * opt.weights.size()
               << " candidates (" << double(opt.robots) * dur * double(2 * opt.weights.size())
               << " simulated s per iteration)\n";
+    // Candidates: the start, then up to 2 per weight and iteration (the
+    // search may stop sooner, when its step falls below --min-step).
+    Progress progress("twip tune", double(1 + size_t(opt.search.iterations) * 2 * opt.weights.size()),
+                      "candidates");
     const sim::TuneResult r = sim::Tune(spec, opt, [&](const sim::TuneProgress& p) {
       const auto& h = p.iteration;
-      std::cerr << "iteration " << h.iteration << ": best cost " << h.best_cost << (h.improved ? " (improved)" : "")
-                << ", step " << h.step << " decades, " << h.evaluations << " candidates, " << p.sim_time
-                << " s simulated in " << p.elapsed << " s ("
-                << (p.elapsed > 0 ? p.sim_time / p.elapsed : 0) << " sim-s/s); weights";
+      std::ostringstream line;
+      line << "iteration " << h.iteration << ": best cost " << h.best_cost << (h.improved ? " (improved)" : "")
+           << ", step " << h.step << " decades, " << h.evaluations << " candidates, " << p.sim_time
+           << " s simulated in " << p.elapsed << " s (" << (p.elapsed > 0 ? p.sim_time / p.elapsed : 0)
+           << " sim-s/s); weights";
       for (size_t i = 0; i < opt.weights.size(); ++i) {
-        std::cerr << " " << opt.weights[i] << "=" << std::pow(10.0, h.best_x[i]);
+        line << " " << opt.weights[i] << "=" << std::pow(10.0, h.best_x[i]);
       }
-      std::cerr << "\n";
+      progress.Update(double(h.evaluations));
+      progress.Log(line.str());
     });
+    progress.Finish();
     sim::WriteTuneOutputs(r, spec, opt, *out);
     std::cerr << "twip tune: cost " << r.start_stats.cost << " -> " << r.search.cost << " ("
               << r.search.evaluations << " candidates, " << r.runs << " runs, " << r.wall_time << " s wall) -> "

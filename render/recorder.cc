@@ -105,6 +105,7 @@ void Recorder::Offer(const mjModel* m, mjData* d, const Overlays& overlays) {
   const auto t2 = std::chrono::steady_clock::now();
   summary_.render_wall_s += Seconds(t0, t1);
   summary_.output_wall_s += Seconds(t1, t2);
+  if (options_.progress) options_.progress(d->time);
 }
 
 RecordingSummary Recorder::Finish() {

@@ -12,6 +12,7 @@
 //   RecordingSummary s = rec.Finish();
 #pragma once
 
+#include <functional>
 #include <memory>
 #include <optional>
 #include <string>
@@ -39,6 +40,8 @@ struct RecorderOptions {
   bool side_model = false;
   double t0 = 0;                       // [s] time of frame 0
   long max_frames = -1;                // stop after this many frames (-1: no limit)
+  // Called after each rendered state with its simulated time [s] (progress).
+  std::function<void(double t)> progress;
 };
 
 struct RecordingSummary {

@@ -350,6 +350,7 @@ BatchResult RunBatch(const RolloutSpec& spec, const BatchOptions& o) {
   BatchProgress progress;
   progress.total = total;
   progress.done = progress.resumed = rows.size();
+  if (o.progress) o.progress(progress);
   ParallelFor(pending.size(), o.threads, [&](size_t k) {
     const RolloutRun run = PrepareRun(spec, pending[k]);
     std::string logs;

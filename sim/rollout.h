@@ -126,7 +126,7 @@ struct BatchOptions {
   Shard shard;
   std::set<uint64_t> keep_logs;  // full logs (run.csv, telemetry.csv, summary.json) in out_dir/logs/run_NNNNNN
   std::string out_dir;           // empty: in memory only (no resume)
-  std::function<void(const BatchProgress&)> progress;  // called after each finished run
+  std::function<void(const BatchProgress&)> progress;  // called at the start and after each finished run
 };
 struct BatchResult {
   std::vector<Column> columns;

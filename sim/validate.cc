@@ -382,10 +382,21 @@ bool ValidationReport::all_pass() const {
 
 ValidationReport RunValidation(const ValidationOptions& o) {
   ValidationReport rep;
+  const bool have_gain = o.step_gain.rows() == 2 && o.step_gain.cols() == 8;
+  // The runs below: the linearization, checks 2 and 3 (ground, balancing), 4;
+  // check 6's three half-step and three scene-step runs, and 4's two.
+  const int runs = 4 + have_gain + (o.convergence ? 6 + 2 * have_gain : 0);
+  int done = 0;
+  if (o.progress) o.progress(0, runs);
+  auto ran = [&] {
+    if (o.progress) o.progress(++done, runs);
+  };
   CheckLinearization(o, rep);
+  ran();
 
   TimeSeries s2{"switch_off", {}, {}}, s3g{"ground_pulses", {}, {}}, s3b{"balancing_pulses", {}, {}};
   const Run2 r2 = SwitchOff(o, o.mujoco_dt, o.model_dt, &s2);
+  ran();
   rep.rows.push_back(Row("2 switch-off: time from 2 to 30 deg [s]", r2.t30_model, r2.t30_mujoco,
                          (r2.t30_mujoco - r2.t30_model) / r2.t30_model, kTrajTol));
   rep.rows.push_back(Row("2 switch-off: RMS error alpha / RMS alpha", 0, 0, r2.rms_alpha, kTrajTol));
@@ -393,18 +404,20 @@ ValidationReport RunValidation(const ValidationOptions& o) {
   rep.rows.push_back(Row("2 switch-off: RMS error x_B / RMS x_B", 0, 0, r2.rms_x, kTrajTol));
 
   const Run3 g = GroundPulses(o, o.mujoco_dt, o.model_dt, &s3g);
+  ran();
   rep.rows.push_back(Row("3 ground pulses vs g-model: positions (x_B, y_B, theta)", 0, 0, g.rms_pos, kTrajTol));
   rep.rows.push_back(Row("3 ground pulses vs g-model: velocities (v_d, v_theta)", 0, 0, g.rms_vel, kTrajTol));
   rep.rows.push_back(Row("3 ground pulses vs g-model: currents (2 ms after steps on)", 0, 0, g.rms_cur, kTrajTol));
   const Run3 b = BalancingPulses(o, o.mujoco_dt, o.model_dt, &s3b);
+  ran();
   rep.rows.push_back(Row("3 balancing pulses vs c-model: positions (x_B, alpha)", 0, 0, b.rms_pos, kTrajTol));
   rep.rows.push_back(Row("3 balancing pulses vs c-model: velocities", 0, 0, b.rms_vel, kTrajTol));
   rep.rows.push_back(Row("3 balancing pulses vs c-model: currents", 0, 0, b.rms_cur, kTrajTol));
   TimeSeries s4{"closed_loop_step", {}, {}};
   Run4 c4;
-  const bool have_gain = o.step_gain.rows() == 2 && o.step_gain.cols() == 8;
   if (have_gain) {
     c4 = ClosedLoopStep(o, o.mujoco_dt, o.model_dt, &s4);
+    ran();
     rep.rows.push_back(Row("4 closed-loop 0.3 m step: RMS error d / RMS d", 0, 0, c4.rms_d, kTrajTol));
     rep.rows.push_back(Row("4 closed-loop 0.3 m step: RMS error alpha / RMS alpha", 0, 0, c4.rms_alpha, kTrajTol));
     rep.rows.push_back(Row("4 closed-loop 0.3 m step: RMS error v_d / RMS v_d", 0, 0, c4.rms_vd, kTrajTol));
@@ -429,8 +442,11 @@ ValidationReport RunValidation(const ValidationOptions& o) {
     Twin probe(LoadRobot(o, o.scene), o.scene);
     const double dt = o.mujoco_dt > 0 ? o.mujoco_dt : probe.timestep();
     const Run2 r2h = SwitchOff(o, dt / 2, o.model_dt / 2, nullptr);
+    ran();
     const Run3 gh = GroundPulses(o, dt / 2, o.model_dt / 2, nullptr);
+    ran();
     const Run3 bh = BalancingPulses(o, dt / 2, o.model_dt / 2, nullptr);
+    ran();
     const double tol6 = kTrajTol / 10;
     rep.rows.push_back(Row("6 half step: change of check 2 time to 30 deg", 0, 0,
                            (r2h.t30_mujoco - r2h.t30_model) / r2h.t30_model -
@@ -441,8 +457,11 @@ ValidationReport RunValidation(const ValidationOptions& o) {
     // The same runs at the scene's own step, for the record (not checks: that
     // error is the twin's step error, docs/validation.md).
     const Run2 r2s = SwitchOff(o, probe.timestep(), o.model_dt, nullptr);
+    ran();
     const Run3 gs = GroundPulses(o, probe.timestep(), o.model_dt, nullptr);
+    ran();
     const Run3 bs = BalancingPulses(o, probe.timestep(), o.model_dt, nullptr);
+    ran();
     char buf[512];
     snprintf(buf, sizeof(buf),
              "at the scene's step (%g ms): check 2 time to 30 deg %+.3g, RMS alpha %.3g; check 3 "
@@ -455,8 +474,10 @@ ValidationReport RunValidation(const ValidationOptions& o) {
     rep.rows.push_back(Row("6 half step: change of check 3 balancing currents", 0, 0, bh.rms_cur - b.rms_cur, tol6));
     if (have_gain) {
       const Run4 c4h = ClosedLoopStep(o, dt / 2, o.model_dt / 2, nullptr);
+      ran();
       rep.rows.push_back(Row("6 half step: change of check 4 RMS alpha", 0, 0, c4h.rms_alpha - c4.rms_alpha, tol6));
       const Run4 c4s = ClosedLoopStep(o, probe.timestep(), o.model_dt, nullptr);
+      ran();
       char buf4[256];
       snprintf(buf4, sizeof(buf4), "at the scene's step (%g ms): check 4 RMS d %.3g, alpha %.3g, v_d %.3g, "
                "reverse motion %.4g m (model %.4g m)", probe.timestep() * 1e3, c4s.rms_d, c4s.rms_alpha,

@@ -5,6 +5,7 @@
 
 #include "sim/robot.h"
 
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -57,6 +58,8 @@ struct ValidationOptions {
   // with a note.
   Eigen::MatrixXd step_gain;
   double step_distance = 0.3;  // [m] Fig. 3.12
+  // Called at the start and after each of the suite's runs with the runs done and their total.
+  std::function<void(int done, int total)> progress;
 };
 
 ValidationReport RunValidation(const ValidationOptions& options);

@@ -6,6 +6,7 @@
 #include <set>
 #include <sstream>
 #include <string>
+#include <vector>
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -207,6 +208,38 @@ TEST(AppsCli, RunRemovesAnEarlierRunsOutputsOnly) {
   for (const auto& e : fs::directory_iterator(dir)) {
     EXPECT_EQ(e.path().string().find(".tmp"), std::string::npos) << e.path();
   }
+}
+
+// The progress line (apps/progress.h) of the long commands: on a terminal
+// (script(1) gives the command one), not in a pipe, not with CI set. The
+// piped output has no byte of it: no carriage return, no "elapsed".
+TEST(AppsCli, ProgressShowsOnATerminalOnlyNeverInAPipeOrUnderCI) {
+  const std::string scenario = WriteScenario("progress");  // 1 s
+  const std::string out = Temp("progress");
+  fs::remove_all(out);
+  const std::vector<std::string> commands = {
+      "run --no-report --scenario " + scenario + " --out " + out + "/run",
+      "render --duration 0.2 --width 64 --height 48 --fps 10 --out " + out + "/render",
+      "render --run " + out + "/run --width 64 --height 48 --fps 10 --out " + out + "/render_run",
+      "rollout --scenario " + scenario + " --count 2 --threads 1 --out " + out + "/rollout",
+      "clock --scenario " + scenario + " --variants noisy --no-plots --out " + out + "/clock",
+      "tune --scenario " + scenario + " --robots 1 --iterations 0 --out " + out + "/tune"};
+  for (const std::string& c : commands) {
+    const Result r = RunTwip(c);
+    ASSERT_EQ(r.status, 0) << c << "\n" << r.output;
+    EXPECT_EQ(r.output.find('\r'), std::string::npos) << c << "\n" << r.output;
+    EXPECT_FALSE(Has(r, "elapsed")) << c << "\n" << r.output;
+  }
+  // On a terminal: the line with its estimate; with CI set: none.
+  const std::string run = std::string(TWIP_EXE) + " run --no-report --scenario " + scenario + " --out " + out + "/tty";
+  Result r = Shell("env -u CI script -qec '" + run + "' /dev/null");
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_TRUE(Has(r, "twip run [")) << r.output;
+  EXPECT_TRUE(Has(r, "/1 s, ")) << r.output;
+  EXPECT_TRUE(Has(r, " left")) << r.output;
+  r = Shell("env CI=true script -qec '" + run + "' /dev/null");
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_FALSE(Has(r, "elapsed")) << r.output;
 }
 
 }  // namespace
