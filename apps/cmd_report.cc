@@ -1,4 +1,4 @@
-// twip report DIR: the report of a closed-loop run (DIR/report.md with its
+// twip report DIR: the report of a closed-loop run (DIR/report.html, report.md with its
 // plots, scripts/run_report.py); `twip run` writes it after every run. The
 // Python plots are run here, one place for `twip run`, `twip validate` and this.
 #include <cstdlib>
@@ -31,7 +31,7 @@ void WriteRunReport(const std::string& who, const std::string& dir) {
 }
 
 void AddReportCommand(CLI::App& app) {
-  auto* cmd = app.add_subcommand("report", "Report of a closed-loop run: DIR/report.md with plots (twip run writes it)");
+  auto* cmd = app.add_subcommand("report", "Report of a closed-loop run: DIR/report.html, report.md with plots (twip run writes it)");
   auto dir = std::make_shared<std::string>();
   cmd->add_option("DIR", *dir, "The --out folder of `twip run`")->required()->check(CLI::ExistingDirectory);
   cmd->callback([dir] {

@@ -1,8 +1,6 @@
 // twip rollout: batches of closed-loop runs over randomized robots (issue 10,
 // sim/rollout.h, docs/rollout.md); twip rollout merge: shards into one batch;
 // twip rollout replay: one run of a batch again, with full logs.
-#include <unistd.h>
-
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -15,51 +13,11 @@
 #include <CLI/CLI.hpp>
 
 #include "apps/commands.h"
+#include "apps/progress.h"
 #include "sim/rollout.h"
 
 namespace twip::apps {
 namespace {
-
-std::string Clock(double s) {
-  if (!std::isfinite(s) || s < 0) return "--:--";
-  const long t = std::lround(s);
-  char b[32];
-  if (t >= 3600) std::snprintf(b, sizeof(b), "%ld:%02ld:%02ld", t / 3600, t / 60 % 60, t % 60);
-  else std::snprintf(b, sizeof(b), "%ld:%02ld", t / 60, t % 60);
-  return b;
-}
-
-// The progress bar on stderr: runs done, rate, simulated seconds per wall
-// second and the time remaining, from the runs this invocation has finished.
-class ProgressBar {
- public:
-  ProgressBar() : tty_(isatty(STDERR_FILENO) != 0) {}
-  void Update(const sim::BatchProgress& p) {
-    const uint64_t ran = p.done - p.resumed;
-    const double rate = p.elapsed > 0 ? double(ran) / p.elapsed : 0;
-    const double eta = rate > 0 ? double(p.total - p.done) / rate : -1;
-    const int width = 30;
-    const int fill = p.total ? static_cast<int>(width * double(p.done) / double(p.total)) : width;
-    std::ostringstream s;
-    s << "[" << std::string(fill, '#') << std::string(width - fill, '.') << "] " << p.done << "/" << p.total
-      << " runs, " << std::setprecision(3) << rate << " runs/s, " << (p.elapsed > 0 ? p.sim_time / p.elapsed : 0)
-      << " sim-s/s, " << Clock(p.elapsed) << " elapsed, " << Clock(eta) << " left";
-    // A terminal gets one line redrawn; a log file a line per 5 % of the batch.
-    if (tty_) {
-      std::cerr << "\r" << s.str() << "   " << std::flush;
-    } else if (p.done == p.total || p.done * 20 / std::max<uint64_t>(p.total, 1) != last_ * 20 / std::max<uint64_t>(p.total, 1)) {
-      std::cerr << s.str() << "\n";
-    }
-    last_ = p.done;
-  }
-  void Finish() {
-    if (tty_) std::cerr << "\n";
-  }
-
- private:
-  bool tty_;
-  uint64_t last_ = 0;
-};
 
 // "0,5,17" or "0-9,20": run indices of a batch of `count` runs.
 std::set<uint64_t> ParseList(const std::string& text, uint64_t count) {
@@ -134,6 +92,8 @@ void AddRolloutCommand(CLI::App& app) {
   cmd->add_option("--shard", *shard, "I/N: this process runs the runs i with i % N == I (cluster array jobs)");
   cmd->add_option("--keep-logs", *keep, "Runs whose full logs to keep, e.g. 0,5,10-12 (DIR/logs/run_NNNNNN)");
   cmd->add_option("--out", *out, "Output directory (resumes the batch found there)");
+  auto no_report = std::make_shared<bool>(false);
+  cmd->add_flag("--no-report", *no_report, "Do not write DIR/report.html, report.md and their plots");
 
   auto* merge = cmd->add_subcommand("merge", "Combine shard directories of one batch into one");
   auto dirs = std::make_shared<std::vector<std::string>>();
@@ -144,6 +104,7 @@ void AddRolloutCommand(CLI::App& app) {
     PrepareOutputDir("--out", *merge_out);
     const sim::BatchResult r = sim::MergeBatches(*dirs, *merge_out);
     WriteParquet(*merge_out);
+    RunPlotScript("twip rollout merge", "rollout_report.py", {*merge_out});
     Report("twip rollout merge", r, *merge_out);
   });
 
@@ -195,11 +156,18 @@ void AddRolloutCommand(CLI::App& app) {
     }
     const sim::RolloutSpec spec = sim::LoadRolloutSpec(*scenario, DefaultScene(), MjcfDir());
     PrepareOutputDir("--out", *out);
-    auto bar = std::make_shared<ProgressBar>();
-    o.progress = [bar](const sim::BatchProgress& p) { bar->Update(p); };
+    std::unique_ptr<Progress> bar;  // made at the start, when the resumed runs are known
+    o.progress = [&bar](const sim::BatchProgress& p) {
+      if (!bar) bar = std::make_unique<Progress>("twip rollout", double(p.total), "runs", double(p.resumed));
+      std::ostringstream d;
+      d << std::setprecision(3) << (p.elapsed > 0 ? double(p.done - p.resumed) / p.elapsed : 0) << " runs/s, "
+        << (p.elapsed > 0 ? p.sim_time / p.elapsed : 0) << " sim-s/s";
+      bar->Update(double(p.done), d.str());
+    };
     const sim::BatchResult r = sim::RunBatch(spec, o);
-    bar->Finish();
+    if (bar) bar->Finish();
     WriteParquet(*out);
+    if (!*no_report) RunPlotScript("twip rollout", "rollout_report.py", {*out});
     Report("twip rollout", r, *out);
   });
 }

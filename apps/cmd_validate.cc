@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 
 #include "apps/commands.h"
+#include "apps/progress.h"
 #include "sim/output_file.h"
 #include "controller/design.h"
 #include "sim/run.h"
@@ -34,12 +35,29 @@ void AddValidateCommand(CLI::App& app) {
       ->check(CLI::PositiveNumber);
   cmd->add_option("--lin-dt", o->lin_dt, "MuJoCo step of the linearization check [s]")
       ->capture_default_str()->check(CLI::PositiveNumber);
+  cmd->add_option("--horizon-scale", o->horizon_scale,
+                  "Shorten every run to this fraction of its horizon (quick checks; the tolerances are "
+                  "for 1)")
+      ->capture_default_str()
+      ->check(CLI::Range(0.05, 1.0));
+  auto no_convergence = std::make_shared<bool>(false);
+  cmd->add_flag("--no-convergence", *no_convergence, "Skip check 6 (the runs again at half the steps)");
+  auto no_report = std::make_shared<bool>(false);
+  cmd->add_flag("--no-report", *no_report, "Do not write the plots and DIR/report.html, report.md");
   cmd->callback([=] {
+    o->convergence = !*no_convergence;
     // Check 4 uses the thesis's LQR (Section 5.4, controller/design.h).
     o->step_gain = controller::DesignController().K;
     if (!robot_from->empty()) o->robot = sim::LoadRunScenario(*robot_from, DefaultScene(), MjcfDir()).robot;
     if (!out->empty()) PrepareOutputDir("--out", *out);
-    const sim::ValidationReport rep = sim::RunValidation(*o);
+    std::unique_ptr<Progress> progress;  // made at the start, when the number of runs is known
+    sim::ValidationOptions opt = *o;
+    opt.progress = [&progress](int done, int total) {
+      if (!progress) progress = std::make_unique<Progress>("twip validate", total, "runs");
+      progress->Update(done);
+    };
+    const sim::ValidationReport rep = sim::RunValidation(opt);
+    if (progress) progress->Finish();
     std::cout << std::left << std::setw(64) << "check" << std::right << std::setw(12) << "analytic"
               << std::setw(12) << "MuJoCo" << std::setw(12) << "difference" << std::setw(11)
               << "tolerance" << "  pass\n";
@@ -74,7 +92,7 @@ void AddValidateCommand(CLI::App& app) {
       }
       std::cout << "wrote " << *out << "/validation.json and the time series\n";
       // Plots with matplotlib from the project's .venv (scripts/bootstrap.sh), then the report.
-      if (RunPlotScript("twip validate", "plot_validation.py", {*out})) {
+      if (!*no_report && RunPlotScript("twip validate", "plot_validation.py", {*out})) {
         RunPlotScript("twip validate", "validate_report.py", {*out});
       }
     }

@@ -37,14 +37,14 @@ def main(argv):
     ax1.plot(ms, [p * 1e-3 for p in dist["lognormal_pdf"]], "C3--",
              label=f"log-normal μ={ln['mu']:.3f}, σ={ln['sigma']:.3f} (KS {ln['ks_distance']:.3f})")
     ax1.set_xlabel("delay [ms]")
-    ax1.set_ylabel("probability per ms")
+    ax1.set_ylabel("probability density [1/ms]")
     ax1.set_title(f"{summary['delivered']} packets, mean {s['mean'] * 1e3:.1f} ms, max {s['max'] * 1e3:.1f} ms")
     ax1.legend(fontsize=8)
     ax2.plot(ms, dist["cdf"], "k", label="twin")
     ax2.plot(ms, dist["gamma_cdf"], "C0", label="Gamma fit")
     ax2.plot(ms, dist["lognormal_cdf"], "C3--", label="log-normal fit")
     ax2.set_xlabel("delay [ms]")
-    ax2.set_ylabel("CDF")
+    ax2.set_ylabel("CDF [1]")
     lb = summary["ljung_box"]
     ax2.set_title(f"Ljung-Box ({lb['lags']} lags): Q = {lb['q']:.0f}, p = {lb['p']:.2g}")
     ax2.legend(fontsize=8)

@@ -39,11 +39,16 @@ def plot(csv_path: pathlib.Path) -> pathlib.Path:
         twin = [float(r[name + "_mujoco"]) for r in rows]
         ax.plot(t, twin, color="tab:blue", lw=1.6, label="MuJoCo twin")
         ax.plot(t, model, color="tab:orange", lw=1.2, ls="--", label="analytic model")
-        ax.set_ylabel(f"{name} [{UNITS.get(name, '-')}]")
+        unit = UNITS.get(name)
+        if unit is None:
+            raise SystemExit(f"{csv_path}: column {name}_model has no unit in plot_validation.py's UNITS")
+        ax.set_ylabel(f"{name} [{unit}]")
         ax.grid(alpha=0.3)
         diff = ax.twinx()
-        diff.plot(t, [a - b for a, b in zip(twin, model)], color="tab:red", lw=0.7, alpha=0.6)
-        diff.set_ylabel("difference", color="tab:red", fontsize=8)
+        # Differences of lengths are millimetres (the checks' tolerances are percent of metres).
+        scale, dunit = (1e3, "mm") if unit == "m" else (1.0, unit)
+        diff.plot(t, [(a - b) * scale for a, b in zip(twin, model)], color="tab:red", lw=0.7, alpha=0.6)
+        diff.set_ylabel(f"difference [{dunit}]", color="tab:red", fontsize=8)
         diff.tick_params(axis="y", labelcolor="tab:red", labelsize=7)
     axes[0].legend(loc="best", fontsize=8)
     axes[-1].set_xlabel("t [s]")

@@ -1,11 +1,13 @@
 #!/usr/bin/env python3
-"""Monte Carlo report of a `twip rollout` directory: plots and a Markdown table.
+"""Monte Carlo report of a `twip rollout` directory: plots, DIR/report.html
+(self-contained, docs/reports.md), DIR/report.md and a Markdown table on stdout.
 
 Reads DIR/summary.csv, DIR/aggregate.json and DIR/rollout.json and writes
 DIR/report.png (distributions of the errors over the randomized robots; the
 statistics over all runs) and
 DIR/params.png (each error against the drawn parameters it depends on most,
-by rank correlation over the successful runs), and prints a Markdown summary for docs/. By hand:
+by rank correlation over the successful runs), the report pages, and prints
+a Markdown summary for docs/. Run by `twip rollout` and `twip rollout merge`; by hand:
     .venv/bin/python scripts/rollout_report.py DIR
 (docs/rollout.md gives the batch it was made for.)
 """
@@ -19,6 +21,8 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
+
+import html_report as H  # noqa: E402
 
 # The errors shown, with the factor to the unit on the plot.
 ERRORS = [
@@ -66,6 +70,9 @@ def main() -> None:
     col = {k: [number(r[k]) for r in rows] for k in rows[0]}
     ok = [v == 1.0 for v in col["success"]]
     errors = [e for e in ERRORS if e[0] in col and any(not math.isnan(x) for x in col[e[0]])]
+    if not errors:
+        raise SystemExit(f"rollout_report.py: {d / 'summary.csv'}: none of the error columns "
+                         f"({', '.join(e[0] for e in ERRORS)}) has a value")
 
     fig, axes = plt.subplots(2, 3, figsize=(12, 6.5))
     for ax, (name, title, k, unit) in zip(axes.flat, errors):
@@ -85,7 +92,8 @@ def main() -> None:
             if q in st:
                 ax.axvline(st[q] * k, color="k", ls=ls, lw=1, label=f"{q} {st[q] * k:.3g} {unit}")
         ax.set_title(title, fontsize=10)
-        ax.set_xlabel(unit)
+        ax.set_xlabel(f"{name} [{unit}]", fontsize=8)
+        ax.set_ylabel("runs [count]")
         ax.grid(alpha=0.3)
         ax.legend(fontsize=7)
     for ax in list(axes.flat)[len(errors):]:
@@ -100,6 +108,7 @@ def main() -> None:
 
     # Each error against its most influential drawn parameter.
     params = [p["column"] for p in manifest["parameters"]]
+    units = {p["column"]: p.get("unit") or "1" for p in manifest["parameters"]}
     fig, axes = plt.subplots(2, 3, figsize=(12, 6.5))
     strongest = {}
     for ax, (name, title, k, unit) in zip(axes.flat, errors):
@@ -115,7 +124,7 @@ def main() -> None:
         strongest[name] = (best, rho[best])
         ax.scatter(col[best], [x * k for x in col[name]], s=10,
                    c=["tab:blue" if s else "tab:red" for s in ok])
-        ax.set_xlabel(best, fontsize=8)
+        ax.set_xlabel(f"{best} [{units.get(best, '1')}]", fontsize=8)
         ax.set_ylabel(f"{name} [{unit}]", fontsize=8)
         ax.set_title(f"{title}: Spearman {rho[best]:+.2f}", fontsize=9)
         ax.grid(alpha=0.3)
@@ -126,6 +135,7 @@ def main() -> None:
     fig.savefig(d / "params.png", dpi=110)
     plt.close(fig)
 
+    write_pages(d, manifest, agg, errors, strongest, rate, lo, hi)
     print(f"runs {agg['runs']}, successful {agg['successes']} "
           f"({100 * rate:.1f} %, Wilson 95 % {100 * lo:.1f}-{100 * hi:.1f} %), "
           f"failed runs: {agg['failed_runs']}")
@@ -139,6 +149,36 @@ def main() -> None:
         print(f"| {title} | {unit} | {st['p05'] * k:.3g} | {st['p50'] * k:.3g} | {st['p95'] * k:.3g} "
               f"| {st['max'] * k:.3g} | {so.get('max', float('nan')) * k:.3g} | {best[0]} ({best[1]:+.2f}) |")
     print(f"\nplots: {d / 'report.png'}, {d / 'params.png'}")
+
+
+def write_pages(d, manifest, agg, errors, strongest, rate, lo, hi):
+    rep = H.Report(f"Rollout report: {pathlib.Path(manifest['scenario']).name}",
+                   f"Scenario {manifest['scenario']}: {agg['runs']} runs over randomized robots (twip rollout, "
+                   "docs/rollout.md).")
+    failed = agg.get("failed_runs", [])
+    rep.judge(H.PASS if not failed else H.FAIL,
+              f"{agg['successes']} of {agg['runs']} runs successful ({100 * rate:.1f} %, Wilson 95 % interval "
+              f"{100 * lo:.1f}-{100 * hi:.1f} %)" + (f"; failed runs: {', '.join(map(str, failed[:20]))}"
+                                                     + (" ..." if len(failed) > 20 else "") if failed else "."))
+    for name, title, k, unit in errors:
+        st = agg["all_runs"][name]
+        rep.figure(f"{title}: p50 / p95 / max", f"{st['p50'] * k:.3g} / {st['p95'] * k:.3g} / {st['max'] * k:.3g} "
+                                                f"{unit}")
+    rep.heading("Errors over the robots")
+    header = ["metric", "unit", "p05", "p50", "p95", "max", "max of successful", "strongest parameter (Spearman)"]
+    rows = []
+    for name, title, k, unit in errors:
+        st, so = agg["all_runs"][name], agg["successful_runs"][name]
+        best = strongest.get(name, ("-", float("nan")))
+        rows.append((title, unit, f"{st['p05'] * k:.3g}", f"{st['p50'] * k:.3g}", f"{st['p95'] * k:.3g}",
+                     f"{st['max'] * k:.3g}", f"{so.get('max', float('nan')) * k:.3g}", f"{best[0]} ({best[1]:+.2f})"))
+    rep.table(header, rows)
+    rep.heading("Plots")
+    rep.plot(d / "report.png", "Distributions of the errors over the randomized robots (red: failed runs).")
+    rep.plot(d / "params.png", "Each error against the drawn parameter it follows most (Spearman over the "
+                               "successful runs; red: failed).")
+    rep.write_html(d / "report.html")
+    (d / "report.md").write_text(rep.markdown(d))
 
 
 if __name__ == "__main__":

@@ -84,7 +84,7 @@ void RemoveRunOutputs(const fs::path& dir) {
   // The video (render/run_video.h), run.mcap (apps/cmd_export.cc) and the
   // report of scripts/run_report.py.
   static const char* const kOthers[] = {
-      "run.mp4", "run.mcap", "report.md", "plots/states.png", "plots/errors.png", "plots/inputs.png",
+      "run.mp4", "run.mcap", "report.md", "report.html", "plots/states.png", "plots/errors.png", "plots/inputs.png",
       "plots/governor.png", "plots/estimation.png", "plots/delays.png", "plots/power.png"};
   std::error_code ec;
   auto remove = [&](const char* name) {

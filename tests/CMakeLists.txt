@@ -74,9 +74,22 @@ set_tests_properties(InstallTest.ConsumerProjectAndInstalledTool
 twip_add_gtest(apps_cli_test SOURCES apps/cli_test.cc LIBS nlohmann_json::nlohmann_json TIMEOUT 120)
 target_compile_definitions(apps_cli_test PRIVATE TWIP_EXE="$<TARGET_FILE:twip>")
 add_dependencies(apps_cli_test twip)
+# The progress line of the long commands (apps/progress.h) with a fake clock.
+twip_add_gtest(apps_progress_test SOURCES apps/progress_test.cc LIBS twip_progress Threads::Threads TIMEOUT 30)
 # run.mcap of `twip run --mcap` and `twip export DIR --mcap`, read back with the
 # mcap reader of the .venv (tests/apps/mcap_export_test.py, docs/mcap.md).
 add_test(NAME McapExport.RunFolderReadsBack
          COMMAND ${PROJECT_SOURCE_DIR}/.venv/bin/python ${CMAKE_CURRENT_SOURCE_DIR}/apps/mcap_export_test.py
                  $<TARGET_FILE:twip> ${CMAKE_CURRENT_BINARY_DIR}/mcap_export_test)
 set_tests_properties(McapExport.RunFolderReadsBack PROPERTIES TIMEOUT 120)
+# The reports of twip run, rollout and validate: units on every axis, no empty
+# panel, and report.html in headless Chromium (tests/apps/report_pages_test.py).
+add_test(NAME ReportPages.UnitsPanelsAndPagesInChromium
+         COMMAND ${PROJECT_SOURCE_DIR}/.venv/bin/python ${CMAKE_CURRENT_SOURCE_DIR}/apps/report_pages_test.py
+                 $<TARGET_FILE:twip> ${CMAKE_CURRENT_BINARY_DIR}/report_pages_test)
+set_tests_properties(ReportPages.UnitsPanelsAndPagesInChromium PROPERTIES TIMEOUT 300)
+# twip demo, reduced: run.mp4, report.html and run.mcap at the top of its folder (tests/apps/demo_test.py).
+add_test(NAME Demo.ReducedDemoLeavesVideoReportAndMcap
+         COMMAND ${PROJECT_SOURCE_DIR}/.venv/bin/python ${CMAKE_CURRENT_SOURCE_DIR}/apps/demo_test.py
+                 $<TARGET_FILE:twip> ${CMAKE_CURRENT_BINARY_DIR}/demo_test)
+set_tests_properties(Demo.ReducedDemoLeavesVideoReportAndMcap PROPERTIES TIMEOUT 300)
