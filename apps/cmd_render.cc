@@ -12,6 +12,7 @@
 #include <nlohmann/json.hpp>
 
 #include "apps/commands.h"
+#include "apps/progress.h"
 #include "render/open_loop_video.h"
 #include "render/recorder.h"
 #include "render/renderer.h"
@@ -53,14 +54,18 @@ struct QualityOptions {
   }
 };
 
+// The chase camera of --wide [m, deg].
+constexpr double kWideDistance = 1.8, kWideElevationDeg = -35.0;
+
 // The video options of a closed-loop run, shared by `twip run --video` and
 // `twip render --run DIR`.
 struct RunVideoFlags {
   std::string camera = "chase", side_camera;
   double fps = 30;
   bool png = false, no_ghost = false, no_estimate = false, no_tracker = false, side_model = false;
+  bool wide = false, no_legend = false;
   int trail = 10;
-  double ghost_resync = 1.0;
+  double ghost_resync = 1.0, ghost_beside = 0;
   QualityOptions quality;
 
   // `with_common`: also --camera, --fps, --png and the quality options (twip
@@ -77,6 +82,11 @@ struct RunVideoFlags {
     cmd->add_flag("--side-by-side", side_model,
                   "Side by side: the twin left, the c-model's robot right (instead of the ghost overlay)");
     cmd->add_flag("--no-ghost", no_ghost, "Do not draw the c-model ghost");
+    cmd->add_option("--ghost-beside", ghost_beside,
+                    "Draw the ghost this far to the twin's left [m], with the same motion (e.g. 0.25; 0: over it)")
+        ->capture_default_str()->check(CLI::Range(-5.0, 5.0));
+    cmd->add_flag("--wide", wide, "Chase camera from further away and higher up (the robot small, its path in view)");
+    cmd->add_flag("--no-legend", no_legend, "Do not draw the legend of the overlay colours");
     cmd->add_option("--ghost-resync", ghost_resync, "Restart the ghost from the twin's state every this many s (0: never)")
         ->capture_default_str()->check(CLI::Range(0.0, 1e6));
     cmd->add_flag("--no-estimate", no_estimate, "Do not draw the firmware's estimated pose");
@@ -115,6 +125,12 @@ struct RunVideoFlags {
     o.tracker = !no_tracker;
     o.tracker_trail = trail;
     o.ghost_resync = ghost_resync;
+    o.ghost_beside = ghost_beside;
+    o.legend = !no_legend;
+    if (wide) {  // about 1.4 m of floor across the frame's height instead of 0.5 m
+      o.recorder.camera.distance = kWideDistance;
+      o.recorder.camera.elevation_deg = kWideElevationDeg;
+    }
     return o;
   }
 };
@@ -127,12 +143,17 @@ void PrintRecording(const char* what, const render::RecordingSummary& s, double 
 
 class RunVideoCliImpl : public RunVideoCli {
  public:
-  explicit RunVideoCliImpl(CLI::App* cmd) {
-    cmd->add_flag("--video", video_, "Also render the run live into DIR/run.mp4 (options below)");
+  RunVideoCliImpl(CLI::App* cmd, bool on_by_default) {
+    if (on_by_default) {
+      video_ = true;
+      cmd->add_flag("--no-video", no_video_, "Do not render the run into DIR/run.mp4");
+    } else {
+      cmd->add_flag("--video", video_, "Also render the run live into DIR/run.mp4 (options below)");
+    }
     flags_.Add(cmd, true);
   }
   sim::RunObserver* Start(const std::string& dir) override {
-    if (!video_) return nullptr;
+    if (!video_ || no_video_) return nullptr;
     live_ = std::make_unique<render::LiveRunVideo>(flags_.Options(dir, true));
     t0_ = std::chrono::steady_clock::now();
     return live_.get();
@@ -145,7 +166,7 @@ class RunVideoCliImpl : public RunVideoCli {
   }
 
  private:
-  bool video_ = false;
+  bool video_ = false, no_video_ = false;
   RunVideoFlags flags_;
   std::unique_ptr<render::LiveRunVideo> live_;
   std::chrono::steady_clock::time_point t0_;
@@ -202,7 +223,11 @@ void AddRender(CLI::App& app) {
       PrepareOutputDir("--out", out);
       const auto t0 = std::chrono::steady_clock::now();
       const std::string model = model_opt->count() > 0 ? o->model : std::string();
-      const render::RecordingSummary s = render::RenderRunLog(o->run_dir, f.Options(out, !o->no_mp4), model);
+      render::RunVideoOptions vo = f.Options(out, !o->no_mp4);
+      Progress progress("twip render", sim::ReadTraceHeader(o->run_dir).duration, "s");
+      vo.recorder.progress = [&progress](double t) { progress.Update(t); };
+      const render::RecordingSummary s = render::RenderRunLog(o->run_dir, vo, model);
+      progress.Finish();
       const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
       PrintRecording("twip render --run", s, o->fps, o->quality.width, o->quality.height, wall);
       return;
@@ -236,7 +261,10 @@ void AddRender(CLI::App& app) {
                        o->model + " (the robot of " + o->robot_from + ")");
     }();
     const auto t0 = std::chrono::steady_clock::now();
+    Progress progress("twip render", o->run.duration, "s");
+    ro.progress = [&progress](double t) { progress.Update(t); };
     const render::RecordingSummary s = render::RenderOpenLoop(twin, spec, ro);
+    progress.Finish();
     const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     nlohmann::json j = {{"model", o->model},
                         {"duration_s", o->run.duration},
@@ -368,7 +396,9 @@ void AddRenderBench(CLI::App& app) {
 
 }  // namespace
 
-std::shared_ptr<RunVideoCli> AddRunVideoOptions(CLI::App* cmd) { return std::make_shared<RunVideoCliImpl>(cmd); }
+std::shared_ptr<RunVideoCli> AddRunVideoOptions(CLI::App* cmd, bool on_by_default) {
+  return std::make_shared<RunVideoCliImpl>(cmd, on_by_default);
+}
 
 void AddRenderCommand(CLI::App& app) {
   AddRender(app);

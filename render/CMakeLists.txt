@@ -19,4 +19,4 @@ target_include_directories(twip_render PUBLIC ${TWIP_INCLUDES})
 # OSMesa must be linked into the process: MuJoCo's GL loader finds the GL
 # functions through OSMesaGetProcAddress.
 target_link_libraries(twip_render PUBLIC twip_harness twip_model mujoco::mujoco PkgConfig::OSMESA
-                      PRIVATE PNG::PNG twip_warnings)
+                      PRIVATE PNG::PNG nlohmann_json::nlohmann_json twip_warnings)

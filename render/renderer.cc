@@ -13,6 +13,10 @@ constexpr double kTargetRadius = 0.02;  // [m] sphere marking the target point
 constexpr double kRadToDeg = 180.0 / M_PI;
 constexpr double kPoseRadius = 0.007;   // [m] disc of a measured pose (the newest: 2 x), wider than the path
 constexpr double kPoseTick = 0.04;      // [m] heading tick of the newest measured pose
+constexpr double kMarkerRadius = 0.004;   // [m] set-point pole
+constexpr double kMarkerHeight = 0.12;    // [m] its height, below the robot's 0.195 m
+constexpr double kPushArrowRadius = 0.006;  // [m] shaft of the push arrow
+constexpr double kFaultRadius = 0.14;     // [m] the fault disc under the robot
 
 std::string CameraNames(const mjModel* m) {
   std::string names = "chase";
@@ -59,7 +63,8 @@ Renderer::Renderer(const mjModel* m, const RenderSettings& settings) : settings_
   mjv_defaultCamera(&camera_);
   mjv_defaultScene(&scene_);
   // Room for the model's geoms and decorations, a ghost copy of them, the path.
-  const int maxgeom = 3 * (model_->ngeom + model_->nsite + 64) + kMaxPathSegments + 2 * kMaxPoses + 8;
+  const int maxgeom =
+      3 * (model_->ngeom + model_->nsite + 64) + kMaxPathSegments + 2 * kMaxPoses + kMaxMarkers + 12;
   mjv_makeScene(model_, &scene_, maxgeom);
   scene_.flags[mjRND_SHADOW] = settings.shadows;
   scene_.flags[mjRND_REFLECTION] = settings.reflections;
@@ -240,6 +245,49 @@ void Renderer::AddEstimate(const Overlays& o) {
   AddConnector(mjGEOM_ARROW, 0.004, a, b, o.estimate_rgba, kEstimateEmission);
 }
 
+void Renderer::AddEvents(const Overlays& o) {
+  const size_t n = std::min<size_t>(o.markers.size(), kMaxMarkers);
+  for (size_t i = 0; i < n; ++i) {
+    const mjtNum from[3] = {o.markers[i][0], o.markers[i][1], 0.0};
+    const mjtNum to[3] = {o.markers[i][0], o.markers[i][1], kMarkerHeight};
+    AddConnector(mjGEOM_CYLINDER, kMarkerRadius, from, to, o.target_rgba);
+  }
+  if (o.push) {
+    AddConnector(mjGEOM_ARROW, kPushArrowRadius, o.push->from.data(), o.push->to.data(), o.push_rgba, kEstimateEmission);
+  }
+  if (o.fault_at) {
+    const mjtNum from[3] = {(*o.fault_at)[0], (*o.fault_at)[1], 0.0};
+    const mjtNum to[3] = {(*o.fault_at)[0], (*o.fault_at)[1], 0.004};
+    AddConnector(mjGEOM_CYLINDER, kFaultRadius, from, to, o.fault_rgba);
+  }
+}
+
+// Bottom left, over a dark band: per line a swatch in the overlay's colour
+// (opaque) and its label in white.
+void Renderer::DrawLegend(const Overlays& o) {
+  if (o.legend.empty()) return;
+  const int line = static_cast<int>(1.25 * context_.charHeight);
+  const int swatch = std::max(4, context_.charHeight * 3 / 4);
+  const int pad = std::max(2, line / 4);
+  int width = 0;
+  for (const auto& [label, rgba] : o.legend) {
+    int w = 0;
+    for (unsigned char c : label) w += c < 127 ? context_.charWidth[c] : context_.charWidth[int('?')];
+    width = std::max(width, w);
+  }
+  const int h = static_cast<int>(o.legend.size()) * line + 2 * pad;
+  const int w = std::min(settings_.width, swatch + 3 * pad + width);
+  mjr_rectangle(mjrRect{0, 0, w, h}, 0.0f, 0.0f, 0.0f, 0.55f);
+  for (size_t k = 0; k < o.legend.size(); ++k) {
+    const auto& [label, c] = o.legend[k];
+    const int y = h - pad - static_cast<int>(k + 1) * line;  // from the top of the band down
+    mjr_rectangle(mjrRect{pad, y + (line - swatch) / 2, swatch, swatch}, c.r, c.g, c.b, 1.0f);
+    const float tx = static_cast<float>(2 * pad + swatch) / static_cast<float>(settings_.width);
+    const float ty = (static_cast<float>(y) + 0.2f * static_cast<float>(line)) / static_cast<float>(settings_.height);
+    mjr_text(mjFONT_NORMAL, label.c_str(), &context_, tx, ty, 1.0f, 1.0f, 1.0f);
+  }
+}
+
 void Renderer::ReadPixels() {
   const mjrRect viewport{0, 0, settings_.width, settings_.height};
   mjr_readPixels(pixels_.data(), nullptr, viewport, &context_);
@@ -257,6 +305,7 @@ const Image& Renderer::Render(const mjModel* m, mjData* d, const CameraSpec& cam
   AddEstimate(overlays);
   AddPoses(overlays);
   AddPath(overlays);
+  AddEvents(overlays);
   const mjrRect viewport{0, 0, settings_.width, settings_.height};
   mjr_setBuffer(mjFB_OFFSCREEN, &context_);
   mjr_render(viewport, &scene_, &context_);
@@ -264,6 +313,7 @@ const Image& Renderer::Render(const mjModel* m, mjData* d, const CameraSpec& cam
     mjr_overlay(mjFONT_NORMAL, mjGRID_TOPLEFT, viewport, JoinLines(overlays.hud, true).c_str(),
                 JoinLines(overlays.hud, false).c_str(), &context_);
   }
+  DrawLegend(overlays);
   ReadPixels();
   return image_;
 }

@@ -54,7 +54,7 @@ struct CameraSpec {
   // from above), azimuth relative to the robot's heading [deg] (0: from
   // straight behind; positive turns the camera to the robot's right side),
   // look-at height above the axle [m].
-  double distance = 0.9;
+  double distance = 0.6;
   double elevation_deg = -15.0;
   double azimuth_deg = 60.0;
   double lookat_height = 0.06;
@@ -67,7 +67,7 @@ struct Rgba {
 struct Overlays {
   // Ghost: a full qpos (m->nq values) for the robot; nullptr: no ghost.
   const mjtNum* ghost_qpos = nullptr;
-  Rgba ghost_rgba{1.0f, 0.5f, 0.0f, 0.3f};  // translucent orange
+  Rgba ghost_rgba{1.0f, 0.5f, 0.0f, 0.45f};  // translucent orange
   // An estimated pose (e.g. the firmware's): a rod along the estimated body
   // axis sticking out of the top of the housing (kEstimateMast), and a
   // heading arrow on the floor below the estimated axle.
@@ -86,6 +86,19 @@ struct Overlays {
   std::optional<std::array<double, 2>> target;
   Rgba path_rgba{0.1f, 0.75f, 0.2f, 1.0f};
   Rgba target_rgba{0.9f, 0.1f, 0.55f, 1.0f};
+  // Set points (x, y) [m]: a thin pole at each, in the target's colour.
+  std::vector<std::array<double, 2>> markers;
+  // A push on the robot: an arrow from `from` to `to` [m], pointing at the body.
+  struct Arrow {
+    std::array<double, 3> from, to;
+  };
+  std::optional<Arrow> push;
+  Rgba push_rgba{0.95f, 0.1f, 0.1f, 1.0f};  // red
+  // A fault in effect: an amber disc on the floor around (x, y) [m].
+  std::optional<std::array<double, 2>> fault_at;
+  Rgba fault_rgba{1.0f, 0.75f, 0.0f, 0.7f};
+  // Legend, bottom left: a colour swatch and a label per line.
+  std::vector<std::pair<std::string, Rgba>> legend;
   // Heads-up text, top left: one (label, value) pair per line.
   std::vector<std::pair<std::string, std::string>> hud;
 };
@@ -103,6 +116,7 @@ inline constexpr float kEstimateEmission = 0.8f;
 inline constexpr float kOverlayEmission = 0.4f;  // path, target, ghost: visible in shade
 inline constexpr int kMaxPathSegments = 2000;    // longer paths are drawn subsampled
 inline constexpr int kMaxPoses = 200;            // measured poses drawn (the last ones)
+inline constexpr int kMaxMarkers = 200;          // set-point markers drawn (the first ones)
 
 class Renderer {
  public:
@@ -136,6 +150,8 @@ class Renderer {
   void AddPath(const Overlays& o);
   void AddPoses(const Overlays& o);
   void AddEstimate(const Overlays& o);
+  void AddEvents(const Overlays& o);  // set-point markers, the push arrow, the fault disc
+  void DrawLegend(const Overlays& o);
   mjvGeom* NewGeom();
   mjvGeom* AddConnector(int type, double radius, const mjtNum from[3], const mjtNum to[3], const Rgba& rgba,
                         float emission = kOverlayEmission);

@@ -3,6 +3,9 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
+
+#include <nlohmann/json.hpp>
 
 #include "sim/robot.h"
 
@@ -16,6 +19,9 @@ std::string Format(const char* fmt, double a, double b = 0, double c = 0) {
 }
 
 constexpr double kDeg = 180.0 / M_PI;
+// The push arrow [m, m/N]: its length grows with the force.
+constexpr double kPushArrowBase = 0.1, kPushArrowPerNewton = 0.1, kPushArrowMax = 0.3;
+constexpr double kPushHeight = 0.09;  // [m] above the axle: the housing's middle
 
 }  // namespace
 
@@ -59,8 +65,27 @@ RunFrames::RunFrames(const mjModel* m, const sim::TraceHeader& header, const Run
   layout_.wheel_R = h_.wheel_R;
   layout_.wheel_L = h_.wheel_L;
   d_ = mj_makeData(m);
+  Overlays& o = overlays_;
   if (options_.path) {
-    for (const sim::TracePathPoint& p : h_.path) overlays_.path.push_back({p.x, p.y});
+    for (const sim::TracePathPoint& p : h_.path) o.path.push_back({p.x, p.y});
+  }
+  if (options_.events) {
+    for (size_t i = 1; i < h_.path.size(); ++i) o.markers.push_back({h_.path[i].x, h_.path[i].y});
+  }
+  if (options_.legend) {
+    const auto opaque = [](Rgba c) { return Rgba{c.r, c.g, c.b, 1.0f}; };
+    if (options_.ghost && !options_.recorder.side_model) {
+      o.legend.push_back({options_.ghost_beside != 0 ? "c-model ghost (beside the twin)" : "c-model ghost",
+                          opaque(o.ghost_rgba)});
+    }
+    if (options_.estimate) o.legend.push_back({"firmware estimate", o.estimate_rgba});
+    if (options_.tracker) o.legend.push_back({"tracker poses (as received)", o.poses_rgba});
+    if (options_.path && h_.path.size() > 1) {
+      o.legend.push_back({"path of set points", o.path_rgba});
+      o.legend.push_back({"set point (current: ball)", o.target_rgba});
+    }
+    if (options_.events && !h_.pushes.empty()) o.legend.push_back({"push (arrow)", o.push_rgba});
+    if (options_.events && !options_.faults.empty()) o.legend.push_back({"fault", opaque(o.fault_rgba)});
   }
 }
 
@@ -114,6 +139,14 @@ void RunFrames::Overlay(const sim::TraceRow& row, const std::vector<sim::Tracker
            {"governor", governor},
            {"tilt", Format("%.1f deg (est. %.1f, model %.1f)", alpha * kDeg, row.est_alpha * kDeg, ghost_alpha * kDeg)}};
   o.ghost_qpos = options_.ghost ? ghost_->qpos() : nullptr;
+  if (o.ghost_qpos && options_.ghost_beside != 0) {
+    // Along the ghost's axle, to its left: (-sin theta, cos theta).
+    ghost_shown_.assign(o.ghost_qpos, o.ghost_qpos + m_->nq);
+    const double th = ghost_shown_[layout_.theta];
+    ghost_shown_[layout_.x] -= options_.ghost_beside * std::sin(th);
+    ghost_shown_[layout_.y] += options_.ghost_beside * std::cos(th);
+    o.ghost_qpos = ghost_shown_.data();
+  }
   o.estimate.reset();
   if (options_.estimate && std::isfinite(row.est_x)) {
     // The estimate has no axle height: the twin's (the wheels are on the floor).
@@ -131,6 +164,24 @@ void RunFrames::Overlay(const sim::TraceRow& row, const std::vector<sim::Tracker
   if (options_.path) {
     for (size_t i = 1; i < h_.path.size(); ++i) {
       if (h_.path[i].t <= row.t) o.target = std::array<double, 2>{h_.path[i].x, h_.path[i].y};
+    }
+  }
+  o.push.reset();
+  o.fault_at.reset();
+  if (!options_.events) return;
+  const double x = row.qpos[layout_.x], y = row.qpos[layout_.y], z = row.qpos[layout_.z];
+  for (const sim::Push& p : h_.pushes) {
+    const double f = std::hypot(p.f_x, p.f_y);
+    if (row.t < p.t || row.t >= p.t + p.duration || f <= 0) continue;
+    // At the housing's middle, pointing along the force; 0.1 m plus 0.1 m per newton, at most 0.3 m.
+    const double len = std::min(kPushArrowMax, kPushArrowBase + kPushArrowPerNewton * f);
+    const std::array<double, 3> to{x - 0.03 * p.f_x / f, y - 0.03 * p.f_y / f, z + kPushHeight};
+    o.push = Overlays::Arrow{{to[0] - len * p.f_x / f, to[1] - len * p.f_y / f, to[2]}, to};
+  }
+  for (const FaultSpan& f : options_.faults) {
+    if (row.t >= f.start && row.t < f.end) {
+      o.fault_at = std::array<double, 2>{x, y};
+      o.hud.push_back({"fault", f.kind});
     }
   }
 }
@@ -152,6 +203,32 @@ void LiveRunVideo::OnTick(const sim::TickView& v) {
 
 void LiveRunVideo::OnEnd(const sim::Twin&, const sim::PcLink&) { summary_ = frames_->Finish(); }
 
+// trace.json's `faults` ([{"kind", "start", "end"}], seconds), if it has them.
+static std::vector<FaultSpan> ReadFaults(const std::string& dir) {
+  const std::string path = dir + "/trace.json";
+  std::ifstream in(path);
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(in);
+  } catch (const nlohmann::json::exception& e) {
+    throw sim::RunLogError(path + ": not JSON (" + e.what() + ")");
+  }
+  std::vector<FaultSpan> out;
+  if (!j.contains("faults")) return out;
+  const auto& fs = j.at("faults");
+  if (!fs.is_array()) throw sim::RunLogError(path + ": field 'faults' must be a list");
+  for (size_t i = 0; i < fs.size(); ++i) {
+    const auto& f = fs[i];
+    if (!f.is_object() || !f.contains("kind") || !f["kind"].is_string() || !f.contains("start") ||
+        !f["start"].is_number() || !f.contains("end") || !f["end"].is_number()) {
+      throw sim::RunLogError(path + ": field 'faults[" + std::to_string(i) +
+                             "]' must be {\"kind\": text, \"start\": s, \"end\": s}");
+    }
+    out.push_back({f["kind"].get<std::string>(), f["start"].get<double>(), f["end"].get<double>()});
+  }
+  return out;
+}
+
 RecordingSummary RenderRunLog(const std::string& dir, const RunVideoOptions& options, const std::string& model) {
   const sim::TraceHeader h = sim::ReadTraceHeader(dir);
   const std::vector<sim::TraceRow> rows = sim::ReadTrace(dir, h);
@@ -166,7 +243,9 @@ RecordingSummary RenderRunLog(const std::string& dir, const RunVideoOptions& opt
   sim::Twin twin = model.empty() && !h.perturbation.empty()
                        ? sim::Twin(sim::LoadMjcfVariant(path, {}, h.perturbation), path + " (perturbed)")
                        : sim::Twin(path);
-  RunFrames frames(twin.model(), h, options);
+  RunVideoOptions o = options;
+  o.faults = ReadFaults(dir);
+  RunFrames frames(twin.model(), h, o);
   for (const sim::TraceRow& r : rows) frames.Add(r, tracker);
   return frames.Finish();
 }

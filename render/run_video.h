@@ -8,8 +8,13 @@
 //     the estimated body axis and a heading arrow on the floor;
 //   - the tracker's measured poses as they arrive at the robot (cyan discs,
 //     the last `tracker_trail`, the newest with a heading tick);
-//   - the desired path (start, set points) and the current set point;
-//   - a heads-up line: time, mode, command governor status, tilt.
+//   - the desired path (start, set points), a pole at each set point and
+//     the current set point;
+//   - during a push, a red arrow at the body along the force; during a
+//     fault (the trace's `faults`), an amber disc under the robot and a
+//     heads-up line naming it;
+//   - a heads-up line: time, mode, command governor status, tilt;
+//   - a legend of the overlays' colours, bottom left.
 // Live and from the log the frames are built by the same RunFrames from the
 // same rows, so they are the same pixels (tests/render/run_video_test.cc).
 #pragma once
@@ -26,9 +31,21 @@
 
 namespace twip::render {
 
+// A fault of the run: what and when [s] (trace.json's `faults`).
+struct FaultSpan {
+  std::string kind;
+  double start = 0, end = 0;
+};
+
 struct RunVideoOptions {
   RecorderOptions recorder;  // dir, size, rate, camera, side camera; mp4_name "run.mp4"
   bool ghost = true, estimate = true, tracker = true, path = true;
+  bool events = true;  // push arrow, set-point poles, fault disc
+  bool legend = true;
+  // The ghost drawn this far to the twin's left [m] (along its axle), with
+  // the same motion, so that it shows while the two agree; 0: over the twin.
+  double ghost_beside = 0;
+  std::vector<FaultSpan> faults;  // RenderRunLog reads them from trace.json
   int tracker_trail = 10;  // measured poses shown (0.2 s at 50 Hz)
   // The ghost restarts from the twin's state every this many seconds (0:
   // never). The c-model runs open loop on the firmware's voltages, and an
@@ -62,6 +79,7 @@ class RunFrames {
   model::Params params_;  // the analytic model of the rendered robot
   double u_R_ = 0, u_L_ = 0, t_prev_ = 0;  // voltages held since the previous row
   double ghost_start_ = 0;                 // [s] the ghost's last start
+  std::vector<mjtNum> ghost_shown_;        // the ghost's qpos moved beside the twin
   Overlays overlays_;
 };
 

@@ -2,6 +2,8 @@
 // RunClosedLoop) and the frames rendered later from the run's trace are the
 // same pixels; the trace reads back to the numbers written; the overlays of a
 // run (ghost, estimate, tracker poses, path, target) are in its frames.
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
@@ -13,6 +15,7 @@
 #include <nlohmann/json.hpp>
 
 #include "render/image.h"
+#include "render/renderer.h"
 #include "render/run_video.h"
 #include "sim/run.h"
 #include "sim/run_trace.h"
@@ -154,7 +157,7 @@ TEST_F(RunVideoTest, EveryOverlayIsInTheLastFrameAndEachCanBeSwitchedOff) {
   EXPECT_GT(Centroid(all, PathLike)[2], 30);
   EXPECT_GT(Centroid(all, TargetLike)[2], 30);
   render::RunVideoOptions none = Options(dir_ / "none");
-  none.ghost = none.estimate = none.tracker = none.path = false;
+  none.ghost = none.estimate = none.tracker = none.path = none.events = false;
   const render::Image bare = last(none);
   EXPECT_EQ(Centroid(bare, PoseLike)[2], 0);
   EXPECT_EQ(Centroid(bare, EstimateLike)[2], 0);
@@ -251,6 +254,132 @@ TEST_F(RunVideoTest, RunOfAnotherRobotRendersAsThatRobotLater) {
   std::ifstream in(dir_ / "run" / "trace.json");
   const nlohmann::json j = nlohmann::json::parse(in);
   EXPECT_EQ(j["friction"]["d_V"].get<double>(), 0.0018);
+}
+
+// Balancing with a push: the ghost coincides with the twin. The chase camera
+// shows the robot over at least a quarter of the frame's height (MuJoCo's
+// segmentation of the robot's geoms), the legend sits bottom left with a
+// swatch per overlay, the ghost's orange is in the frame while balancing
+// (and not without the ghost), and the red push arrow is there during the
+// push only.
+constexpr const char* kPushScenario = R"({
+  "version": 1, "model": "scene.xml", "duration": 1.0, "seed": 3,
+  "start": {"alpha_deg": 0}, "mode": "balancing", "settle_time": 0.1,
+  "pushes": [[0.5, 0.2, 0.8, 0.0]]
+})";
+
+bool PushLike(const std::uint8_t* p) { return p[0] > 170 && p[1] < 70 && p[2] < 70; }
+
+TEST_F(RunVideoTest, RobotIsLargeLegendGhostAndPushArrowAreInTheFrames) {
+  const sim::RunScenario rs = sim::ParseRunScenario(kPushScenario, "inline.json", Mjcf("scene.xml"), TWIP_MJCF_DIR);
+  sim::RunClosedLoop(rs, (dir_ / "run").string());
+  const auto frames = [&](render::RunVideoOptions o) {
+    o.recorder.video.width = 640;  // the legend's seven lines in the bottom-left quarter
+    o.recorder.video.height = 360;
+    const render::RecordingSummary s = render::RenderRunLog((dir_ / "run").string(), o);
+    std::vector<render::Image> out;
+    for (long k = 0; k < s.frames; ++k) {
+      char name[32];
+      std::snprintf(name, sizeof name, "frame_%05ld.png", k);
+      out.push_back(render::ReadPng((fs::path(o.recorder.dir) / "frames" / name).string()));
+    }
+    return out;
+  };
+  // The robot's height in the default chase camera and in the wide view.
+  const sim::TraceHeader h = sim::ReadTraceHeader((dir_ / "run").string());
+  const std::vector<sim::TraceRow> rows = sim::ReadTrace((dir_ / "run").string(), h);
+  sim::Twin twin(Mjcf("scene.xml"));
+  mjModel* m = twin.model();
+  mjData* d = twin.data();
+  mju_copy(d->qpos, rows[100].qpos.data(), m->nq);
+  mj_kinematics(m, d);
+  mj_camlight(m, d);
+  render::RenderSettings rset;
+  rset.width = 320;
+  rset.height = 180;
+  render::Renderer r(m, rset);
+  const int root = m->body_rootid[mj_name2id(m, mjOBJ_BODY, "body")];
+  const auto robot_rows = [&](const render::CameraSpec& cam) {
+    const std::vector<int> ids = r.RenderGeomIds(m, d, cam);
+    int top = rset.height, bottom = -1;
+    for (int y = 0; y < rset.height; ++y) {
+      for (int x = 0; x < rset.width; ++x) {
+        const int g = ids[static_cast<size_t>(y) * rset.width + x];
+        if (g >= 0 && m->body_rootid[m->geom_bodyid[g]] == root) {
+          top = std::min(top, y);
+          bottom = std::max(bottom, y);
+        }
+      }
+    }
+    return bottom - top + 1;
+  };
+  const int chase = robot_rows(render::CameraSpec{});
+  EXPECT_GE(chase, rset.height / 4) << "the robot is " << chase << " of " << rset.height << " rows";
+  render::CameraSpec wide;
+  wide.distance = 1.8;  // twip run --wide
+  wide.elevation_deg = -35;
+  const int far = robot_rows(wide);
+  EXPECT_GT(far, 5);
+  EXPECT_LT(far, chase);
+
+  render::RunVideoOptions o = Options(dir_ / "all");
+  const std::vector<render::Image> all = frames(o);
+  ASSERT_EQ(all.size(), 10u);  // 1 s at 10 fps; the push is on in [0.5, 0.7) s
+  // The legend: a dark band bottom left with the swatches' exact colours.
+  const render::Image& f3 = all[3];
+  const auto swatch = [&](render::Rgba c) {
+    const std::array<int, 3> rgb{int(std::lround(c.r * 255)), int(std::lround(c.g * 255)), int(std::lround(c.b * 255))};
+    int n = 0, inside = 0;
+    for (int y = 0; y < f3.height; ++y) {
+      for (int x = 0; x < f3.width; ++x) {
+        if (Near(f3.at(x, y), rgb, 2)) {
+          ++n;
+          inside += x < f3.width / 2 && y > f3.height / 2;
+        }
+      }
+    }
+    return std::array<int, 2>{n, inside};
+  };
+  const render::Overlays colours;
+  for (render::Rgba c : {render::Rgba{colours.ghost_rgba.r, colours.ghost_rgba.g, colours.ghost_rgba.b, 1},
+                         colours.estimate_rgba, colours.poses_rgba, colours.push_rgba}) {
+    const auto [n, inside] = swatch(c);
+    EXPECT_GE(n, 9) << "swatch " << c.r << "," << c.g << "," << c.b;
+    EXPECT_GE(inside, 9);
+  }
+  render::RunVideoOptions plain = Options(dir_ / "plain");
+  plain.legend = false;
+  const std::vector<render::Image> p = frames(plain);
+  long legend_pixels = 0, elsewhere = 0;
+  for (int y = 0; y < f3.height; ++y) {
+    for (int x = 0; x < f3.width; ++x) {
+      if (std::memcmp(f3.at(x, y), p[3].at(x, y), 3) != 0) {
+        ++legend_pixels;
+        elsewhere += !(x < f3.width / 2 && y > f3.height / 2);
+      }
+    }
+  }
+  EXPECT_GT(legend_pixels, 2000);
+  EXPECT_EQ(elsewhere, 0) << "the legend changed pixels outside the bottom-left quarter";
+  // The ghost while balancing (over the twin): orange in the frame, none without it.
+  render::RunVideoOptions no_ghost = Options(dir_ / "no_ghost");
+  no_ghost.legend = false;
+  no_ghost.ghost = false;
+  const std::vector<render::Image> q = frames(no_ghost);
+  EXPECT_GT(Centroid(p[3], GhostLike)[2], 100);
+  EXPECT_EQ(Centroid(q[3], GhostLike)[2], 0);
+  // The push arrow: in frame 6 (t = 0.6 s), not in frames 3 and 8.
+  EXPECT_GT(Centroid(p[6], PushLike)[2], 20);
+  EXPECT_EQ(Centroid(p[3], PushLike)[2], 0);
+  EXPECT_EQ(Centroid(p[8], PushLike)[2], 0);
+  // Beside the twin: the ghost's orange moves to the robot's left (the
+  // image's left from behind-right), the same motion.
+  render::RunVideoOptions beside = plain;
+  beside.recorder.dir = (dir_ / "beside").string();
+  beside.ghost_beside = 0.25;
+  const std::vector<render::Image> b = frames(beside);
+  EXPECT_GT(Centroid(b[3], GhostLike)[2], 100);
+  EXPECT_GT(std::abs(Centroid(b[3], GhostLike)[0] - Centroid(p[3], GhostLike)[0]), 20);
 }
 
 }  // namespace
