@@ -6,14 +6,17 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
+#include <filesystem>
 #include <iostream>
 #include <memory>
 #include <thread>
+#include <utility>
 #include <vector>
 
 #include <CLI/CLI.hpp>
 
 #include "apps/commands.h"
+#include "apps/run_progress.h"
 #include "sim/run.h"
 #include "sim/scenario.h"
 
@@ -58,7 +61,8 @@ void AddDemoCommands(CLI::App& app) {
   {
     auto* cmd = app.add_subcommand(
         "demo", "The default maneuver: the firmware drives the twin around a 2 m square of set "
-                "points (scenarios/square_2m.json) with full sensor and link models");
+                "points (scenarios/square_2m.json) with full sensor and link models; writes "
+                "DIR/run.mp4, DIR/report.html and DIR/run.mcap");
     auto dir = std::make_shared<std::string>("out/demo");
     auto speed = std::make_shared<double>(0.0);
     cmd->add_option("--out", *dir, "Output directory (summary.json, run.csv, telemetry.csv)")
@@ -69,19 +73,41 @@ void AddDemoCommands(CLI::App& app) {
         ->capture_default_str()
         ->check(CLI::Range(0.0, 1e6));
     auto no_report = std::make_shared<bool>(false);
-    cmd->add_flag("--no-report", *no_report, "Do not write DIR/report.md and its plots");
-    const std::shared_ptr<RunVideoCli> video = AddRunVideoOptions(cmd);  // --video (cmd_render.cc)
+    cmd->add_flag("--no-report", *no_report, "Do not write DIR/report.html, report.md and their plots");
+    auto no_mcap = std::make_shared<bool>(false);
+    cmd->add_flag("--no-mcap", *no_mcap, "Do not write DIR/run.mcap");
+    auto duration = std::make_shared<double>(-1);
+    cmd->add_option("--duration", *duration,
+                    "Stop after this many simulated seconds (default 40; the set points after it are not sent)")
+        ->check(PositiveSeconds(1e6));
+    // The video is on: --no-video (cmd_render.cc).
+    const std::shared_ptr<RunVideoCli> video = AddRunVideoOptions(cmd, true);
     cmd->callback([=] {
       sim::RunScenario rs = sim::LoadRunScenario(SourceScenario("square_2m.json"), DefaultScene(),
                                                  MjcfDir());
       rs.speed = *speed;
+      if (*duration > 0) {
+        rs.base.duration = *duration;
+        std::erase_if(rs.setpoints, [&](const sim::TimedSetpoint& s) { return s.t > *duration; });
+      }
       PrepareRunDir(*dir);
       std::vector<sim::RunObserver*> observers;
       if (sim::RunObserver* v = video->Start(*dir)) observers.push_back(v);
+      Progress progress("twip demo", rs.base.duration, "s");
+      RunProgress ticks(progress);
+      observers.push_back(&ticks);
       const sim::RunSummary r = sim::RunClosedLoop(rs, *dir, observers);
+      progress.Finish();
       PrintSummary("twip demo", rs, r, *dir);
       video->Finish();
       if (!*no_report) WriteRunReport("twip demo", *dir);
+      if (!*no_mcap) ExportMcap("twip demo", *dir);
+      const std::filesystem::path d(*dir);
+      for (const auto& [file, what] : {std::pair<const char*, const char*>{"run.mp4", "the video"},
+                                       {"report.html", "the report (one file, open it in a browser)"},
+                                       {"run.mcap", "for Foxglove and PlotJuggler (docs/mcap.md)"}}) {
+        if (std::filesystem::exists(d / file)) std::cerr << "twip demo: " << (d / file).string() << ": " << what << "\n";
+      }
       if (r.fell) throw ExitStatus{1};
     });
   }

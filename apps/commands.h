@@ -56,7 +56,8 @@ class RunVideoCli {
   virtual sim::RunObserver* Start(const std::string& dir) = 0;
   virtual void Finish() = 0;
 };
-std::shared_ptr<RunVideoCli> AddRunVideoOptions(CLI::App* cmd);
+// `on_by_default`: the video is made unless --no-video (twip demo).
+std::shared_ptr<RunVideoCli> AddRunVideoOptions(CLI::App* cmd, bool on_by_default = false);
 
 // Output folders, made and probed before a command's long work: `dir`
 // created with its parents and a file written and removed in it; for a file,
@@ -96,7 +97,7 @@ int RunChild(const std::string& command);
 // ExitStatus{1} if the script fails.
 bool RunPlotScript(const std::string& who, const std::string& script, const std::vector<std::string>& args);
 
-// DIR/report.md of a closed-loop run (scripts/run_report.py).
+// DIR/report.html and report.md of a closed-loop run (scripts/run_report.py, docs/reports.md).
 void WriteRunReport(const std::string& who, const std::string& dir);
 
 // DIR/run.mcap of a closed-loop run from its folder (cmd_export.cc,
