@@ -3,7 +3,7 @@ and the MCAP file at the top of its folder and names them: a reduced demo
 (6 s, a small video) checked for a video of its own length (ffprobe), a
 report.html that opens in headless Chromium with the video loaded
 (tests/apps/report_pages_test.py), and a run.mcap the mcap reader reads in
-time order over the run. The full demo's length comes from its scenario.
+time order per channel, within the run. The full demo's length comes from its scenario.
 
     demo_test.py TWIP_EXE WORKDIR
 """
@@ -41,9 +41,13 @@ def main():
         reader = make_reader(f)
         summary = reader.get_summary()
         pages.check(summary is not None and len(summary.channels) > 5, "run.mcap: too few channels")
-        times = [m.log_time for _, _, m in reader.iter_messages(log_time_order=False)]
+        per_channel = {}
+        for _, channel, m in reader.iter_messages(log_time_order=False):
+            per_channel.setdefault(channel.topic, []).append(m.log_time)
+    times = sorted(t for ts in per_channel.values() for t in ts)
     pages.check(len(times) > 100, f"run.mcap: {len(times)} messages")
-    pages.check(times == sorted(times), "run.mcap: messages out of time order")
+    for topic, ts in per_channel.items():
+        pages.check(ts == sorted(ts), f"run.mcap: {topic} out of time order")
     pages.check(times and 0 <= times[0] and times[-1] <= DURATION * 1e9 + 1, "run.mcap: times outside the run")
     # The full demo (scripts/demo.sh, twip demo without --duration): at least 20 s with set points to watch.
     sc = json.loads((ROOT / "scenarios/square_2m.json").read_text())

@@ -66,7 +66,8 @@ def check_figure(fig, name):
         twin = any(o is not ax and o.bbox.bounds == ax.bbox.bounds for o in fig.axes[:k])
         if not twin:
             check(has_data(ax), f"{where}: empty")
-        xt = any(t.get_visible() and t.get_text() for t in ax.get_xticklabels())
+        # A twin's x axis is its host's (labelled there).
+        xt = not twin and any(t.get_visible() and t.get_text() for t in ax.get_xticklabels())
         if xt:
             check(UNIT.search(ax.get_xlabel() or ""), f"{where}: x label {ax.get_xlabel()!r} has no [unit]")
         yt = any(t.get_visible() and t.get_text() for t in ax.get_yticklabels())
@@ -98,7 +99,7 @@ def report(script, folder):
 
 # ---- the page in headless Chromium --------------------------------------------
 def open_page(html, video):
-    shot = html.with_suffix(".png")
+    shot = WORK / f"screenshot_{html.parent.name}.png"  # not in the folder: rollout's report.png is its plot
     r = subprocess.run(
         ["chromium", "--headless=new", "--no-sandbox", "--disable-gpu", "--hide-scrollbars",
          "--enable-logging=stderr", "--v=0", "--virtual-time-budget=8000", "--window-size=1100,1400",
