@@ -28,7 +28,7 @@ def main() -> None:
     if failed:
         rep.judge(H.FAIL, f"{len(failed)} of {len(checks)} checks fail: " + "; ".join(c["check"] for c in failed))
     else:
-        rep.judge(H.PASS, f"All {len(checks)} checks pass.")
+        rep.judge(H.PASS, f"Result: all checks pass ({len(checks)} of {len(checks)}).")
     rep.heading("Checks")
     rep.table(["check", "analytic", "MuJoCo", "difference", "tolerance", "unit", "pass"],
               [(c["check"], f"{c['analytic']:.6g}", f"{c['mujoco']:.6g}", f"{c['difference']:.3g}",
