@@ -22,7 +22,7 @@ using twip::testing::RunTwip;
 // The default maneuver: the 2 m square of set points through the firmware.
 TEST(FirmwareCli, DemoDrivesTheSquareAndWritesItsRun) {
   const std::string dir = ::testing::TempDir() + "twip_demo";
-  const Result r = RunTwip("demo --no-report --out " + dir);
+  const Result r = RunTwip("demo --no-report --no-video --no-mcap --out " + dir);  // the run alone
   ASSERT_EQ(r.status, 0) << r.output;
   EXPECT_NE(r.output.find("no fall"), std::string::npos) << r.output;
   std::ifstream in(dir + "/summary.json");
