@@ -43,6 +43,8 @@ struct RecorderOptions {
   // Also handed every frame as it is written (e.g. to Python's numpy
   // frames); with it, `dir` is needed only for an MP4 or PNGs.
   std::function<void(const Image&)> on_frame;
+  // Called after each rendered state with its simulated time [s] (progress).
+  std::function<void(double t)> progress;
 };
 
 struct RecordingSummary {
