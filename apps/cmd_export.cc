@@ -33,27 +33,13 @@ using nlohmann::json;
 constexpr const char* kRunFiles[] = {"trace.json", "trace.csv",     "tracker.csv",
                                      "run.csv",    "telemetry.csv", "summary.json"};
 
-// The model the run simulated: the trace's model file with summary.json's robot values.
+// The model the run simulated: the trace's model file with its variant.
 sim::Twin RunTwin(const std::string& dir, const sim::TraceHeader& h) {
-  const std::string summary_path = (fs::path(dir) / "summary.json").string();
-  std::ifstream in(summary_path);
-  json summary;
-  try {
-    summary = json::parse(in);
-  } catch (const json::exception& e) {
-    throw sim::RunLogError(summary_path + ": not the summary of a `twip run` (" + e.what() +
-                           "); rerun it");
-  }
   if (!fs::exists(h.model)) {
     throw sim::RunLogError((fs::path(dir) / "trace.json").string() + ": field 'model' names " +
                            h.model + ", which does not exist");
   }
-  sim::RobotValues robot;
-  if (summary.contains("robot")) robot = sim::ParseRobotSection(summary["robot"], summary_path);
-  const sim::MjcfTargets& file = sim::FileMjcfTargets(h.model);
-  return sim::Twin(
-      sim::LoadMjcfVariant(h.model, {}, sim::MjcfAttributesFor(file, sim::ApplyRobot(file, robot))),
-      h.model);
+  return h.variant.empty() ? sim::Twin(h.model) : sim::Twin(sim::LoadRobotVariant(h.model, h.variant), h.model);
 }
 
 json Vec(const double* v, int n) { return json(std::vector<double>(v, v + n)); }

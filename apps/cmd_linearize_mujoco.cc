@@ -7,6 +7,7 @@
 #include "apps/cmd_linearize.h"
 #include "apps/commands.h"
 #include "sim/mujoco_linearize.h"
+#include "sim/robot.h"
 
 namespace twip::apps {
 namespace {
@@ -23,8 +24,7 @@ nlohmann::json MuJoCoLinearization(const LinearizeRequest& req) {
                                 "to the analytic models only");
   }
   // Linear friction, as the analytic linearization assumes (Section 3.3.1).
-  sim::Twin twin(sim::LoadMjcfVariant(DefaultScene(), {{"twip.xml", "key=\"coulomb\" value=\"32.6e-3\"",
-                                                        "key=\"coulomb\" value=\"0\""}}),
+  sim::Twin twin(sim::LoadRobotVariant(DefaultScene(), sim::RobotVariant(DefaultScene(), {{"friction.coulomb", 0}})),
                  DefaultScene() + " (linear friction)");
   const sim::TwinLinearization lin = sim::LinearizeTwin(twin);
   model::LinearSystem sys;

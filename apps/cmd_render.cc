@@ -230,9 +230,8 @@ void AddRender(CLI::App& app) {
     ro.render = o->quality.Settings();
     ro.camera.name = o->camera;
     sim::Twin twin = o->robot_from.empty() ? sim::Twin(o->model) : [&] {
-      const sim::MjcfTargets& file = sim::FileMjcfTargets(o->model);
       const sim::RobotValues robot = sim::LoadRunScenario(o->robot_from, o->model, MjcfDir()).robot;
-      return sim::Twin(sim::LoadMjcfVariant(o->model, {}, sim::MjcfAttributesFor(file, sim::ApplyRobot(file, robot))),
+      return sim::Twin(sim::LoadRobotVariant(o->model, sim::RobotVariant(o->model, robot)),
                        o->model + " (the robot of " + o->robot_from + ")");
     }();
     const auto t0 = std::chrono::steady_clock::now();

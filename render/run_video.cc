@@ -163,8 +163,8 @@ RecordingSummary RenderRunLog(const std::string& dir, const RunVideoOptions& opt
   }
   // The run's robot: the model file with the run's perturbation (not when
   // another model is given).
-  sim::Twin twin = model.empty() && !h.perturbation.empty()
-                       ? sim::Twin(sim::LoadMjcfVariant(path, {}, h.perturbation), path + " (perturbed)")
+  sim::Twin twin = model.empty() && !h.variant.empty()
+                       ? sim::Twin(sim::LoadRobotVariant(path, h.variant), path + " (perturbed)")
                        : sim::Twin(path);
   RunFrames frames(twin.model(), h, options);
   for (const sim::TraceRow& r : rows) frames.Add(r, tracker);

@@ -169,10 +169,7 @@ RunScenario ClockVariantScenario(const RunScenario& rs, ClockVariant v) {
       r.base.tracker.noise_xy = 0;
       // and the gyro's white noise off (its scale, misalignment, K_G and
       // quantization stay: errors of the robot, not noise)
-      r.mjcf_edits.push_back({"twip.xml",
-                              "<plugin name=\"gyro\" plugin=\"twip.gyro\" objtype=\"site\" objname=\"gyro\">",
-                              "<plugin name=\"gyro\" plugin=\"twip.gyro\" objtype=\"site\" objname=\"gyro\">"
-                              "<config key=\"noise\" value=\"0 0 0\"/>"});
+      r.variant["gyro.noise"] = {0, 0, 0};
       break;
     case ClockVariant::kFirstPacket:
       r.params.clock_estimation = false;

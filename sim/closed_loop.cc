@@ -15,9 +15,8 @@ namespace {
 
 Twin MakeTwin(const RunScenario& rs) {
   const Scenario& sc = rs.base;
-  return rs.mjcf_attributes.empty() && rs.mjcf_edits.empty()
-             ? Twin(sc.model)
-             : Twin(LoadMjcfVariant(sc.model, rs.mjcf_edits, rs.mjcf_attributes), sc.model + " (perturbed)");
+  return rs.variant.empty() ? Twin(sc.model)
+                            : Twin(LoadRobotVariant(sc.model, rs.variant), sc.model + " (perturbed)");
 }
 
 Pose PoseOf(const mjData* d, const TwipLayout& L) {

@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <memory>
 #include <sstream>
 #include <mutex>
 #include <set>
@@ -59,9 +60,9 @@ Loaded LoadWith(LoadFn load, const std::string& label, const std::vector<std::st
   auto* previous = mju_user_warning;
   mju_user_warning = Collect;
   std::array<char, 2048> error{};
-  mjModel* m = load(error.data(), static_cast<int>(error.size()));
   Loaded out;
   try {
+    mjModel* m = load(error.data(), static_cast<int>(error.size()));
     out = Finish(m, error.data(), label, warnings, damped);
   } catch (...) {
     mju_user_warning = previous;
@@ -97,74 +98,62 @@ Loaded LoadMjcfString(const std::string& xml, const std::string& label, const st
       label);
 }
 
-namespace {
-
-// `main` and the files it includes (<include file="..."/>), recursively.
-std::set<std::string> IncludedFiles(const std::map<std::string, std::string>& files,
-                                    const std::string& main) {
-  std::set<std::string> out;
-  std::vector<std::string> to_visit{main};
-  const std::string tag = "<include file=\"";
-  while (!to_visit.empty()) {
-    const std::string name = to_visit.back();
-    to_visit.pop_back();
-    auto it = files.find(name);
-    if (it == files.end() || !out.insert(name).second) continue;
-    for (size_t p = it->second.find(tag); p != std::string::npos; p = it->second.find(tag, p + 1)) {
-      const size_t v = p + tag.size();
-      const size_t q = it->second.find('"', v);
-      if (q != std::string::npos) to_visit.push_back(it->second.substr(v, q - v));
-    }
-  }
-  return out;
+mjSpec* ParseMjcfSpec(const std::string& path, const mjVFS* vfs) {
+  plugins::RegisterPlugins();
+  std::lock_guard<std::mutex> lock(g_load_mutex);
+  std::array<char, 2048> error{};
+  mjSpec* spec = mj_parseXML(path.c_str(), vfs, error.data(), static_cast<int>(error.size()));
+  if (!spec) throw LoadError(path + ": " + error.data());
+  return spec;
 }
 
-// Sets a.attribute in the start tag a.element that follows a.anchor (see load.h),
-// looking in `main` and the files it includes.
-void SetAttribute(std::map<std::string, std::string>& files, const std::string& dir,
-                  const std::string& main, const MjcfAttribute& a) {
-  const std::string& anchor = a.anchor.empty() ? a.element : a.anchor;
-  std::string* text = nullptr;
-  std::string file;
-  size_t at = std::string::npos;
-  int found = 0;
-  const std::set<std::string> used = IncludedFiles(files, main);
-  for (auto& [name, t] : files) {
-    if (!used.count(name)) continue;
-    for (size_t p = t.find(anchor); p != std::string::npos; p = t.find(anchor, p + 1)) {
-      ++found;
-      text = &t;
-      file = name;
-      at = p;
-    }
-  }
-  if (found != 1) {
-    throw LoadError(dir + "/" + main + ": the text '" + anchor + "' must occur exactly once in it " +
-                    "and the files it includes, to set attribute '" + a.attribute + "' (found " +
-                    std::to_string(found) + ")");
-  }
-  const size_t start = text->find(a.element, at);
-  const size_t end = start == std::string::npos ? start : text->find('>', start);
-  if (end == std::string::npos) {
-    throw LoadError(dir + "/" + file + ": no element '" + a.element + "' after '" + anchor + "'");
-  }
-  const std::string key = a.attribute + "=\"";
-  for (size_t p = text->find(key, start); p != std::string::npos && p < end; p = text->find(key, p + 1)) {
-    if (!std::isspace(static_cast<unsigned char>((*text)[p - 1]))) continue;
-    const size_t v = p + key.size();
-    const size_t q = text->find('"', v);
-    if (q == std::string::npos || q > end) break;
-    text->replace(v, q - v, a.value);
-    return;
-  }
-  const size_t close = (*text)[end - 1] == '/' ? end - 1 : end;
-  text->insert(close, " " + a.attribute + "=\"" + a.value + "\"");
+Loaded CompileSpec(mjSpec* spec, const std::function<void(SpecUndo&)>& edit, const std::string& label,
+                   const mjVFS* vfs) {
+  std::vector<std::string> damped;
+  return LoadWith(
+      [&](char* err, int n) -> mjModel* {
+        SpecUndo undo;
+        auto restore = [&] {
+          for (auto it = undo.rbegin(); it != undo.rend(); ++it) (*it)();
+        };
+        mjModel* m = nullptr;
+        try {
+          if (edit) edit(undo);
+          // The motors' joints compile with damping 0 (explicit, which the
+          // plugin accepts) and get the implicit part for the spec's motor
+          // constants after (Finish).
+          damped.clear();
+          for (mjsElement* e = mjs_firstElement(spec, mjOBJ_ACTUATOR); e; e = mjs_nextElement(spec, e)) {
+            const mjsActuator* a = mjs_asActuator(e);
+            if (!a->plugin.active || a->trntype != mjTRN_JOINT) continue;
+            mjsElement* je = mjs_findElement(spec, mjOBJ_JOINT, mjs_getString(a->target));
+            mjsJoint* j = je ? mjs_asJoint(je) : nullptr;
+            if (!j || j->damping[0] == 0) continue;
+            undo.push_back([j, d = j->damping[0]] { j->damping[0] = d; });
+            j->damping[0] = 0;
+            damped.push_back(mjs_getString(a->target));
+          }
+          m = mj_compile(spec, vfs);
+          if (!m) {
+            const char* e = mjs_getError(spec);
+            if (e) snprintf(err, n, "%s", e);
+          }
+        } catch (...) {
+          restore();
+          throw;
+        }
+        try {
+          restore();
+        } catch (...) {
+          if (m) mj_deleteModel(m);
+          throw;
+        }
+        return m;
+      },
+      label, damped);
 }
 
-}  // namespace
-
-Loaded LoadMjcfVariant(const std::string& path, const std::vector<MjcfEdit>& edits,
-                       const std::vector<MjcfAttribute>& attributes) {
+Loaded LoadMjcfVariant(const std::string& path, const std::vector<MjcfEdit>& edits) {
   namespace fs = std::filesystem;
   const fs::path main(path);
   const fs::path dir = main.parent_path();
@@ -190,7 +179,6 @@ Loaded LoadMjcfVariant(const std::string& path, const std::vector<MjcfEdit>& edi
     }
     it->second.replace(at, e.from.size(), e.to);
   }
-  for (const MjcfAttribute& a : attributes) SetAttribute(files, dir.string(), main.filename().string(), a);
   // The meshes the MJCF names (mjcf/meshes/*.stl), by their path relative to the folder.
   for (auto it = fs::recursive_directory_iterator(dir, ec); !ec && it != fs::recursive_directory_iterator(); ++it) {
     const std::string ext = it->path().extension().string();
@@ -207,32 +195,13 @@ Loaded LoadMjcfVariant(const std::string& path, const std::vector<MjcfEdit>& edi
   }
   const std::string name = main.filename().string();
   try {
-    // The variant's motors may have other constants than the file's: the
-    // joints that carry the back-EMF damping compile with 0 (explicit, which
-    // the plugin accepts) and get the value for the new constants after.
-    std::vector<std::string> damped;
-    Loaded out = LoadWith(
-        [&](char* err, int n) -> mjModel* {
-          mjSpec* spec = mj_parseXML(name.c_str(), &vfs, err, n);
-          if (!spec) return nullptr;
-          for (mjsElement* e = mjs_firstElement(spec, mjOBJ_ACTUATOR); e; e = mjs_nextElement(spec, e)) {
-            const mjsActuator* a = mjs_asActuator(e);
-            if (!a->plugin.active || a->trntype != mjTRN_JOINT) continue;
-            mjsElement* je = mjs_findElement(spec, mjOBJ_JOINT, mjs_getString(a->target));
-            mjsJoint* j = je ? mjs_asJoint(je) : nullptr;
-            if (!j || j->damping[0] == 0) continue;
-            j->damping[0] = 0;
-            damped.push_back(mjs_getString(a->target));
-          }
-          mjModel* m = mj_compile(spec, &vfs);
-          if (!m) {
-            const char* e = mjs_getError(spec);
-            if (e) snprintf(err, n, "%s", e);
-          }
-          mj_deleteSpec(spec);
-          return m;
-        },
-        path + " (variant)", damped);
+    std::unique_ptr<mjSpec, void (*)(mjSpec*)> spec(nullptr, mj_deleteSpec);
+    try {
+      spec.reset(ParseMjcfSpec(name, &vfs));
+    } catch (const LoadError& e) {
+      throw LoadError(path + " (variant): " + std::string(e.what()).substr(name.size() + 2));
+    }
+    Loaded out = CompileSpec(spec.get(), nullptr, path + " (variant)", &vfs);
     mj_deleteVFS(&vfs);
     return out;
   } catch (...) {

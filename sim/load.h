@@ -3,9 +3,12 @@
 // attribute and the fix).
 #pragma once
 
+#include <functional>
 #include <stdexcept>
 #include <string>
 #include <vector>
+
+#include <mujoco/mujoco.h>
 
 #include "sim/mujoco_ptr.h"
 
@@ -29,24 +32,35 @@ Loaded LoadMjcf(const std::string& path);
 Loaded LoadMjcfString(const std::string& xml, const std::string& label = "<string>",
                       const std::string& dir = "");
 
-// A variant of the MJCF file `path` with text replaced in it or in the files it
-// includes from its folder (e.g. the friction plugin's coulomb value in
-// twip.xml), compiled from memory: nothing is written to disk. Each edit must
-// match exactly once; throws LoadError naming the file and the text otherwise.
+// The MJCF file `path` parsed into an mjSpec (the caller deletes it with
+// mj_deleteSpec), or LoadError naming the file; files it includes are read
+// from `vfs` if given.
+mjSpec* ParseMjcfSpec(const std::string& path, const mjVFS* vfs = nullptr);
+
+// What undoes an edit of a spec, in the reverse order of the edits.
+using SpecUndo = std::vector<std::function<void()>>;
+// Compiles `spec` and makes its data, with the errors of LoadMjcf under
+// `label`. Under the loader's lock, `edit` (if given) changes the spec and
+// records how to undo each change; the undo runs after the compile, also on
+// an error: a spec shared between loads (a model file's, sim/robot.h) is
+// edited by one load at a time and left as it was. The motors' joints compile
+// with damping 0 and get the back-EMF's implicit part for the spec's motor
+// constants after compiling (a variant may change them;
+// plugins::SetBackEmfDamping). Files the spec names are read from `vfs` if
+// given.
+Loaded CompileSpec(mjSpec* spec, const std::function<void(SpecUndo&)>& edit, const std::string& label,
+                   const mjVFS* vfs = nullptr);
+
+// The MJCF file `path` with text replaced in it or in the files it includes
+// from its folder, compiled from memory (nothing is written to disk): models
+// of another structure than the file's, e.g. those the twin must refuse
+// (tests). A variant of the robot's values is sim::LoadRobotVariant
+// (sim/robot.h). Each edit must match exactly once; throws LoadError naming
+// the file and the text otherwise.
 struct MjcfEdit {
   std::string file;  // file name inside the folder of `path`, e.g. "twip.xml"
   std::string from, to;
 };
-// An attribute set on one element: the start tag that begins with `element`
-// (e.g. `<config key="resistance"` or `<inertial`), the first one at or after
-// the one occurrence of `anchor` (e.g. `name="motor_R"`) in `path` and the
-// files it includes; `anchor` empty: `element` itself must occur exactly once. The
-// attribute's value is replaced, or the attribute is added. Throws LoadError
-// naming the file and the text when the anchor or element is not found once.
-struct MjcfAttribute {
-  std::string anchor, element, attribute, value;
-};
-Loaded LoadMjcfVariant(const std::string& path, const std::vector<MjcfEdit>& edits,
-                       const std::vector<MjcfAttribute>& attributes = {});
+Loaded LoadMjcfVariant(const std::string& path, const std::vector<MjcfEdit>& edits);
 
 }  // namespace twip::sim

@@ -7,10 +7,8 @@
 // under "robot". The firmware keeps its own nominal parameters, as a real
 // robot's program does.
 //
-// A variant of the robot is the model file with attributes set
-// (sim::LoadMjcfVariant): the plugins' parameters are plugin configuration,
-// which mjSpec sets only through a C++ std::map handed across libmujoco's own
-// C++ library (docs/decisions.md, "Robot variants").
+// A variant of the robot is the model file's mjSpec with values set on its
+// elements (sim::LoadRobotVariant; docs/decisions.md, "Robot variants").
 #pragma once
 
 #include <map>
@@ -57,11 +55,17 @@ const MjcfTargets& FileMjcfTargets(const std::string& model_path);
 MjcfTargets ApplyRobot(const MjcfTargets& model, const RobotValues& values);
 // Every parameter's value in these targets.
 RobotValues RobotValuesOf(const MjcfTargets& targets);
-// The attribute edits that turn the file's model (`model`) into `out`.
-std::vector<MjcfAttribute> MjcfAttributesFor(const MjcfTargets& model, const MjcfTargets& out);
-// A compiled variant has the targets it was made for; LoadError naming the
-// first one that differs otherwise (an MJCF not laid out like mjcf/twip.xml).
-void CheckMjcfTargets(const mjModel* m, const std::string& label, const MjcfTargets& want);
+// The targets of `out` that differ from `model`'s: a variant of the model.
+MjcfTargets ChangedTargets(const MjcfTargets& model, const MjcfTargets& out);
+// The variant of the model file with the robot's `values` (only what differs
+// from the file's).
+MjcfTargets RobotVariant(const std::string& model_path, const RobotValues& values);
+// The model file with a variant's values, built through mjSpec: the file is
+// parsed once per process; for each variant its spec gets the values on the
+// elements (bodies, geoms, actuators, tendons, plugin configuration), is
+// compiled and set back, under the loader's lock. LoadError naming a key
+// that is not a target of the table or has the wrong number of values.
+Loaded LoadRobotVariant(const std::string& model_path, const MjcfTargets& variant);
 
 // A scenario's "robot" object: known names (the error lists them), numbers
 // within each parameter's range. ScenarioError naming file and field.

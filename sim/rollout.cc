@@ -344,7 +344,7 @@ BatchResult RunBatch(const RolloutSpec& spec, const BatchOptions& o) {
     ++total;
     if (!done.count(i)) pending.push_back(i);
   }
-  if (!pending.empty()) CheckPerturbedModel(spec, PrepareRun(spec, pending.front()));
+  if (!pending.empty()) CheckRunModel(spec, PrepareRun(spec, pending.front()));
 
   std::mutex mu;  // the log, the rows, the result and the progress
   BatchProgress progress;

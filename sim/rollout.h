@@ -50,8 +50,6 @@ struct SuccessCriteria {
 struct RolloutSpec {
   std::string file;
   uint64_t hash = 0;      // of the scenario file's text: resume and merge refuse other batches
-  std::string run_json;   // the scenario without "randomize" and "success"
-  std::string default_model, mjcf_dir;
   RunScenario nominal;    // the nominal robot and scenario; a library user may change it
   std::vector<RandomParameter> parameters;  // the ones drawn, in the order of the table in rollout.cc
   SuccessCriteria success;
@@ -82,11 +80,10 @@ std::string ParameterColumn(const std::string& param);
 // A double as the batch files write it (%.17g: it reads back to the same bits).
 std::string CellText(double x);
 
-// Compiles the run's perturbed model and checks that it carries the drawn
-// values (masses, inertias, centre of gravity, tyre radius, plugin
-// configuration); throws LoadError otherwise (e.g. an MJCF laid out unlike
-// mjcf/twip.xml). RunBatch calls it for the first run it prepares.
-void CheckPerturbedModel(const RolloutSpec& spec, const RolloutRun& run);
+// Compiles the run's robot: LoadError if the model file or the drawn values
+// make no model (e.g. an MJCF without the names of mjcf/twip.xml). RunBatch
+// and the tuner call it for the first run, before their threads start.
+void CheckRunModel(const RolloutSpec& spec, const RolloutRun& run);
 
 // One column of the summary table.
 struct Column {

@@ -376,14 +376,11 @@ RolloutSpec ParseRolloutSpec(const std::string& text, const std::string& path,
   RolloutSpec spec;
   spec.file = path;
   spec.hash = random::StreamId(text);
-  spec.default_model = default_model;
-  spec.mjcf_dir = mjcf_dir;
   const json randomize = top.contains("randomize") ? top["randomize"] : json::object();
   const json success = top.contains("success") ? top["success"] : json::object();
   top.erase("randomize");
   top.erase("success");
-  spec.run_json = top.dump();
-  spec.nominal = ParseRunScenario(spec.run_json, path, default_model, mjcf_dir);
+  spec.nominal = ParseRunScenario(top.dump(), path, default_model, mjcf_dir);
 
   if (!success.is_object()) FailField(path, "success", "must be a JSON object");
   for (auto it = success.begin(); it != success.end(); ++it) {
@@ -471,27 +468,16 @@ RolloutRun PrepareRun(const RolloutSpec& spec, uint64_t index) {
   run.seed = RunSeed(spec.nominal.base.seed, index);
   // The seeds of sensors, tracker and link as the file would give them with
   // "seed": run.seed (explicit sub-seeds in the file stay fixed).
-  json j = json::parse(spec.run_json);
-  j["seed"] = run.seed;
-  const RunScenario seeded = ParseRunScenario(j.dump(), spec.file, spec.default_model, spec.mjcf_dir);
   run.scenario = spec.nominal;
-  Scenario& b = run.scenario.base;
-  b.seed = seeded.base.seed;
-  b.sensor_seed = seeded.base.sensor_seed;
-  b.tracker.seed = seeded.base.tracker.seed;
-  b.link.seed = seeded.base.link.seed;
+  Reseed(run.scenario.base, run.seed);
   const Perturbed p = Perturb(spec, run.seed, &run.scenario);
   run.values = p.values;
-  run.scenario.mjcf_attributes = MjcfAttributesFor(FileMjcfTargets(spec.nominal.base.model), p.targets);
+  run.scenario.variant = ChangedTargets(FileMjcfTargets(spec.nominal.base.model), p.targets);
   return run;
 }
 
-void CheckPerturbedModel(const RolloutSpec& spec, const RolloutRun& run) {
-  RunScenario rs = spec.nominal;
-  const Perturbed p = Perturb(spec, run.seed, &rs);
-  const std::string& model = spec.nominal.base.model;
-  Loaded l = LoadMjcfVariant(model, {}, run.scenario.mjcf_attributes);
-  CheckMjcfTargets(l.model.get(), model + " (run " + std::to_string(run.index) + ")", p.targets);
+void CheckRunModel(const RolloutSpec& spec, const RolloutRun& run) {
+  LoadRobotVariant(spec.nominal.base.model, run.scenario.variant);
 }
 
 std::vector<Column> SummaryColumns(const RolloutSpec& spec) {

@@ -222,10 +222,6 @@ json RunSummaryJson(const ClosedLoop& loop, const RunSummary& sum) {
   }
   j["robot"] = json::object();
   for (const auto& [name, value] : RobotValuesOf(ReadMjcfTargets(m, sc.model))) j["robot"][name] = value;
-  for (const MjcfAttribute& a : rs.mjcf_attributes) {
-    j["model_perturbation"].push_back({{"anchor", a.anchor}, {"element", a.element},
-                                       {"attribute", a.attribute}, {"value", a.value}});
-  }
   j["controller"] = rs.controller;
   if (!loop.firmware()) {  // what only the thesis firmware has: null with another controller
     for (const char* k : {"alpha_at_fall_deg", "estimation", "estimator", "final_mode", "firmware_counters",

@@ -262,8 +262,7 @@ RunScenario ParseRunScenario(const std::string& text, const std::string& path,
   }
   if (f.Has("robot")) {
     r.robot = ParseRobotSection(f.At("robot"), path);
-    const MjcfTargets& file = FileMjcfTargets(r.base.model);
-    r.mjcf_attributes = MjcfAttributesFor(file, ApplyRobot(file, r.robot));
+    r.variant = RobotVariant(r.base.model, r.robot);
   }
   if (f.Has("estimator_weights")) ParseEstimatorWeights(f.At("estimator_weights"), path, r);
   if (f.Has("controller")) {

@@ -65,14 +65,12 @@ struct RunScenario {
   // "robot": the scenario's robot parameters over the model file's
   // (sim/robot.h); `twip rollout` draws around them.
   RobotValues robot;
-  // The robot's model is base.model with these attributes set (the "robot"
-  // section, a perturbed robot of `twip rollout`, sim/rollout.h); the
-  // firmware's parameters stay nominal: the robot's program does not know
-  // how its robot differs.
-  std::vector<MjcfAttribute> mjcf_attributes;
-  // Text edits of the model's files before the attributes (sim/load.h), e.g.
-  // the noise-free gyro of `twip clock` (sim/clock_log.h).
-  std::vector<MjcfEdit> mjcf_edits;
+  // The robot's model is base.model with these values (sim::LoadRobotVariant;
+  // empty: the file's robot): the "robot" section, a perturbed robot of
+  // `twip rollout` (sim/rollout.h), the noise-free gyro of `twip clock`
+  // (sim/clock_log.h). The firmware's parameters stay nominal: the robot's
+  // program does not know how its robot differs.
+  MjcfTargets variant;
   // "estimator_weights": the CQLKF designed from these weights (Table C.2
   // overridden) instead of the generated header; params.cqlkf points here.
   std::shared_ptr<const estimator::rt::CqlkfParams> cqlkf;

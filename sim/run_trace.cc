@@ -148,7 +148,7 @@ TraceHeader MakeTraceHeader(const RunScenario& rs, const Twin& twin) {
   h.scenario = rs.base.file;
   h.path = DesiredPath(rs, twin);
   h.pushes = rs.pushes;
-  h.perturbation = rs.mjcf_attributes;
+  h.variant = rs.variant;
   h.x = L.x;
   h.y = L.y;
   h.z = L.z;
@@ -235,10 +235,7 @@ void TraceWriter::OnStart(const RunScenario& rs, const Twin& twin, const PcLink&
             // Friction between body and wheel (3.37), for P_diss,fric (3.100).
             {"friction", {{"d_V", p.d_V}, {"d_C", p.d_C}, {"d_0", p.d_0}}},
             {"columns", "trace.csv: " + std::string(kFixedColumns) + ",qpos_0..,qvel_0.."}};
-  for (const MjcfAttribute& a : h.perturbation) {
-    j["model_perturbation"].push_back({{"anchor", a.anchor}, {"element", a.element}, {"attribute", a.attribute},
-                                       {"value", a.value}});
-  }
+  if (!h.variant.empty()) j["model_variant"] = h.variant;
   {
     std::ostringstream text;
     text << std::setprecision(17) << std::setw(2) << j << "\n";
@@ -301,11 +298,10 @@ TraceHeader ReadTraceHeader(const std::string& dir) {
     for (const json& p : j.at("path")) h.path.push_back({p.at(0).get<double>(), p.at(1).get<double>(),
                                                          p.at(2).get<double>()});
     if (j.contains("model_perturbation")) {
-      for (const json& a : j.at("model_perturbation")) {
-        h.perturbation.push_back({a.at("anchor").get<std::string>(), a.at("element").get<std::string>(),
-                                  a.at("attribute").get<std::string>(), a.at("value").get<std::string>()});
-      }
+      throw RunLogError(file + ": field 'model_perturbation' is the robot of an earlier version of twip, "
+                        "which this one cannot rebuild; run the scenario again");
     }
+    if (j.contains("model_variant")) h.variant = j.at("model_variant").get<MjcfTargets>();
     if (j.contains("pushes")) {  // [t, duration, f_x, f_y]
       for (const json& p : j.at("pushes")) {
         h.pushes.push_back({p.at(0).get<double>(), p.at(1).get<double>(), p.at(2).get<double>(),

@@ -57,7 +57,7 @@ struct TraceHeader {
   std::vector<Push> pushes;          // the scenario's (the ghost receives them too)
   // The run's robot where it is not the model file's (the scenario's
   // "robot" section, a rollout's draw): rendering the trace builds it again.
-  std::vector<MjcfAttribute> perturbation;
+  MjcfTargets variant;
   // Layout addresses (sim::TwipLayout) for readers without the model.
   int x = -1, y = -1, z = -1, theta = -1, alpha = -1, wheel_R = -1, wheel_L = -1;
 };

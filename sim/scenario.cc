@@ -199,6 +199,7 @@ Scenario ParseScenario(const std::string& text, const std::string& path,
   s.sensor_seed = s.seed;
   if (top.Has("sensors")) {
     FieldReader sensors(top.At("sensors"), path, "sensors");
+    s.sensor_seed_given = sensors.Has("seed");
     s.sensor_seed = sensors.Seed("seed", s.seed);
     sensors.RejectUnknown();
   }
@@ -229,6 +230,7 @@ Scenario ParseScenario(const std::string& text, const std::string& path,
         c.marker[i] = t.CheckNumber("marker[" + std::to_string(i) + "]", v[i], -1, 1, "m", false);
       }
     }
+    s.tracker_seed_given = t.Has("seed");
     c.seed = t.Seed("seed", c.seed);
     t.RejectUnknown();
   }
@@ -249,11 +251,19 @@ Scenario ParseScenario(const std::string& text, const std::string& path,
     c.outage_rate = l.Number("outage_rate", c.outage_rate, 0, 10, "1/s");
     c.outage_mean = l.Number("outage_mean", c.outage_mean, 0, 1e3, "s", true);
     c.byte_error_probability = l.Number("byte_error_probability", c.byte_error_probability, 0, 1, "");
+    s.link_seed_given = l.Has("seed");
     c.seed = l.Seed("seed", c.seed);
     l.RejectUnknown();
   }
   top.RejectUnknown();
   return s;
+}
+
+void Reseed(Scenario& s, uint64_t seed) {
+  s.seed = seed;
+  if (!s.sensor_seed_given) s.sensor_seed = seed;
+  if (!s.tracker_seed_given) s.tracker.seed = Derived(seed, "tracker");
+  if (!s.link_seed_given) s.link.seed = Derived(seed, "link");
 }
 
 Scenario LoadScenario(const std::string& path, const std::string& default_model,

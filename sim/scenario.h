@@ -44,6 +44,9 @@ struct Scenario {
   RobotClock clock;
   TrackerConfig tracker;
   LinkConfig link;
+  // The sub-seeds the file gives itself ("sensors", "tracker", "link"
+  // "seed"); the others follow the master seed (Reseed).
+  bool sensor_seed_given = false, tracker_seed_given = false, link_seed_given = false;
 
   // The voltages in force at time t.
   VoltageSegment VoltagesAt(double t) const;
@@ -56,6 +59,10 @@ void ResetToStart(const Scenario& sc, Twin& twin);
 
 // Reads and checks `path`. Relative "model" paths resolve against the
 // scenario's directory, then `mjcf_dir`; absent, the model is `default_model`.
+// The scenario as its file would read with "seed": seed: the master seed and
+// every sub-seed the file does not give itself.
+void Reseed(Scenario& s, uint64_t seed);
+
 Scenario LoadScenario(const std::string& path, const std::string& default_model,
                       const std::string& mjcf_dir);
 // The same from JSON text; `path` names it in messages and anchors relative paths.

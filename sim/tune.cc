@@ -115,7 +115,7 @@ TuneEvaluator::TuneEvaluator(const RolloutSpec& spec, const TuneOptions& options
   if (options_.robots == 0) throw std::invalid_argument("tune: needs at least one robot");
   if (options_.duration > 0) spec_.nominal.base.duration = options_.duration;
   spec_.nominal.settle_time = 0;  // (6.38) from the first armed tick
-  CheckPerturbedModel(spec_, PrepareRun(spec_, 0));
+  CheckRunModel(spec_, PrepareRun(spec_, 0));
 }
 
 std::vector<CandidateStats> TuneEvaluator::Evaluate(const std::vector<estimator::EstimatorInputs>& candidates) {

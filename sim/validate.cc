@@ -26,8 +26,7 @@ constexpr double kSlipTol = 0.01;       // slip / distance, check 5
 Loaded LoadRobot(const ValidationOptions& o, const std::string& scene, RobotValues extra = {}) {
   extra.insert(o.robot.begin(), o.robot.end());  // the options' values win over none: disjoint here
   if (extra.empty()) return LoadMjcf(scene);
-  const MjcfTargets& file = FileMjcfTargets(scene);
-  return LoadMjcfVariant(scene, {}, MjcfAttributesFor(file, ApplyRobot(file, extra)));
+  return LoadRobotVariant(scene, RobotVariant(scene, extra));
 }
 
 // The analytic model of the same robot (Table A.1 for the scene's own).

@@ -187,7 +187,7 @@ TEST(FirmwareClosedLoop, PushesAreRejectedOrDetectedAsFalls) {
   // same run at a quarter of the step agrees within 1 deg (with the back-EMF
   // at the start-of-step speed alone it was 2 deg off).
   RunScenario fine = big;
-  fine.mjcf_attributes.push_back({"", "<option timestep", "timestep", "0.00025"});  // mjcf/scene.xml's step
+  fine.variant["option.timestep"] = {0.00025};  // mjcf/scene.xml's step
   const RunSummary ff = RunClosedLoop(fine, "");
   EXPECT_TRUE(ff.firmware_fall);
   EXPECT_NEAR(std::abs(f.alpha_at_fall), std::abs(ff.alpha_at_fall), 1.0 * M_PI / 180.0);

@@ -225,7 +225,7 @@ TEST_F(RunVideoTest, RunOfAnotherRobotRendersAsThatRobotLater) {
   std::string text = kScenario;
   text.insert(text.rfind('}'), R"(, "robot": {"wheel.radius": 0.037, "friction.viscous": 0.0018})");
   const sim::RunScenario rs = sim::ParseRunScenario(text, "inline.json", Mjcf("scene.xml"), TWIP_MJCF_DIR);
-  ASSERT_FALSE(rs.mjcf_attributes.empty());
+  ASSERT_FALSE(rs.variant.empty());
   render::LiveRunVideo live(Options(dir_ / "live"));
   sim::RunClosedLoop(rs, (dir_ / "run").string(), {&live});
   const render::RecordingSummary a = live.summary();
@@ -247,7 +247,7 @@ TEST_F(RunVideoTest, RunOfAnotherRobotRendersAsThatRobotLater) {
   }
   EXPECT_EQ(nominal_differs, a.frames);  // the model file's robot (--model) looks different
   const sim::TraceHeader h = sim::ReadTraceHeader((dir_ / "run").string());
-  EXPECT_EQ(h.perturbation.size(), rs.mjcf_attributes.size());
+  EXPECT_EQ(h.variant, rs.variant);
   std::ifstream in(dir_ / "run" / "trace.json");
   const nlohmann::json j = nlohmann::json::parse(in);
   EXPECT_EQ(j["friction"]["d_V"].get<double>(), 0.0018);

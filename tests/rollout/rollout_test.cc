@@ -28,6 +28,7 @@
 
 #include "../support/shell.h"
 
+#include "plugins/dc_motor.h"
 #include "sim/twin.h"
 
 namespace twip::sim {
@@ -188,8 +189,8 @@ TEST(Rollout, DrawsFollowTheDeclaredDistributions) {
 TEST(Rollout, PerturbationChangesTheMuJoCoModelNotTheFirmware) {
   const RolloutSpec s = Spec(1);
   const RolloutRun r = PrepareRun(s, 3);
-  EXPECT_NO_THROW(CheckPerturbedModel(s, r));
-  Twin twin(LoadMjcfVariant(s.nominal.base.model, {}, r.scenario.mjcf_attributes), "variant");
+  EXPECT_NO_THROW(CheckRunModel(s, r));
+  Twin twin(LoadRobotVariant(s.nominal.base.model, r.scenario.variant), "variant");
   const mjModel* m = twin.model();
   const TwipLayout& L = twin.layout();
   auto v = [&](const char* name) { return r.values[IndexOf(s, name)]; };
@@ -237,30 +238,47 @@ TEST(Rollout, PerturbationChangesTheMuJoCoModelNotTheFirmware) {
   EXPECT_NE(v("wheel.radius"), 0.033);
 }
 
-// The attribute edit of LoadMjcfVariant: ambiguous or missing anchors are
-// errors naming the file and the text, not a silently perturbed other element.
-TEST(Rollout, AttributeEditsNeedAUniqueAnchor) {
-  auto error = [](const MjcfAttribute& a) {
+// A variant through mjSpec: a key outside the table or of the wrong size is
+// an error naming it, not a silently nominal robot; a plugin keeps every
+// configuration value the variant does not set; a value the file leaves to
+// a class default (the left tyre's size) is set all the same.
+TEST(Rollout, VariantsSetTheirValuesAndKeepTheRest) {
+  auto error = [](const MjcfTargets& v) {
     try {
-      LoadMjcfVariant(kScene, {}, {a});
+      LoadRobotVariant(kScene, v);
     } catch (const LoadError& e) {
       return std::string(e.what());
     }
     return std::string("no error");
   };
-  EXPECT_EQ(error({"", "<inertial", "mass", "1"}),
-            std::string(TWIP_MJCF_DIR) + "/scene.xml: the text '<inertial' must occur exactly once in it and the "
-            "files it includes, to set attribute 'mass' (found 3)");
-  EXPECT_NE(error({"name=\"motor_X\"", "<config key=\"resistance\"", "value", "2"}).find("(found 0)"),
-            std::string::npos);
-  // Set where present, added where absent (the tyre's size comes from its class).
-  Loaded l = LoadMjcfVariant(kScene, {}, {{"name=\"motor_R\"", "<config key=\"resistance\"", "value", "2.25"},
-                                          {"", "<geom name=\"tyre_L\"", "size", "0.034"}});
-  const TwipLayout L = TwipLayout::Find(l.model.get(), "variant");
-  EXPECT_EQ(std::string(mj_getPluginConfig(l.model.get(), l.model->actuator_plugin[L.motor_R], "resistance")), "2.25");
-  EXPECT_EQ(std::string(mj_getPluginConfig(l.model.get(), l.model->actuator_plugin[L.motor_L], "resistance")), "1.5");
-  EXPECT_EQ(l.model->geom_size[3 * L.tyre_L], 0.034);
-  EXPECT_EQ(l.model->geom_size[3 * L.tyre_R], 0.033);
+  EXPECT_EQ(error({{"body.weight", {1}}}), std::string(TWIP_MJCF_DIR) +
+            "/scene.xml (variant): 'body.weight' is not a value of the robot's model (sim/robot.cc)");
+  EXPECT_EQ(error({{"body.ipos", {0, 0}}}), std::string(TWIP_MJCF_DIR) +
+            "/scene.xml (variant): target 'body.ipos' needs 3 numbers, got 2");
+  Loaded l = LoadRobotVariant(kScene, {{"motor_R.resistance", {2.25}}, {"tyre_L.size", {0.034}}});
+  const mjModel* m = l.model.get();
+  const TwipLayout L = TwipLayout::Find(m, "variant");
+  auto config = [&](int motor, const char* key) {
+    return std::string(mj_getPluginConfig(m, m->actuator_plugin[motor], key));
+  };
+  EXPECT_EQ(config(L.motor_R, "resistance"), "2.25");
+  EXPECT_EQ(config(L.motor_L, "resistance"), "1.5");
+  for (const char* key : {"inductance", "ke", "km", "gear", "vbattery", "imax", "bridge"}) {
+    EXPECT_EQ(config(L.motor_R, key), config(L.motor_L, key)) << key;
+  }
+  EXPECT_EQ(config(L.motor_R, "bridge"), "brake");
+  EXPECT_EQ(m->geom_size[3 * L.tyre_L], 0.034);
+  EXPECT_EQ(m->geom_size[3 * L.tyre_R], 0.033);
+  // The motor's joint damping is the back-EMF's implicit part for its new
+  // resistance (the plugin's own formula), the other motor's stays the file's.
+  const int dof_R = m->jnt_dofadr[m->actuator_trnid[2 * L.motor_R]];
+  const int dof_L = m->jnt_dofadr[m->actuator_trnid[2 * L.motor_L]];
+  const auto motor_R = plugins::DcMotorConfig::FromModel(m, m->actuator_plugin[L.motor_R], nullptr);
+  ASSERT_TRUE(motor_R);
+  EXPECT_EQ(m->dof_damping[dof_R], motor_R->ImplicitDamping(m->opt.timestep));
+  Twin file(kScene);
+  EXPECT_EQ(m->dof_damping[dof_L], file.model()->dof_damping[dof_L]);
+  EXPECT_LT(m->dof_damping[dof_R], m->dof_damping[dof_L]);
 }
 
 bool SameRows(const BatchResult& a, const BatchResult& b) {

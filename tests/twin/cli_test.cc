@@ -16,6 +16,7 @@
 #include "model/linearize.h"
 #include "sim/load.h"
 #include "sim/mujoco_linearize.h"
+#include "sim/robot.h"
 #include "sim/twin.h"
 
 namespace {
@@ -125,9 +126,8 @@ TEST(TwipCli, LinearizeMuJoCoSourceFollowsTheContract) {
   const Result r = RunTwip("linearize --source mujoco --json", twip::testing::Stderr::kDiscard);
   ASSERT_EQ(r.status, 0) << r.output;
   const nlohmann::json j = nlohmann::json::parse(r.output);
-  twip::sim::Twin twin(twip::sim::LoadMjcfVariant(
-                           std::string(TWIP_MJCF_DIR) + "/scene.xml",
-                           {{"twip.xml", "key=\"coulomb\" value=\"32.6e-3\"", "key=\"coulomb\" value=\"0\""}}),
+  const std::string scene = std::string(TWIP_MJCF_DIR) + "/scene.xml";
+  twip::sim::Twin twin(twip::sim::LoadRobotVariant(scene, twip::sim::RobotVariant(scene, {{"friction.coulomb", 0}})),
                        "scene.xml (linear friction)");
   const twip::sim::TwinLinearization lin = twip::sim::LinearizeTwin(twin);
   EXPECT_EQ(j["states"].get<std::vector<std::string>>(), lin.states);

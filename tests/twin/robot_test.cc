@@ -7,6 +7,7 @@
 #include <fstream>
 #include <regex>
 #include <set>
+#include <vector>
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -16,6 +17,7 @@
 #include "sim/rollout.h"
 #include "sim/run.h"
 #include "sim/scenario.h"
+#include "sim/twin.h"
 #include "tests/support/shell.h"
 #include "tests/twin/mujoco_fixture.h"
 
@@ -52,8 +54,36 @@ TEST_F(RobotTest, NominalRobotIsTheAnalyticModelsTableA1) {
   EXPECT_PRED2(same, got.k_M, want.k_M);
   EXPECT_PRED2(same, got.k_E, want.k_E);
   EXPECT_PRED2(same, got.L_M, want.L_M);
+  EXPECT_PRED2(same, got.n_WM, want.n_WM);
+  EXPECT_PRED2(same, got.n_WG, want.n_WG);
   EXPECT_PRED2(same, got.u_battery, want.u_battery);
   EXPECT_PRED2(same, got.i_max, want.i_max);
+}
+
+// A gear ratio reaches the plugin and both tendons: the wheel's entry of
+// MuJoCo's mass matrix (relative to the body, at rest upright) is
+// I_Wyy + I_M n_WM^2 + I_G n_WG^2 (3.31) with the new ratios, on one side
+// only, and the analytic model takes the mean of the two sides.
+TEST_F(RobotTest, GearRatioReachesThePluginAndTheRotorAndGearTendons) {
+  const model::Params p;
+  const double n = 0.8 * p.n_WM;
+  const double n_WG = p.n_WG * std::sqrt(0.8);
+  sim::Twin twin(sim::LoadRobotVariant(Scene(), sim::RobotVariant(Scene(), {{"motor_R.gear", n}})), "geared");
+  const mjModel* m = twin.model();
+  mjData* d = twin.data();
+  mj_forward(m, d);
+  const sim::TwipLayout& L = twin.layout();
+  std::vector<mjtNum> full(m->nv * m->nv);
+  mj_fullM(m, d, full.data());
+  auto M = [&](int qpos) { return full[qpos * m->nv + qpos]; };  // all joints scalar: dof = qpos address
+  EXPECT_NEAR(M(L.wheel_R), p.I_Wyy + p.I_M * n * n + p.I_G * n_WG * n_WG, 1e-12 * M(L.wheel_R));
+  EXPECT_NEAR(M(L.wheel_L), p.I_Wyy + p.I_M * p.n_WM * p.n_WM + p.I_G * p.n_WG * p.n_WG, 1e-12 * M(L.wheel_L));
+  EXPECT_EQ(std::stod(mj_getPluginConfig(m, m->actuator_plugin[L.motor_R], "gear")), n);
+  const sim::RobotValues v = sim::RobotValuesOf(sim::ReadMjcfTargets(m, "geared"));
+  EXPECT_EQ(v.at("motor_R.gear"), n);
+  const model::Params a = sim::AnalyticParams(v);
+  EXPECT_DOUBLE_EQ(a.n_WM, 0.9 * p.n_WM);
+  EXPECT_DOUBLE_EQ(a.n_WG, p.n_WG * std::sqrt(0.9));
 }
 
 // Each parameter set 10 % off nominal on its own: the variant compiles (the
@@ -67,10 +97,11 @@ TEST_F(RobotTest, EveryParameterReachesTheModelAndComesBack) {
     const double x0 = nominal.at(p.name);
     const double v = x0 == 0 ? 1e-3 : 1.1 * x0;
     const sim::MjcfTargets want = sim::ApplyRobot(file, {{p.name, v}});
-    const std::vector<sim::MjcfAttribute> edits = sim::MjcfAttributesFor(file, want);
-    EXPECT_FALSE(edits.empty());
-    sim::Loaded l = sim::LoadMjcfVariant(Scene(), {}, edits);
-    sim::CheckMjcfTargets(l.model.get(), p.name, want);
+    const sim::MjcfTargets variant = sim::RobotVariant(Scene(), {{p.name, v}});
+    EXPECT_FALSE(variant.empty());
+    EXPECT_EQ(variant, sim::ChangedTargets(file, want));
+    sim::Loaded l = sim::LoadRobotVariant(Scene(), variant);
+    EXPECT_EQ(sim::ReadMjcfTargets(l.model.get(), p.name), want);
     const sim::RobotValues got = sim::RobotValuesOf(sim::ReadMjcfTargets(l.model.get(), p.name));
     for (const auto& [name, value] : got) {
       EXPECT_EQ(value, name == p.name ? v : nominal.at(name)) << name;
@@ -115,7 +146,7 @@ TEST_F(RobotTest, RunWithARobotSectionRecordsItsValues) {
   std::filesystem::remove_all(dir);
   const sim::RunScenario rs = sim::ParseRunScenario(BalanceScenario(3, R"({"body.mass": 0.308})"),
                                                     "heavy.json", Scene(), TWIP_MJCF_DIR);
-  ASSERT_EQ(rs.mjcf_attributes.size(), 1u);
+  ASSERT_EQ(rs.variant, (sim::MjcfTargets{{"body.mass", {0.308}}}));
   const sim::RunSummary s = sim::RunClosedLoop(rs, dir);
   EXPECT_FALSE(s.fell);
   std::ifstream in(dir + "/summary.json");
@@ -140,7 +171,7 @@ TEST_F(RobotTest, RolloutDrawsAroundTheScenariosRobot) {
   }
   EXPECT_TRUE(found);
   const sim::RolloutRun run = sim::PrepareRun(spec, 3);
-  sim::Loaded l = sim::LoadMjcfVariant(Scene(), {}, run.scenario.mjcf_attributes);
+  sim::Loaded l = sim::LoadRobotVariant(Scene(), run.scenario.variant);
   const double mass = sim::RobotValuesOf(sim::ReadMjcfTargets(l.model.get(), "run 3")).at("body.mass");
   EXPECT_NE(mass, 0.308);
   EXPECT_LE(std::abs(mass / 0.308 - 1), 0.05);  // the default spread, 5 % around 0.308 kg

@@ -6,6 +6,7 @@
 
 #include "controller/design.h"
 #include "sim/mujoco_linearize.h"
+#include "sim/robot.h"
 #include "sim/validate.h"
 #include "tests/twin/mujoco_fixture.h"
 
@@ -70,8 +71,7 @@ TEST_F(ValidateTest, AllChecksPassForAnotherRobot) {
 // eigenvalue finds a counterpart of its own subsystem, and the balancing pair
 // agrees to 0.1 % even at the scene's 1 ms step.
 TEST_F(ValidateTest, LinearizationMatchesAtSceneStep) {
-  sim::Twin twin(sim::LoadMjcfVariant(Mjcf("scene.xml"), {{"twip.xml", "key=\"coulomb\" value=\"32.6e-3\"",
-                                                          "key=\"coulomb\" value=\"0\""}}),
+  sim::Twin twin(sim::LoadRobotVariant(Mjcf("scene.xml"), sim::RobotVariant(Mjcf("scene.xml"), {{"friction.coulomb", 0}})),
                  "scene (linear friction)");
   const sim::TwinLinearization lin = sim::LinearizeTwin(twin);
   EXPECT_EQ(lin.A.rows(), 16);
