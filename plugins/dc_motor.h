@@ -48,7 +48,7 @@ std::string BackEmfDampingError(const mjModel* m, int a, const DcMotorConfig& co
 // Sets the damping of every twip.dcmotor joint that has one, and of the
 // `joints` given (ids), to the implicit part at the model's timestep: after
 // the timestep or a motor parameter was changed on a compiled model
-// (sim::Twin::SetTimestep, the robot's variants of sim::LoadMjcfVariant).
+// (sim::Twin::SetTimestep, sim::CompileSpec of the robot's variants).
 void SetBackEmfDamping(mjModel* m, const std::vector<int>& joints = {});
 
 class DcMotor {

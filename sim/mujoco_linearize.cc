@@ -6,12 +6,12 @@
 #include <string>
 
 #include "sim/load.h"
+#include "sim/robot.h"
 
 namespace twip::sim {
 
 TwinLinearization LinearizeTwinLinearFriction(const std::string& scene) {
-  Twin twin(LoadMjcfVariant(scene, {{"twip.xml", "key=\"coulomb\" value=\"32.6e-3\"", "key=\"coulomb\" value=\"0\""}}),
-            scene + " (linear friction)");
+  Twin twin(LoadRobotVariant(scene, RobotVariant(scene, {{"friction.coulomb", 0}})), scene + " (linear friction)");
   return LinearizeTwin(twin);
 }
 
