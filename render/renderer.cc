@@ -282,9 +282,11 @@ void Renderer::DrawLegend(const Overlays& o) {
     const auto& [label, c] = o.legend[k];
     const int y = h - pad - static_cast<int>(k + 1) * line;  // from the top of the band down
     mjr_rectangle(mjrRect{pad, y + (line - swatch) / 2, swatch, swatch}, c.r, c.g, c.b, 1.0f);
-    const float tx = static_cast<float>(2 * pad + swatch) / static_cast<float>(settings_.width);
-    const float ty = (static_cast<float>(y) + 0.2f * static_cast<float>(line)) / static_cast<float>(settings_.height);
-    mjr_text(mjFONT_NORMAL, label.c_str(), &context_, tx, ty, 1.0f, 1.0f, 1.0f);
+    // mjr_text places text relative to the viewport, which mjr_rectangle sets
+    // to the rectangle it draws: a transparent rectangle where the label goes
+    // makes that the label's line.
+    mjr_rectangle(mjrRect{2 * pad + swatch, y, width, line}, 0.0f, 0.0f, 0.0f, 0.0f);
+    mjr_text(mjFONT_NORMAL, label.c_str(), &context_, 0.0f, 0.2f, 1.0f, 1.0f, 1.0f);
   }
 }
 
