@@ -103,11 +103,13 @@ void AddRolloutCommand(CLI::App& app) {
   auto merge_out = std::make_shared<std::string>();
   merge->add_option("dirs", *dirs, "Shard directories")->required()->check(CLI::ExistingDirectory);
   merge->add_option("--out", *merge_out, "Output directory (new)")->required();
+  auto merge_no_report = std::make_shared<bool>(false);
+  merge->add_flag("--no-report", *merge_no_report, "Do not write DIR/report.html, report.md and their plots");
   merge->callback([=] {
     PrepareOutputDir("--out", *merge_out);
     const sim::BatchResult r = sim::MergeBatches(*dirs, *merge_out);
     WriteParquet(*merge_out);
-    RunPlotScript("twip rollout merge", "rollout_report.py", {*merge_out});
+    if (!*merge_no_report) RunPlotScript("twip rollout merge", "rollout_report.py", {*merge_out});
     Report("twip rollout merge", r, *merge_out);
   });
 

@@ -16,8 +16,10 @@
 # 2. `twip rollout merge` of synthetic stores of 1e3, 1e4, 1e5 runs in 100
 #    shards (scripts/rollout_synthetic_store.py, the columns of the real
 #    batch): wall time, CPU time (user + system) and peak resident memory
-#    (/usr/bin/time -v; the Parquet writer, a child process, included), and
-#    the Parquet writer's share measured alone.
+#    (/usr/bin/time -v; the Parquet writer, a child process, included) of
+#    `twip rollout merge --no-report`, and the Parquet writer and the report
+#    (scripts/rollout_report.py, which the merge runs without --no-report)
+#    measured alone.
 # Prints the load average before and after each part. TWIP=... for another build.
 set -euo pipefail
 here=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
@@ -104,7 +106,7 @@ EOF
     rm -rf "$store"
     "$python" "$here/scripts/rollout_synthetic_store.py" "$dir/template" "$n" 100 "$store/shards"
     size=$(find "$store/shards" -name runs.jsonl -printf '%s\n' | awk '{s += $1} END {printf "%.1f", s / 1e6}')
-    /usr/bin/time -v "$twip" rollout merge "$store"/shards/shard_* --out "$store/merged" 2>"$store/time.txt" >/dev/null ||
+    /usr/bin/time -v "$twip" rollout merge --no-report "$store"/shards/shard_* --out "$store/merged" 2>"$store/time.txt" >/dev/null ||
       { cat "$store/time.txt" >&2; exit 1; }
     lines=$(wc -l <"$store/merged/summary.csv")
     [ "$lines" -eq $((n + 1)) ] || { echo "rollout_cluster_bench.sh: merged $lines lines for $n runs" >&2; exit 1; }
@@ -118,8 +120,16 @@ EOF
          awk -F: '{print NF == 3 ? $1 * 3600 + $2 * 60 + $3 : $1 * 60 + $2}')
     pqrss=$(sed -n 's/.*Maximum resident set size (kbytes): //p' "$store/time_parquet.txt")
     pqcpu=$(sed -n 's/.*\(User\|System\) time (seconds): //p' "$store/time_parquet.txt" | awk '{s += $1} END {printf "%.2f", s}')
-    printf "%d runs (%s MB of runs.jsonl in 100 shards): merge %.2f s wall, %s s CPU, peak RSS %.1f MB; the Parquet writer alone %.2f s wall, %s s CPU, %.1f MB\n" \
-      "$n" "$size" "$el" "$cpu" "$(awk -v k="$rss" 'BEGIN {print k / 1024}')" "$pq" "$pqcpu" "$(awk -v k="$pqrss" 'BEGIN {print k / 1024}')"
+    # The report the merge writes without --no-report (scripts/rollout_report.py), alone.
+    /usr/bin/time -v "$python" "$here/scripts/rollout_report.py" "$store/merged" >/dev/null 2>"$store/time_report.txt" ||
+      { cat "$store/time_report.txt" >&2; exit 1; }
+    rp=$(sed -n 's/.*Elapsed (wall clock) time (h:mm:ss or m:ss): //p' "$store/time_report.txt" |
+         awk -F: '{print NF == 3 ? $1 * 3600 + $2 * 60 + $3 : $1 * 60 + $2}')
+    rprss=$(sed -n 's/.*Maximum resident set size (kbytes): //p' "$store/time_report.txt")
+    rpcpu=$(sed -n 's/.*\(User\|System\) time (seconds): //p' "$store/time_report.txt" | awk '{s += $1} END {printf "%.2f", s}')
+    printf "%d runs (%s MB of runs.jsonl in 100 shards): merge %.2f s wall, %s s CPU, peak RSS %.1f MB; the Parquet writer alone %.2f s wall, %s s CPU, %.1f MB; the report alone %.2f s wall, %s s CPU, %.1f MB\n" \
+      "$n" "$size" "$el" "$cpu" "$(awk -v k="$rss" 'BEGIN {print k / 1024}')" "$pq" "$pqcpu" "$(awk -v k="$pqrss" 'BEGIN {print k / 1024}')" \
+      "$rp" "$rpcpu" "$(awk -v k="$rprss" 'BEGIN {print k / 1024}')"
     rm -rf "$store"
   done
   echo "load average after: $(load)"
